@@ -1,0 +1,75 @@
+//! The one error type of `gp-core`.
+//!
+//! Every fallible function in this crate returns [`Error`]. It is small (`Copy`), carries the
+//! numbers needed to say what was wrong, and implements [`core::error::Error`].
+
+use core::fmt;
+
+/// Everything that can go wrong in `gp-core`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Error {
+    /// A direction has a NaN or infinite component.
+    NonFiniteDirection,
+    /// A direction has zero (or subnormal) length and cannot be normalised.
+    ZeroDirection,
+    /// ωi or ωo lies on or below the surface (z ≤ 0): the BRDF is zero there.
+    BelowHorizon,
+    /// A table dimension is zero, or the number of values overflows `usize`.
+    InvalidShape {
+        /// Bins along θh.
+        theta_h: u32,
+        /// Bins along θd.
+        theta_d: u32,
+        /// Bins along φd.
+        phi_d: u32,
+    },
+    /// A table has a channel count other than 1 (grey) or 3 (RGB).
+    UnsupportedChannels {
+        /// The channel count that was given.
+        channels: u32,
+    },
+    /// A data slice does not hold exactly the number of values its table shape needs.
+    LengthMismatch {
+        /// Values the shape needs.
+        expected: usize,
+        /// Values that were given.
+        actual: usize,
+    },
+    /// A channel scale is not finite and positive.
+    InvalidScale {
+        /// Index of the channel (0 = red).
+        channel: usize,
+    },
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Error::NonFiniteDirection => f.write_str("direction has a NaN or infinite component"),
+            Error::ZeroDirection => f.write_str("direction has zero length"),
+            Error::BelowHorizon => f.write_str("direction is on or below the horizon (z <= 0)"),
+            Error::InvalidShape {
+                theta_h,
+                theta_d,
+                phi_d,
+            } => write!(
+                f,
+                "invalid table shape {theta_h}x{theta_d}x{phi_d}: every dimension must be \
+                 positive and the value count must fit in memory"
+            ),
+            Error::UnsupportedChannels { channels } => {
+                write!(f, "table has {channels} channels; only 1 or 3 are supported")
+            }
+            Error::LengthMismatch { expected, actual } => write!(
+                f,
+                "table data holds {actual} values but its shape needs {expected}"
+            ),
+            Error::InvalidScale { channel } => {
+                write!(f, "scale of channel {channel} is not finite and positive")
+            }
+        }
+    }
+}
+
+impl core::error::Error for Error {}

@@ -1,0 +1,35 @@
+//! `gp-core`: evaluate measured BRDFs without `std` and without allocation.
+//!
+//! This crate is what a renderer links. It never allocates, never panics on bad input, and holds
+//! no locks: every type here is `Sync` and can be shared by any number of shading threads.
+//!
+//! Which module to use:
+//! - [`geometry`] turns a direction pair (ωi, ωo) into Rusinkiewicz half/difference angles
+//!   ([`HalfDiff`]) exactly as the MERL reference reader does, and back.
+//! - [`table`] is a borrowed view of a tabulated BRDF ([`MerlTable`]) with nearest-bin lookup (the
+//!   reference behaviour) and trilinear lookup.
+//! - [`error`] holds the one error enum, [`Error`].
+//!
+//! ```
+//! use gp_core::{Interpolation, MerlTable, TableShape, MERL_SCALES};
+//!
+//! // A 2×2×2 constant table, RGB planar: every stored value 1500 → red = 1.0 sr⁻¹.
+//! let shape = TableShape::new(2, 2, 2, 3).unwrap();
+//! let data = [1500.0f64; 24];
+//! let table = MerlTable::new(shape, MERL_SCALES, &data).unwrap();
+//! let rgb = table.eval([0.0, 0.0, 1.0], [0.3, 0.0, 0.9], Interpolation::Nearest);
+//! assert!((rgb[0] - 1.0).abs() < 1e-12);
+//! assert!((rgb[1] - 1.15).abs() < 1e-12);
+//! // Below the horizon the BRDF is zero.
+//! assert_eq!(table.eval([0.0, 0.0, -1.0], [0.0, 0.0, 1.0], Interpolation::Nearest), [0.0; 3]);
+//! ```
+#![no_std]
+#![forbid(unsafe_code)]
+
+pub mod error;
+pub mod geometry;
+pub mod table;
+
+pub use error::Error;
+pub use geometry::{HalfDiff, Vec3};
+pub use table::{BinIndex, Interpolation, MerlTable, Sample, TableShape, MERL_SCALES, MERL_SHAPE};
