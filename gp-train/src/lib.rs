@@ -1,1 +1,24 @@
-//! placeholder
+//! `gp-train`: everything that builds a gpbrdf material manifold, as a library; the `gp-train`
+//! binary is a thin clap front end over [`commands`].
+//!
+//! Where to find a concept:
+//! - [`merl`]: MERL `.binary` read/write ([`merl::MerlFile`]).
+//! - [`npy`], [`nbrdf`]: NBRDF network weights and their tabulation.
+//! - [`synth`]: the built-in analytic material database.
+//! - [`tabulate`]: evaluating a BRDF at every bin; table resolutions.
+//! - [`albedo`]: directional albedo (energy conservation checks).
+//! - [`commands`]: what each CLI command does.
+//! - [`atomic`], [`progress`], [`error`]: file writing, progress bars, the error type.
+
+pub mod albedo;
+pub mod atomic;
+pub mod commands;
+pub mod error;
+pub mod merl;
+pub mod nbrdf;
+pub mod npy;
+pub mod progress;
+pub mod synth;
+pub mod tabulate;
+
+pub use error::{Error, Result};

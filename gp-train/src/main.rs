@@ -1,1 +1,129 @@
-fn main() {}
+//! `gp-train`: the command-line front end. All logic lives in the `gp_train` library.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use gp_core::{Interpolation, TableShape, Vec3};
+use gp_train::commands;
+use gp_train::progress::Progress;
+
+#[derive(Parser)]
+#[command(name = "gp-train", version, about = "Build and query gpbrdf material manifolds")]
+struct Cli {
+    /// Silence progress bars.
+    #[arg(long, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Interp {
+    Nearest,
+    Trilinear,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Write a synthetic database of analytic materials as MERL files plus materials.json.
+    Synth {
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Number of materials.
+        #[arg(long, default_value_t = 24)]
+        count: usize,
+        /// Seed: the same seed gives the same files.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// full (90x90x180), half, quarter, or THxTDxPD.
+        #[arg(long, default_value = "full", value_parser = parse_resolution)]
+        resolution: TableShape,
+    },
+    /// Tabulate NBRDF networks (<name>_fc1.npy … _b3.npy) into MERL files.
+    ImportNbrdf {
+        /// Folder of .npy weights (e.g. ../shared/data/merl-nbrdf).
+        #[arg(long)]
+        npy: PathBuf,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// full (90x90x180), half, quarter, or THxTDxPD.
+        #[arg(long, default_value = "full", value_parser = parse_resolution)]
+        resolution: TableShape,
+    },
+    /// Print the RGB BRDF value (sr⁻¹) of a MERL file at one direction pair.
+    Eval {
+        /// MERL .binary file.
+        #[arg(long)]
+        merl: PathBuf,
+        /// Direction towards the light, x,y,z in the local frame (z = normal).
+        #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+        wi: Vec3,
+        /// Direction towards the viewer, x,y,z.
+        #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+        wo: Vec3,
+        /// Lookup mode.
+        #[arg(long, value_enum, default_value = "nearest")]
+        interp: Interp,
+    },
+    /// The main job on the built-in synthetic database: synthesise, read back, look up.
+    Demo {
+        /// Output folder.
+        #[arg(long, default_value = "target/gpbrdf-demo")]
+        out: PathBuf,
+    },
+}
+
+fn parse_resolution(s: &str) -> Result<TableShape, String> {
+    gp_train::tabulate::parse_resolution(s).map_err(|e| e.to_string())
+}
+
+fn parse_vec3(s: &str) -> Result<Vec3, String> {
+    commands::parse_vec3(s).map_err(|e| e.to_string())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let progress = Progress::new(cli.quiet);
+    let mut stdout = std::io::stdout().lock();
+    let result = match cli.command {
+        Command::Synth {
+            out,
+            count,
+            seed,
+            resolution,
+        } => commands::synth(&out, count, seed, resolution, &progress, &mut stdout).map(drop),
+        Command::ImportNbrdf {
+            npy,
+            out,
+            resolution,
+        } => commands::import_nbrdf(&npy, &out, resolution, &progress, &mut stdout).map(drop),
+        Command::Eval {
+            merl,
+            wi,
+            wo,
+            interp,
+        } => {
+            let interp = match interp {
+                Interp::Nearest => Interpolation::Nearest,
+                Interp::Trilinear => Interpolation::Trilinear,
+            };
+            commands::eval_merl(&merl, wi, wo, interp, &mut stdout).map(drop)
+        }
+        Command::Demo { out } => commands::demo(&out, &progress, &mut stdout),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("gp-train: error: {e}");
+            let mut source = std::error::Error::source(&e);
+            while let Some(s) = source {
+                eprintln!("  caused by: {s}");
+                source = s.source();
+            }
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,150 @@
+//! What each `gp-train` command does. Each function takes plain arguments, writes its report to
+//! `out`, and returns an error that names the file or argument at fault.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use gp_core::{Interpolation, TableShape, Vec3};
+
+use crate::error::{Error, Result};
+use crate::merl::MerlFile;
+use crate::progress::Progress;
+
+fn report(out: &mut dyn Write, text: std::fmt::Arguments<'_>) -> Result<()> {
+    out.write_fmt(text)
+        .map_err(|e| Error::io(PathBuf::from("<stdout>"), e))
+}
+
+/// Parses `x,y,z` into a direction.
+pub fn parse_vec3(text: &str) -> Result<Vec3> {
+    let parts: Vec<&str> = text.split(',').collect();
+    let bad = || Error::InvalidArgument(format!("{text:?}: expected three numbers x,y,z"));
+    if parts.len() != 3 {
+        return Err(bad());
+    }
+    let mut v = [0.0; 3];
+    for (x, p) in v.iter_mut().zip(parts) {
+        *x = p.trim().parse().map_err(|_| bad())?;
+    }
+    Ok(v)
+}
+
+/// `gp-train synth`: writes a synthetic database.
+pub fn synth(
+    out_dir: &Path,
+    count: usize,
+    seed: u64,
+    shape: TableShape,
+    progress: &Progress,
+    out: &mut dyn Write,
+) -> Result<Vec<PathBuf>> {
+    let started = std::time::Instant::now();
+    let paths = crate::synth::write_database(out_dir, count, seed, shape, progress)?;
+    report(
+        out,
+        format_args!(
+            "wrote {count} materials ({}x{}x{}) and materials.json to {} in {:.1} s\n",
+            shape.theta_h,
+            shape.theta_d,
+            shape.phi_d,
+            out_dir.display(),
+            started.elapsed().as_secs_f64()
+        ),
+    )?;
+    Ok(paths)
+}
+
+/// `gp-train import-nbrdf`: tabulates every NBRDF network in `npy_dir`.
+pub fn import_nbrdf(
+    npy_dir: &Path,
+    out_dir: &Path,
+    shape: TableShape,
+    progress: &Progress,
+    out: &mut dyn Write,
+) -> Result<Vec<PathBuf>> {
+    let started = std::time::Instant::now();
+    let paths = crate::nbrdf::import_dir(npy_dir, out_dir, shape, progress)?;
+    report(
+        out,
+        format_args!(
+            "imported {} NBRDF networks ({}x{}x{}) to {} in {:.1} s\n",
+            paths.len(),
+            shape.theta_h,
+            shape.theta_d,
+            shape.phi_d,
+            out_dir.display(),
+            started.elapsed().as_secs_f64()
+        ),
+    )?;
+    Ok(paths)
+}
+
+/// Describes a MERL file as read: shape, extension flag, missing bins.
+pub fn describe_merl(path: &Path, m: &MerlFile) -> String {
+    let s = m.shape;
+    let kind = if m.is_standard() {
+        "standard MERL".to_string()
+    } else {
+        "reduced-resolution (gpbrdf extension, not readable by the MERL reference code)".to_string()
+    };
+    format!(
+        "{}: {}x{}x{} {kind}, {} of {} bins missing",
+        path.display(),
+        s.theta_h,
+        s.theta_d,
+        s.phi_d,
+        m.missing_bins(),
+        s.bins()
+    )
+}
+
+/// `gp-train eval --merl`: the BRDF of a MERL file at one direction pair.
+pub fn eval_merl(
+    path: &Path,
+    wi: Vec3,
+    wo: Vec3,
+    interp: Interpolation,
+    out: &mut dyn Write,
+) -> Result<[f64; 3]> {
+    let m = MerlFile::read(path)?;
+    if !m.is_standard() {
+        eprintln!("note: {}", describe_merl(path, &m));
+    }
+    let rgb = m.table().eval(wi, wo, interp);
+    report(out, format_args!("{:.9e} {:.9e} {:.9e}\n", rgb[0], rgb[1], rgb[2]))?;
+    Ok(rgb)
+}
+
+/// `gp-train demo`: the README's main job on the built-in synthetic database.
+pub fn demo(out_dir: &Path, progress: &Progress, out: &mut dyn Write) -> Result<()> {
+    let shape = crate::tabulate::parse_resolution("quarter")?;
+    let (count, seed) = (12, 1);
+    let paths = synth(out_dir, count, seed, shape, progress, out)?;
+    // Read every table back and check it against a fresh tabulation, bit for bit.
+    for (i, path) in paths.iter().enumerate() {
+        let read = MerlFile::read(path)?;
+        let again = crate::synth::material(seed, i as u64, shape).table;
+        if read.values.iter().map(|v| v.to_bits()).ne(again.values.iter().map(|v| v.to_bits())) {
+            return Err(Error::format(path, 12, "read-back differs from the generated table"));
+        }
+    }
+    report(
+        out,
+        format_args!("read back {} tables: bit-identical to the generator\n", paths.len()),
+    )?;
+    let first = &paths[0];
+    let table = MerlFile::read(first)?;
+    report(out, format_args!("{}\n", describe_merl(first, &table)))?;
+    let (wi, wo) = ([0.3, 0.1, 0.948_683_3], [-0.25, -0.05, 0.966_953_0]);
+    for interp in [Interpolation::Nearest, Interpolation::Trilinear] {
+        let rgb = table.table().eval(wi, wo, interp);
+        report(
+            out,
+            format_args!(
+                "{interp:?} lookup at wi={wi:?} wo={wo:?}: {:.6} {:.6} {:.6} sr^-1\n",
+                rgb[0], rgb[1], rgb[2]
+            ),
+        )?;
+    }
+    Ok(())
+}
