@@ -59,7 +59,10 @@ impl fmt::Display for Error {
                  positive and the value count must fit in memory"
             ),
             Error::UnsupportedChannels { channels } => {
-                write!(f, "table has {channels} channels; only 1 or 3 are supported")
+                write!(
+                    f,
+                    "table has {channels} channels; only 1 or 3 are supported"
+                )
             }
             Error::LengthMismatch { expected, actual } => write!(
                 f,

@@ -50,7 +50,10 @@ pub fn normalize(v: Vec3) -> Result<Vec3, Error> {
         return Err(Error::NonFiniteDirection);
     }
     // Scale first so that huge or tiny (but normal) inputs neither overflow nor underflow.
-    let m = libm::fmax(libm::fmax(libm::fabs(v[0]), libm::fabs(v[1])), libm::fabs(v[2]));
+    let m = libm::fmax(
+        libm::fmax(libm::fabs(v[0]), libm::fabs(v[1])),
+        libm::fabs(v[2]),
+    );
     if m < f64::MIN_POSITIVE {
         return Err(Error::ZeroDirection);
     }
@@ -206,7 +209,8 @@ mod tests {
     #[test]
     fn non_unit_inputs_are_normalised() {
         let a = HalfDiff::from_directions([0.3, 0.1, 0.8], [-0.2, 0.4, 0.5]).unwrap();
-        let b = HalfDiff::from_directions([3e200, 1e200, 8e200], [-2e-300, 4e-300, 5e-300]).unwrap();
+        let b =
+            HalfDiff::from_directions([3e200, 1e200, 8e200], [-2e-300, 4e-300, 5e-300]).unwrap();
         assert!(close(a.theta_h, b.theta_h, 1e-14));
         assert!(close(a.theta_d, b.theta_d, 1e-14));
         assert!(close(a.phi_d, b.phi_d, 1e-14));

@@ -171,7 +171,11 @@ impl TableShape {
         };
         let v = hd.theta_d / FRAC_PI_2 * self.theta_d as f64;
         // φd and φd + π are the same configuration with ωi and ωo swapped (reciprocity).
-        let phi = if hd.phi_d < 0.0 { hd.phi_d + PI } else { hd.phi_d };
+        let phi = if hd.phi_d < 0.0 {
+            hd.phi_d + PI
+        } else {
+            hd.phi_d
+        };
         let w = phi / PI * self.phi_d as f64;
         [finite_or_zero(u), finite_or_zero(v), finite_or_zero(w)]
     }

@@ -6,7 +6,11 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use gp_core::{BinIndex, HalfDiff, Interpolation, MerlTable, TableShape, MERL_SCALES, MERL_SHAPE};
 
 fn sph(theta: f64, phi: f64) -> [f64; 3] {
-    [theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos()]
+    [
+        theta.sin() * phi.cos(),
+        theta.sin() * phi.sin(),
+        theta.cos(),
+    ]
 }
 
 /// A table whose stored value is (bin offset + 1) in every channel: a lookup tells its bin.
@@ -75,11 +79,17 @@ fn missing_bins_are_never_returned_negative() {
     data[0] = 300.0; // red of bin (0,0,0) only
     let table = MerlTable::new(shape, MERL_SCALES, &data).unwrap();
     let up = [0.0, 0.0, 1.0];
-    assert_eq!(table.eval(up, up, Interpolation::Nearest), [300.0 * MERL_SCALES[0], 0.0, 0.0]);
+    assert_eq!(
+        table.eval(up, up, Interpolation::Nearest),
+        [300.0 * MERL_SCALES[0], 0.0, 0.0]
+    );
     // Trilinear next to bin (0,0,0): the only valid sample takes all the weight.
     let w = sph(0.05, 0.0);
     let v = table.eval(w, up, Interpolation::Trilinear);
-    assert!((v[0] - 0.2).abs() < 1e-12 && v[1] == 0.0 && v[2] == 0.0, "{v:?}");
+    assert!(
+        (v[0] - 0.2).abs() < 1e-12 && v[1] == 0.0 && v[2] == 0.0,
+        "{v:?}"
+    );
 }
 
 #[test]
@@ -97,7 +107,12 @@ fn trilinear_reproduces_samples_and_linear_functions() {
         }
     }
     let table = MerlTable::new(shape, [1.0; 3], &data).unwrap();
-    for &(u, v, w) in &[(0.0, 0.0, 0.0), (3.25, 2.5, 4.75), (7.9, 5.01, 11.6), (1.0, 6.0, 3.0)] {
+    for &(u, v, w) in &[
+        (0.0, 0.0, 0.0),
+        (3.25, 2.5, 4.75),
+        (7.9, 5.01, 11.6),
+        (1.0, 6.0, 3.0),
+    ] {
         let hd = HalfDiff {
             theta_h: (u / 9.0f64).powi(2) * FRAC_PI_2,
             phi_h: 0.0,
@@ -105,12 +120,20 @@ fn trilinear_reproduces_samples_and_linear_functions() {
             phi_d: w / 12.0 * PI,
         };
         let got = table.trilinear(&hd)[1];
-        assert!((got - f(u, v)).abs() < 1e-9, "({u},{v},{w}): {got} vs {}", f(u, v));
+        assert!(
+            (got - f(u, v)).abs() < 1e-9,
+            "({u},{v},{w}): {got} vs {}",
+            f(u, v)
+        );
     }
     // Beyond the last θ sample the value clamps; φd wraps from the last sample to the first.
     let mut data = vec![0.0; 3 * bins];
     for b in 0..bins {
-        data[b] = if shape.bin_at(b).phi_d == 0 { 12.0 } else { 0.0 };
+        data[b] = if shape.bin_at(b).phi_d == 0 {
+            12.0
+        } else {
+            0.0
+        };
     }
     let table = MerlTable::new(shape, [1.0; 3], &data).unwrap();
     let hd = HalfDiff {
@@ -157,8 +180,14 @@ fn reciprocity_and_rotation_invariance() {
             let c = table.eval(r(wi), r(wo), interp);
             for ch in 0..3 {
                 let tol = 1e-9 * a[ch].abs().max(1e-3);
-                assert!((a[ch] - b[ch]).abs() <= tol, "reciprocity {interp:?} {wi:?} {wo:?}");
-                assert!((a[ch] - c[ch]).abs() <= tol, "rotation {interp:?} {wi:?} {wo:?}");
+                assert!(
+                    (a[ch] - b[ch]).abs() <= tol,
+                    "reciprocity {interp:?} {wi:?} {wo:?}"
+                );
+                assert!(
+                    (a[ch] - c[ch]).abs() <= tol,
+                    "rotation {interp:?} {wi:?} {wo:?}"
+                );
             }
         }
         checked += 1;

@@ -29,7 +29,11 @@ impl Quadrature {
 
 /// Directional albedo per channel for ωo at polar angle `theta_o` (radians, below π/2).
 /// `brdf` receives unit (ωi, ωo), both above the horizon.
-pub fn directional_albedo(brdf: impl Fn(Vec3, Vec3) -> [f64; 3], theta_o: f64, q: Quadrature) -> [f64; 3] {
+pub fn directional_albedo(
+    brdf: impl Fn(Vec3, Vec3) -> [f64; 3],
+    theta_o: f64,
+    q: Quadrature,
+) -> [f64; 3] {
     let wo = [theta_o.sin(), 0.0, theta_o.cos()];
     let du = 1.0 / q.theta_steps as f64;
     let dphi = PI / q.phi_steps as f64;
@@ -66,7 +70,11 @@ pub fn directional_albedo(brdf: impl Fn(Vec3, Vec3) -> [f64; 3], theta_o: f64, q
 }
 
 /// The largest directional albedo (over channels and the given outgoing angles).
-pub fn max_albedo(brdf: impl Fn(Vec3, Vec3) -> [f64; 3] + Copy, thetas_o: &[f64], q: Quadrature) -> f64 {
+pub fn max_albedo(
+    brdf: impl Fn(Vec3, Vec3) -> [f64; 3] + Copy,
+    thetas_o: &[f64],
+    q: Quadrature,
+) -> f64 {
     thetas_o
         .iter()
         .map(|&t| {
@@ -93,7 +101,11 @@ mod tests {
     fn lambert_albedo_is_its_reflectance() {
         // f = ρ/π integrates to ρ at every angle.
         for t in [0.0, 0.5, 1.2, 1.5] {
-            let a = directional_albedo(|_, _| [0.8 / PI, 0.5 / PI, 0.1 / PI], t, Quadrature::STANDARD);
+            let a = directional_albedo(
+                |_, _| [0.8 / PI, 0.5 / PI, 0.1 / PI],
+                t,
+                Quadrature::STANDARD,
+            );
             assert!((a[0] - 0.8).abs() < 2e-3, "{t}: {a:?}");
             assert!((a[2] - 0.1).abs() < 1e-3, "{t}: {a:?}");
         }

@@ -111,7 +111,10 @@ pub fn eval_merl(
         eprintln!("note: {}", describe_merl(path, &m));
     }
     let rgb = m.table().eval(wi, wo, interp);
-    report(out, format_args!("{:.9e} {:.9e} {:.9e}\n", rgb[0], rgb[1], rgb[2]))?;
+    report(
+        out,
+        format_args!("{:.9e} {:.9e} {:.9e}\n", rgb[0], rgb[1], rgb[2]),
+    )?;
     Ok(rgb)
 }
 
@@ -124,13 +127,25 @@ pub fn demo(out_dir: &Path, progress: &Progress, out: &mut dyn Write) -> Result<
     for (i, path) in paths.iter().enumerate() {
         let read = MerlFile::read(path)?;
         let again = crate::synth::material(seed, i as u64, shape).table;
-        if read.values.iter().map(|v| v.to_bits()).ne(again.values.iter().map(|v| v.to_bits())) {
-            return Err(Error::format(path, 12, "read-back differs from the generated table"));
+        if read
+            .values
+            .iter()
+            .map(|v| v.to_bits())
+            .ne(again.values.iter().map(|v| v.to_bits()))
+        {
+            return Err(Error::format(
+                path,
+                12,
+                "read-back differs from the generated table",
+            ));
         }
     }
     report(
         out,
-        format_args!("read back {} tables: bit-identical to the generator\n", paths.len()),
+        format_args!(
+            "read back {} tables: bit-identical to the generator\n",
+            paths.len()
+        ),
     )?;
     let first = &paths[0];
     let table = MerlFile::read(first)?;

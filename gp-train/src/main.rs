@@ -9,7 +9,11 @@ use gp_train::commands;
 use gp_train::progress::Progress;
 
 #[derive(Parser)]
-#[command(name = "gp-train", version, about = "Build and query gpbrdf material manifolds")]
+#[command(
+    name = "gp-train",
+    version,
+    about = "Build and query gpbrdf material manifolds"
+)]
 struct Cli {
     /// Silence progress bars.
     #[arg(long, global = true)]

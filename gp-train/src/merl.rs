@@ -175,7 +175,9 @@ fn shape_from_header(header: &[u8; 12], file_len: u64, path: &Path) -> Result<Ta
         .checked_mul(dims[1] as u64)
         .and_then(|b| b.checked_mul(dims[2] as u64))
         .and_then(|b| b.checked_mul(3));
-    let expected = values.and_then(|v| v.checked_mul(8)).and_then(|b| b.checked_add(12));
+    let expected = values
+        .and_then(|v| v.checked_mul(8))
+        .and_then(|b| b.checked_add(12));
     if expected != Some(file_len) {
         let need = expected.map_or("more than 2^64".to_string(), |e| e.to_string());
         return Err(Error::format(
@@ -257,13 +259,18 @@ mod tests {
         bytes[4..8].copy_from_slice(&(-2i32).to_le_bytes());
         let e = MerlFile::parse(&bytes, Path::new("bad.binary")).unwrap_err();
         let msg = e.to_string();
-        assert!(msg.contains("bad.binary") && msg.contains("theta_d = -2"), "{msg}");
+        assert!(
+            msg.contains("bad.binary") && msg.contains("theta_d = -2"),
+            "{msg}"
+        );
         // Huge dimensions: the size check fails before any allocation.
         let mut bytes = small().encode();
         for i in 0..3 {
             bytes[4 * i..4 * i + 4].copy_from_slice(&i32::MAX.to_le_bytes());
         }
-        let msg = MerlFile::parse(&bytes, Path::new("huge")).unwrap_err().to_string();
+        let msg = MerlFile::parse(&bytes, Path::new("huge"))
+            .unwrap_err()
+            .to_string();
         assert!(msg.contains("needs"), "{msg}");
     }
 }

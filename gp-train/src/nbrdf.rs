@@ -42,7 +42,10 @@ pub fn discover(dir: &Path) -> Result<Vec<String>> {
         let entry = entry.map_err(|e| Error::io(dir, e))?;
         let file = entry.file_name().to_string_lossy().into_owned();
         if let Some(name) = file.strip_suffix("_fc1.npy") {
-            if PARTS.iter().all(|p| dir.join(format!("{name}_{p}.npy")).is_file()) {
+            if PARTS
+                .iter()
+                .all(|p| dir.join(format!("{name}_{p}.npy")).is_file())
+            {
                 names.push(name.to_string());
             }
         }

@@ -49,18 +49,27 @@ pub fn parse_npy(bytes: &[u8], path: &Path) -> Result<NpyArray> {
             let b = bytes
                 .get(8..12)
                 .ok_or_else(|| err(8, "truncated header length".into()))?;
-            (u32::from_le_bytes(b.try_into().expect("4 bytes")) as usize, 12)
+            (
+                u32::from_le_bytes(b.try_into().expect("4 bytes")) as usize,
+                12,
+            )
         }
         v => return Err(err(6, format!("unsupported .npy format version {v}"))),
     };
     let header_end = start
         .checked_add(header_len)
         .filter(|&e| e <= bytes.len())
-        .ok_or_else(|| err(start, format!("header of {header_len} bytes runs past the file end")))?;
+        .ok_or_else(|| {
+            err(
+                start,
+                format!("header of {header_len} bytes runs past the file end"),
+            )
+        })?;
     let header = std::str::from_utf8(&bytes[start..header_end])
         .map_err(|_| err(start, "header is not text".into()))?;
 
-    let descr = dict_value(header, "descr").ok_or_else(|| err(start, "header has no 'descr'".into()))?;
+    let descr =
+        dict_value(header, "descr").ok_or_else(|| err(start, "header has no 'descr'".into()))?;
     let item = match descr.trim_matches(|c| c == '\'' || c == '"') {
         "<f4" => 4,
         "<f8" => 8,
@@ -89,7 +98,12 @@ pub fn parse_npy(bytes: &[u8], path: &Path) -> Result<NpyArray> {
         .filter(|s| !s.is_empty())
         .map(|s| s.parse::<usize>())
         .collect::<std::result::Result<Vec<_>, _>>()
-        .map_err(|_| err(start, format!("shape {shape_text:?} is not a tuple of integers")))?;
+        .map_err(|_| {
+            err(
+                start,
+                format!("shape {shape_text:?} is not a tuple of integers"),
+            )
+        })?;
     let count = shape
         .iter()
         .try_fold(1usize, |acc, &d| acc.checked_mul(d))
@@ -174,8 +188,13 @@ mod tests {
         let v = parse_npy(&encode_npy_f32(&[3], &[1.0, 2.0, 3.0]), Path::new("v")).unwrap();
         assert_eq!(v.shape, vec![3]);
         let short = &bytes[..bytes.len() - 1];
-        let msg = parse_npy(short, Path::new("short.npy")).unwrap_err().to_string();
-        assert!(msg.contains("short.npy") && msg.contains("data bytes"), "{msg}");
+        let msg = parse_npy(short, Path::new("short.npy"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.contains("short.npy") && msg.contains("data bytes"),
+            "{msg}"
+        );
         assert!(parse_npy(b"hello world!", Path::new("x")).is_err());
         let big_endian = String::from_utf8_lossy(&bytes).replace("<f4", ">f4");
         assert!(parse_npy(big_endian.as_bytes(), Path::new("x")).is_err());

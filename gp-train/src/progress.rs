@@ -25,9 +25,10 @@ impl Progress {
             return ProgressBar::hidden();
         }
         let bar = ProgressBar::new(len);
-        let style = ProgressStyle::with_template("{msg:>14} [{bar:40}] {pos}/{len} {elapsed}<{eta}")
-            .expect("template is valid")
-            .progress_chars("=> ");
+        let style =
+            ProgressStyle::with_template("{msg:>14} [{bar:40}] {pos}/{len} {elapsed}<{eta}")
+                .expect("template is valid")
+                .progress_chars("=> ");
         bar.set_style(style);
         bar.set_message(what.to_string());
         bar

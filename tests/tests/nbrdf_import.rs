@@ -13,7 +13,9 @@ use gp_train::progress::Progress;
 fn data_dir() -> Option<PathBuf> {
     let dir = std::env::var_os("GPBRDF_NBRDF_DIR")
         .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/merl-nbrdf"));
+        .unwrap_or_else(|| {
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/merl-nbrdf")
+        });
     if dir.is_dir() {
         Some(dir)
     } else {
@@ -28,14 +30,31 @@ fn data_dir() -> Option<PathBuf> {
 /// The network written out longhand, output-major loops (the importer's are input-major).
 fn reference_eval(dir: &Path, name: &str, th: f64, td: f64, pd: f64) -> [f64; 3] {
     let load = |p: &str| read_npy(&dir.join(format!("{name}_{p}.npy"))).unwrap();
-    let (fc1, b1, fc2, b2, fc3, b3) = (load("fc1"), load("b1"), load("fc2"), load("b2"), load("fc3"), load("b3"));
+    let (fc1, b1, fc2, b2, fc3, b3) = (
+        load("fc1"),
+        load("b1"),
+        load("fc2"),
+        load("b2"),
+        load("fc3"),
+        load("b3"),
+    );
     let h = b1.data.len();
-    let x = [th.sin(), 0.0, th.cos(), td.sin() * pd.cos(), td.sin() * pd.sin(), td.cos()];
+    let x = [
+        th.sin(),
+        0.0,
+        th.cos(),
+        td.sin() * pd.cos(),
+        td.sin() * pd.sin(),
+        td.cos(),
+    ];
     let layer = |input: &[f64], w: &[f64], b: &[f64], relu: bool| -> Vec<f64> {
         let n = b.len();
         (0..n)
             .map(|j| {
-                let s: f64 = b[j] + (0..input.len()).map(|i| input[i] * w[i * n + j]).sum::<f64>();
+                let s: f64 = b[j]
+                    + (0..input.len())
+                        .map(|i| input[i] * w[i * n + j])
+                        .sum::<f64>();
                 if relu {
                     s.max(0.0)
                 } else {
@@ -70,7 +89,11 @@ fn tabulation_matches_direct_network_evaluation() {
             for c in 0..3 {
                 let got = table.values[c * bins + b] * MERL_SCALES[c];
                 let tol = 1e-6 * want[c].abs() + 1e-12;
-                assert!((got - want[c]).abs() <= tol, "{name} bin {b} ch {c}: {got} vs {}", want[c]);
+                assert!(
+                    (got - want[c]).abs() <= tol,
+                    "{name} bin {b} ch {c}: {got} vs {}",
+                    want[c]
+                );
             }
             compared += 1;
         }
@@ -100,19 +123,27 @@ fn theta_h_spread(table: &MerlFile, itd: u32) -> f64 {
 fn white_diffuse_bball_is_flat_in_theta_h_at_small_theta_d() {
     let Some(dir) = data_dir() else { return };
     let shape = gp_core::MERL_SHAPE;
-    let diffuse = NbrdfNetwork::load(&dir, "white-diffuse-bball").unwrap().tabulate(shape);
+    let diffuse = NbrdfNetwork::load(&dir, "white-diffuse-bball")
+        .unwrap()
+        .tabulate(shape);
     let chrome = NbrdfNetwork::load(&dir, "chrome").unwrap().tabulate(shape);
     for itd in [1u32, 3, 5] {
         let d = theta_h_spread(&diffuse, itd);
         let c = theta_h_spread(&chrome, itd);
-        eprintln!("θd bin {itd}: max/min over θh 0–45°: white-diffuse-bball {d:.3}, chrome {c:.3e}");
+        eprintln!(
+            "θd bin {itd}: max/min over θh 0–45°: white-diffuse-bball {d:.3}, chrome {c:.3e}"
+        );
         // Near-Lambertian: within 1.6x (the network falls ~30 % towards 45°); a mirror-like
         // material spans orders of magnitude over the same bins.
         assert!(d < 1.6, "white-diffuse-bball varies {d}x");
         assert!(c > 100.0, "chrome varies only {c}x");
     }
     // Albedo-like level: a white diffuse reflects ρ/π with ρ of a few tenths.
-    let v = diffuse.table().bin_value(BinIndex { theta_h: 10, theta_d: 2, phi_d: 90 });
+    let v = diffuse.table().bin_value(BinIndex {
+        theta_h: 10,
+        theta_d: 2,
+        phi_d: 90,
+    });
     assert!(v.iter().all(|&x| (0.05..0.35).contains(&x)), "{v:?}");
 }
 

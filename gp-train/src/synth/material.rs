@@ -127,14 +127,23 @@ fn distribution(rng: &mut SplitMix64) -> Distribution {
     }
 }
 
-fn dielectric_lobe(rng: &mut SplitMix64, alpha_lo: f64, alpha_hi: f64, tinted: bool) -> SpecularLobe {
+fn dielectric_lobe(
+    rng: &mut SplitMix64,
+    alpha_lo: f64,
+    alpha_hi: f64,
+    tinted: bool,
+) -> SpecularLobe {
     SpecularLobe {
         distribution: distribution(rng),
         alpha: rng.log_uniform(alpha_lo, alpha_hi),
         fresnel: Fresnel::Schlick {
             f0: dielectric_f0(rng),
         },
-        tint: if tinted { colour(rng, 0.7, 1.0) } else { [1.0; 3] },
+        tint: if tinted {
+            colour(rng, 0.7, 1.0)
+        } else {
+            [1.0; 3]
+        },
     }
 }
 
@@ -212,7 +221,11 @@ impl MaterialParams {
                 p.lobes.push(dielectric_lobe(&mut rng, 0.05, 0.4, false));
             }
         }
-        let max = max_albedo(|wi, wo| p.eval(wi, wo), &check_angles(), Quadrature::STANDARD);
+        let max = max_albedo(
+            |wi, wo| p.eval(wi, wo),
+            &check_angles(),
+            Quadrature::STANDARD,
+        );
         if max > MAX_ALBEDO {
             p.energy_scale = MAX_ALBEDO / max;
         }

@@ -1,0 +1,35 @@
+//! A `#![no_std]`, `#![no_main]` program that calls gp-core's lookups (see Cargo.toml).
+#![no_std]
+#![no_main]
+
+use core::hint::black_box;
+use core::panic::PanicInfo;
+
+use gp_core::{HalfDiff, Interpolation, MerlTable, TableShape, MERL_SCALES};
+
+#[panic_handler]
+fn panic(_: &PanicInfo) -> ! {
+    loop {}
+}
+
+/// The prebuilt `core` is compiled with unwinding and references this symbol even though this
+/// binary aborts on panic; it is never called.
+#[no_mangle]
+pub extern "C" fn rust_eh_personality() {}
+
+/// The entry point (no C runtime: linked with -nostartfiles). Never meant to run to completion;
+/// the point is that it links.
+#[no_mangle]
+pub extern "C" fn _start() -> ! {
+    let data = black_box([750.0f64; 2 * 2 * 4 * 3]);
+    if let Ok(shape) = TableShape::new(2, 2, 4, 3) {
+        if let Ok(table) = MerlTable::new(shape, MERL_SCALES, &data) {
+            let wi = black_box([0.1, 0.2, 0.9]);
+            let wo = black_box([-0.3, 0.1, 0.8]);
+            black_box(table.eval(wi, wo, Interpolation::Nearest));
+            black_box(table.eval(wi, wo, Interpolation::Trilinear));
+            black_box(HalfDiff::from_directions(wi, wo).map(|hd| hd.to_directions()).ok());
+        }
+    }
+    loop {}
+}
