@@ -15,6 +15,29 @@ fn report(out: &mut dyn Write, text: std::fmt::Arguments<'_>) -> Result<()> {
         .map_err(|e| Error::io(PathBuf::from("<stdout>"), e))
 }
 
+/// "wrote N <what> (THxTDxPD) to DIR in T s".
+fn report_tables(
+    out: &mut dyn Write,
+    what: &str,
+    paths: &[PathBuf],
+    shape: TableShape,
+    dir: &Path,
+    started: std::time::Instant,
+) -> Result<()> {
+    report(
+        out,
+        format_args!(
+            "wrote {} {what} ({}x{}x{}) to {} in {:.1} s\n",
+            paths.len(),
+            shape.theta_h,
+            shape.theta_d,
+            shape.phi_d,
+            dir.display(),
+            started.elapsed().as_secs_f64()
+        ),
+    )
+}
+
 /// Parses `x,y,z` into a direction.
 pub fn parse_vec3(text: &str) -> Result<Vec3> {
     let parts: Vec<&str> = text.split(',').collect();
@@ -40,16 +63,13 @@ pub fn synth(
 ) -> Result<Vec<PathBuf>> {
     let started = std::time::Instant::now();
     let paths = crate::synth::write_database(out_dir, count, seed, shape, progress)?;
-    report(
+    report_tables(
         out,
-        format_args!(
-            "wrote {count} materials ({}x{}x{}) and materials.json to {} in {:.1} s\n",
-            shape.theta_h,
-            shape.theta_d,
-            shape.phi_d,
-            out_dir.display(),
-            started.elapsed().as_secs_f64()
-        ),
+        "synthetic materials (and materials.json)",
+        &paths,
+        shape,
+        out_dir,
+        started,
     )?;
     Ok(paths)
 }
@@ -64,17 +84,13 @@ pub fn import_nbrdf(
 ) -> Result<Vec<PathBuf>> {
     let started = std::time::Instant::now();
     let paths = crate::nbrdf::import_dir(npy_dir, out_dir, shape, progress)?;
-    report(
+    report_tables(
         out,
-        format_args!(
-            "imported {} NBRDF networks ({}x{}x{}) to {} in {:.1} s\n",
-            paths.len(),
-            shape.theta_h,
-            shape.theta_d,
-            shape.phi_d,
-            out_dir.display(),
-            started.elapsed().as_secs_f64()
-        ),
+        "tabulated NBRDF networks",
+        &paths,
+        shape,
+        out_dir,
+        started,
     )?;
     Ok(paths)
 }

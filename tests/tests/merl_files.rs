@@ -1,18 +1,13 @@
 //! MERL `.binary` files on disk: bit-exact round trips, the documented size and header, and a
 //! clear error naming the file for every kind of corruption.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use gp_core::TableShape;
 use gp_train::merl::MerlFile;
 use gp_train::nbrdf::NbrdfNetwork;
 use gp_train::npy::encode_npy_f32;
-
-fn tempdir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gpbrdf-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use gpbrdf_tests::scratch_dir;
 
 /// Values with every interesting bit pattern: negatives (missing), subnormals, huge, -0.0.
 fn awkward_values(n: usize) -> Vec<f64> {
@@ -35,7 +30,7 @@ fn awkward_values(n: usize) -> Vec<f64> {
 
 #[test]
 fn round_trip_is_bit_identical_with_documented_size() {
-    let dir = tempdir("merl-round-trip");
+    let dir = scratch_dir("merl-round-trip");
     for shape in [gp_core::MERL_SHAPE, TableShape::new(5, 3, 7, 3).unwrap()] {
         let values = awkward_values(shape.values());
         let m = MerlFile::new(shape, values).unwrap();
@@ -86,7 +81,7 @@ fn expect_error(path: &Path, needle: &str) {
 
 #[test]
 fn corrupt_merl_files_are_errors_naming_the_file() {
-    let dir = tempdir("merl-corrupt");
+    let dir = scratch_dir("merl-corrupt");
     let shape = TableShape::new(4, 4, 8, 3).unwrap();
     let good = MerlFile::new(shape, vec![2.5; shape.values()])
         .unwrap()
@@ -127,7 +122,7 @@ fn corrupt_merl_files_are_errors_naming_the_file() {
 
 #[test]
 fn malformed_npy_weights_are_errors_naming_the_file() {
-    let dir = tempdir("npy-corrupt");
+    let dir = scratch_dir("npy-corrupt");
     let write = |part: &str, shape: &[usize]| {
         let n: usize = shape.iter().product();
         let data: Vec<f32> = (0..n).map(|i| (i as f32) * 1e-3).collect();

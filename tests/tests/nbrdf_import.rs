@@ -2,30 +2,14 @@
 //! when absent): tabulated values equal a direct, independently written evaluation of each
 //! network at the bin angles, and a known material looks as it should.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use gp_core::{BinIndex, TableShape, MERL_SCALES};
 use gp_train::merl::MerlFile;
 use gp_train::nbrdf::{discover, NbrdfNetwork};
 use gp_train::npy::read_npy;
 use gp_train::progress::Progress;
-
-fn data_dir() -> Option<PathBuf> {
-    let dir = std::env::var_os("GPBRDF_NBRDF_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/merl-nbrdf")
-        });
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        eprintln!(
-            "SKIPPED: NBRDF networks not found at {} (set GPBRDF_NBRDF_DIR)",
-            dir.display()
-        );
-        None
-    }
-}
+use gpbrdf_tests::{nbrdf_dir, scratch_dir};
 
 /// The network written out longhand, output-major loops (the importer's are input-major).
 fn reference_eval(dir: &Path, name: &str, th: f64, td: f64, pd: f64) -> [f64; 3] {
@@ -72,7 +56,7 @@ fn reference_eval(dir: &Path, name: &str, th: f64, td: f64, pd: f64) -> [f64; 3]
 
 #[test]
 fn tabulation_matches_direct_network_evaluation() {
-    let Some(dir) = data_dir() else { return };
+    let Some(dir) = nbrdf_dir() else { return };
     let names = discover(&dir).unwrap();
     assert_eq!(names.len(), 100, "expected the 100 MERL materials");
     let shape = TableShape::new(18, 18, 36, 3).unwrap();
@@ -121,7 +105,7 @@ fn theta_h_spread(table: &MerlFile, itd: u32) -> f64 {
 
 #[test]
 fn white_diffuse_bball_is_flat_in_theta_h_at_small_theta_d() {
-    let Some(dir) = data_dir() else { return };
+    let Some(dir) = nbrdf_dir() else { return };
     let shape = gp_core::MERL_SHAPE;
     let diffuse = NbrdfNetwork::load(&dir, "white-diffuse-bball")
         .unwrap()
@@ -149,8 +133,8 @@ fn white_diffuse_bball_is_flat_in_theta_h_at_small_theta_d() {
 
 #[test]
 fn import_dir_writes_readable_tables() {
-    let Some(dir) = data_dir() else { return };
-    let out = tempdir("nbrdf-import");
+    let Some(dir) = nbrdf_dir() else { return };
+    let out = scratch_dir("nbrdf-import");
     let shape = TableShape::new(6, 6, 12, 3).unwrap();
     let paths = gp_train::nbrdf::import_dir(&dir, &out, shape, &Progress::hidden()).unwrap();
     assert_eq!(paths.len(), 100);
@@ -158,10 +142,4 @@ fn import_dir_writes_readable_tables() {
     assert_eq!(m.shape, shape);
     assert!(m.missing_bins() > 0);
     std::fs::remove_dir_all(&out).unwrap();
-}
-
-fn tempdir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gpbrdf-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }

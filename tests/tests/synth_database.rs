@@ -146,7 +146,7 @@ fn analytic_albedo_is_bounded_and_normalised_materials_sit_at_the_bound() {
 #[test]
 fn same_seed_same_bytes_other_seed_other_materials() {
     let shape = TableShape::new(8, 8, 16, 3).unwrap();
-    let dir = std::env::temp_dir().join(format!("gpbrdf-synth-{}", std::process::id()));
+    let dir = gpbrdf_tests::scratch_dir("synth");
     let a = dir.join("a");
     let b = dir.join("b");
     let pa = gp_train::synth::write_database(&a, 7, 42, shape, &Progress::hidden()).unwrap();
