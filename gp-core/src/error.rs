@@ -41,6 +41,50 @@ pub enum Error {
         /// Index of the channel (0 = red).
         channel: usize,
     },
+    /// A model file is shorter than its structure needs.
+    Truncated {
+        /// Bytes needed.
+        needed: u64,
+        /// Bytes present.
+        len: u64,
+    },
+    /// A model file does not start with the `GPBMODEL` magic.
+    BadMagic,
+    /// A model file has a format version this build does not read.
+    UnsupportedVersion {
+        /// Version in the file.
+        found: u32,
+        /// Version this build reads.
+        supported: u32,
+    },
+    /// A model header is longer than the format allows.
+    HeaderTooLarge {
+        /// Declared header length.
+        len: u32,
+    },
+    /// A model header's bytes do not match its checksum (corrupt file).
+    HeaderChecksum,
+    /// A model header does not decode.
+    HeaderDecode,
+    /// A model header field is out of range.
+    InvalidHeader {
+        /// The field.
+        field: &'static str,
+    },
+    /// A model array has the wrong type, length or alignment, or lies outside the file.
+    BadArray {
+        /// The array.
+        array: &'static str,
+    },
+    /// A value in a model array is invalid (non-finite, unsorted, not UTF-8, …).
+    InvalidValue {
+        /// The array.
+        array: &'static str,
+        /// Element index.
+        index: u64,
+    },
+    /// The model payload does not match its checksum (corrupt file).
+    PayloadChecksum,
 }
 
 impl fmt::Display for Error {
@@ -71,6 +115,28 @@ impl fmt::Display for Error {
             Error::InvalidScale { channel } => {
                 write!(f, "scale of channel {channel} is not finite and positive")
             }
+            Error::Truncated { needed, len } => {
+                write!(f, "model is {len} bytes but needs at least {needed} (truncated)")
+            }
+            Error::BadMagic => f.write_str("not a gpbrdf model (bad magic; expected \"GPBMODEL\")"),
+            Error::UnsupportedVersion { found, supported } => write!(
+                f,
+                "model format version {found} is not supported (this build reads version {supported})"
+            ),
+            Error::HeaderTooLarge { len } => write!(f, "model header length {len} is too large"),
+            Error::HeaderChecksum => f.write_str("model header checksum mismatch (corrupt file)"),
+            Error::HeaderDecode => f.write_str("model header does not decode (corrupt file)"),
+            Error::InvalidHeader { field } => {
+                write!(f, "model header field `{field}` is out of range")
+            }
+            Error::BadArray { array } => write!(
+                f,
+                "model array `{array}` has the wrong type, length or alignment, or lies outside the file"
+            ),
+            Error::InvalidValue { array, index } => {
+                write!(f, "model array `{array}` has an invalid value at element {index}")
+            }
+            Error::PayloadChecksum => f.write_str("model payload checksum mismatch (corrupt file)"),
         }
     }
 }

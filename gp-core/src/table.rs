@@ -36,7 +36,7 @@ pub const MERL_SHAPE: TableShape = TableShape {
 };
 
 /// Dimensions of a tabulated BRDF.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub struct TableShape {
     /// Bins along θh (square-root spaced).
     pub theta_h: u32,

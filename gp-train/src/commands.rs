@@ -179,3 +179,157 @@ pub fn demo(out_dir: &Path, progress: &Progress, out: &mut dyn Write) -> Result<
     }
     Ok(())
 }
+
+/// `gp-train fit`: fits a model and reports what it did.
+pub fn fit(
+    inputs: &[PathBuf],
+    model: &Path,
+    opts: &crate::fit::FitOptions,
+    progress: &Progress,
+    out: &mut dyn Write,
+) -> Result<crate::fit::FitSummary> {
+    let s = crate::fit::fit_to_file(inputs, model, opts, progress)?;
+    let r = &s.placement.report;
+    let shape = s.inputs.shape;
+    report(
+        out,
+        format_args!(
+            "fit {} materials ({}x{}x{}, {} valid bins, D = {}), d = {}, {:?}, placement {:?}\n\
+             log-likelihood: PCA start {:.9e} -> final {:.9e} ({} evaluations)\n\
+             cond(K) = {:.3e}, jitter = {:e}\n\
+             time: reading + Gram {:.2} s, optimising {:.2} s, writing {:.2} s\n\
+             wrote {} ({} bytes, {:?}, {:?})\n",
+            s.inputs.len(),
+            shape.theta_h,
+            shape.theta_d,
+            shape.phi_d,
+            s.valid_bins,
+            3 * s.valid_bins,
+            opts.dim,
+            r.optimizer,
+            r.placement_weight,
+            r.initial_log_likelihood,
+            r.log_likelihood,
+            r.evaluations,
+            r.cond_k,
+            r.jitter,
+            s.gram_seconds,
+            s.optimize_seconds,
+            s.write_seconds,
+            model.display(),
+            s.model_bytes,
+            opts.precision,
+            opts.layout
+        ),
+    )?;
+    Ok(s)
+}
+
+/// Reads a model file whole and validates it (`verify`: also the payload checksum).
+pub fn read_model(path: &Path, verify: bool) -> Result<Vec<u8>> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let model = gp_core::Model::from_bytes(&bytes).map_err(|source| Error::Core {
+        context: path.display().to_string(),
+        source,
+    })?;
+    if verify {
+        model.verify_payload().map_err(|source| Error::Core {
+            context: path.display().to_string(),
+            source,
+        })?;
+    }
+    Ok(bytes)
+}
+
+/// `gp-train inspect`: prints a model's header and materials, as text or JSON.
+pub fn inspect(path: &Path, json: bool, verify: bool, out: &mut dyn Write) -> Result<()> {
+    let bytes = read_model(path, verify)?;
+    let model = gp_core::Model::from_bytes(&bytes).expect("validated by read_model");
+    let h = model.header();
+    let materials: Vec<serde_json::Value> = (0..model.material_count())
+        .map(|i| {
+            serde_json::json!({
+                "name": model.material_name(i).unwrap_or(""),
+                "latent": (0..model.latent_dim()).map(|k| model.latent(i, k)).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    let value = serde_json::json!({
+        "format_version": gp_core::format::FORMAT_VERSION,
+        "latent_dim": h.latent_dim,
+        "material_count": h.materials,
+        "nugget": h.nugget,
+        "log_likelihood": h.fit.log_likelihood,
+        "initial_log_likelihood": h.fit.initial_log_likelihood,
+        "placement_log_likelihood": h.fit.placement_log_likelihood,
+        "optimizer": format!("{:?}", h.fit.optimizer),
+        "placement_weight": format!("{:?}", h.fit.placement_weight),
+        "evaluations": h.fit.evaluations,
+        "cond_k": h.fit.cond_k,
+        "jitter": h.fit.jitter,
+        "seed": h.fit.seed,
+        "precision": format!("{:?}", h.precision),
+        "layout": format!("{:?}", h.layout),
+        "valid_bins": h.valid_bins,
+        "file_size": bytes.len(),
+        "payload_verified": verify,
+        "table": {
+            "theta_h": h.table.theta_h,
+            "theta_d": h.table.theta_d,
+            "phi_d": h.table.phi_d,
+            "channels": h.table.channels,
+        },
+        "materials": materials,
+    });
+    if json {
+        let text = serde_json::to_string_pretty(&value).expect("JSON values serialise");
+        return report(out, format_args!("{text}\n"));
+    }
+    report(
+        out,
+        format_args!(
+            "{}\nformat version {}, {} bytes{}\nlatent dim {}, {} materials, table {}x{}x{}x{}, {} valid bins\n\
+             precision {:?}, layout {:?}, kernel {:?}, nugget {:e}, jitter {:e}\n\
+             log-likelihood {:.9e} (PCA start {:.9e}), optimizer {:?}, {} evaluations, placement {:?}, seed {}\n\
+             cond(K) {:.3e}\nmaterials:\n",
+            path.display(),
+            gp_core::format::FORMAT_VERSION,
+            bytes.len(),
+            if verify { ", payload checksum verified" } else { "" },
+            h.latent_dim,
+            h.materials,
+            h.table.theta_h,
+            h.table.theta_d,
+            h.table.phi_d,
+            h.table.channels,
+            h.valid_bins,
+            h.precision,
+            h.layout,
+            h.kernel,
+            h.nugget,
+            h.fit.jitter,
+            h.fit.log_likelihood,
+            h.fit.initial_log_likelihood,
+            h.fit.optimizer,
+            h.fit.evaluations,
+            h.fit.placement_weight,
+            h.fit.seed,
+            h.fit.cond_k,
+        ),
+    )?;
+    for i in 0..model.material_count() {
+        let latent: Vec<String> = (0..model.latent_dim())
+            .map(|k| format!("{:+.6}", model.latent(i, k)))
+            .collect();
+        report(
+            out,
+            format_args!(
+                "  {:4} {:40} [{}]\n",
+                i,
+                model.material_name(i).unwrap_or("?"),
+                latent.join(", ")
+            ),
+        )?;
+    }
+    Ok(())
+}

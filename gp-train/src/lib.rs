@@ -7,6 +7,9 @@
 //! - [`synth`]: the built-in analytic material database.
 //! - [`tabulate`]: evaluating a BRDF at every bin; table resolutions.
 //! - [`albedo`]: directional albedo (energy conservation checks).
+//! - [`inputs`], [`gram`]: a fit's input files and the one streaming pass over them (μ, G).
+//! - [`likelihood`], [`optimize`]: the GP log-likelihood, its gradient, PCA start, optimisers.
+//! - [`fit`], [`model_writer`]: the whole fit, and the `.gpb` model writer.
 //! - [`commands`]: what each CLI command does.
 //! - [`atomic`], [`progress`], [`error`]: file writing, progress bars, the error type.
 
@@ -14,9 +17,15 @@ pub mod albedo;
 pub mod atomic;
 pub mod commands;
 pub mod error;
+pub mod fit;
+pub mod gram;
+pub mod inputs;
+pub mod likelihood;
 pub mod merl;
+pub mod model_writer;
 pub mod nbrdf;
 pub mod npy;
+pub mod optimize;
 pub mod progress;
 pub mod synth;
 pub mod tabulate;

@@ -28,6 +28,32 @@ enum Interp {
     Trilinear,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum OptimizerArg {
+    Lbfgs,
+    HookeJeeves,
+    None,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum PlacementArg {
+    None,
+    Cosine,
+    Log,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum PrecisionArg {
+    F32,
+    F16,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum LayoutArg {
+    RowMajor,
+    BinMajor,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Write a synthetic database of analytic materials as MERL files plus materials.json.
@@ -71,6 +97,53 @@ enum Command {
         /// Lookup mode.
         #[arg(long, value_enum, default_value = "nearest")]
         interp: Interp,
+    },
+    /// Fit a model: latent points maximising the GP log-likelihood, written as a .gpb file.
+    Fit {
+        /// MERL .binary files, or folders of them.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Model file to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Latent dimension (1..=16).
+        #[arg(long, default_value_t = 2)]
+        dim: usize,
+        /// Nugget added to the kernel's diagonal.
+        #[arg(long, default_value_t = 1e-4)]
+        nugget: f64,
+        /// Seed (0: no tie-breaking perturbation of the PCA start).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Optimiser.
+        #[arg(long, value_enum, default_value = "lbfgs")]
+        optimizer: OptimizerArg,
+        /// Likelihood evaluation budget.
+        #[arg(long, default_value_t = 20_000)]
+        max_evals: usize,
+        /// Data transform the latent points are optimised on (the model stays linear in the raw data).
+        #[arg(long, value_enum, default_value = "none")]
+        placement_weight: PlacementArg,
+        /// Payload precision.
+        #[arg(long, value_enum, default_value = "f32")]
+        precision: PrecisionArg,
+        /// Payload layout.
+        #[arg(long, value_enum, default_value = "row-major")]
+        layout: LayoutArg,
+        /// Stream the input files twice instead of holding the rows in memory.
+        #[arg(long)]
+        low_memory: bool,
+    },
+    /// Print a model's header and materials.
+    Inspect {
+        /// Model file.
+        model: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Also check the payload checksum (reads the whole file).
+        #[arg(long)]
+        verify: bool,
     },
     /// The main job on the built-in synthetic database: synthesise, read back, look up.
     Demo {
@@ -116,6 +189,52 @@ fn main() -> ExitCode {
             };
             commands::eval_merl(&merl, wi, wo, interp, &mut stdout).map(drop)
         }
+        Command::Fit {
+            inputs,
+            out,
+            dim,
+            nugget,
+            seed,
+            optimizer,
+            max_evals,
+            placement_weight,
+            precision,
+            layout,
+            low_memory,
+        } => {
+            use gp_core::format::{Layout, Optimizer, PlacementWeight, Precision};
+            let opts = gp_train::fit::FitOptions {
+                dim,
+                nugget,
+                seed,
+                optimizer: match optimizer {
+                    OptimizerArg::Lbfgs => Optimizer::Lbfgs,
+                    OptimizerArg::HookeJeeves => Optimizer::HookeJeeves,
+                    OptimizerArg::None => Optimizer::None,
+                },
+                max_evals,
+                placement: match placement_weight {
+                    PlacementArg::None => PlacementWeight::None,
+                    PlacementArg::Cosine => PlacementWeight::Cosine,
+                    PlacementArg::Log => PlacementWeight::Log,
+                },
+                precision: match precision {
+                    PrecisionArg::F32 => Precision::F32,
+                    PrecisionArg::F16 => Precision::F16,
+                },
+                layout: match layout {
+                    LayoutArg::RowMajor => Layout::RowMajor,
+                    LayoutArg::BinMajor => Layout::BinMajor,
+                },
+                low_memory,
+            };
+            commands::fit(&inputs, &out, &opts, &progress, &mut stdout).map(drop)
+        }
+        Command::Inspect {
+            model,
+            json,
+            verify,
+        } => commands::inspect(&model, json, verify, &mut stdout),
         Command::Demo { out } => commands::demo(&out, &progress, &mut stdout),
     };
     match result {

@@ -149,7 +149,7 @@ impl MerlFile {
     }
 }
 
-fn truncated_header(path: &Path, len: u64) -> Error {
+pub(crate) fn truncated_header(path: &Path, len: u64) -> Error {
     Error::format(
         path,
         len,
@@ -158,7 +158,11 @@ fn truncated_header(path: &Path, len: u64) -> Error {
 }
 
 /// Validates the header against the file length and returns the table shape.
-fn shape_from_header(header: &[u8; 12], file_len: u64, path: &Path) -> Result<TableShape> {
+pub(crate) fn shape_from_header(
+    header: &[u8; 12],
+    file_len: u64,
+    path: &Path,
+) -> Result<TableShape> {
     let mut dims = [0u32; 3];
     for (i, name) in ["theta_h", "theta_d", "phi_d"].iter().enumerate() {
         let v = i32::from_le_bytes(header[4 * i..4 * i + 4].try_into().expect("4 bytes"));

@@ -1,0 +1,243 @@
+//! The `.gpb` model file format (DESIGN.md §4), shared by the writer (`gp-train`) and the
+//! zero-copy reader ([`crate::model::Model`]).
+//!
+//! ```text
+//! offset  size  what
+//! 0       8     magic "GPBMODEL"
+//! 8       4     format version (u32 LE) — checked before anything else is parsed
+//! 12      4     header length H (u32 LE, at most MAX_HEADER_BYTES)
+//! 16      8     header checksum (u64 LE): FNV-1a 64 of bytes 0..16, bytes 24..32 and the header,
+//!               so that every byte before the payload is checked on open
+//! 24      8     FNV-1a 64 of every payload byte (u64 LE), checked by `Model::verify_payload`
+//! 32      H     postcard-encoded [`Header`] (fixed size: no variable-length fields)
+//! …             zero padding to a multiple of 64, then the arrays, each at a 64-byte-aligned
+//!               offset named in the header
+//! ```
+//!
+//! Arrays: material names (NUL-terminated UTF-8, concatenated) and their start offsets; latent
+//! points (f64, N × d, row-major); the lower Cholesky factor of K (f64, N × N, row-major); the
+//! valid-bin bit mask (bit b of byte b/8, LSB first); the mean material and the N data rows, in
+//! physical units (sr⁻¹), f32 or f16, laid out as [`Layout`] says. Rows hold the raw inputs Z
+//! (not centred), so a training material is reproduced without cancellation:
+//! `m(x) = μ · (1 − Σ wᵢ) + Σ wᵢ Zᵢ`.
+
+use serde::{Deserialize, Serialize};
+
+use crate::table::TableShape;
+
+/// File magic.
+pub const MAGIC: [u8; 8] = *b"GPBMODEL";
+/// The format version this crate reads and writes.
+pub const FORMAT_VERSION: u32 = 1;
+/// Bytes before the header.
+pub const PREAMBLE_BYTES: usize = 32;
+/// Alignment of every array.
+pub const ALIGN: usize = 64;
+/// Largest accepted header (the real one is a few hundred bytes).
+pub const MAX_HEADER_BYTES: usize = 4096;
+/// Largest latent dimension.
+pub const MAX_LATENT_DIM: u32 = 16;
+/// Largest number of materials in a model.
+pub const MAX_MATERIALS: u32 = 1 << 16;
+/// Largest total size of the material names.
+pub const MAX_NAME_BYTES: u64 = 1 << 24;
+
+/// Element type of an array.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum DType {
+    /// Bytes.
+    U8,
+    /// Little-endian u32.
+    U32,
+    /// Little-endian IEEE binary16.
+    F16,
+    /// Little-endian f32.
+    F32,
+    /// Little-endian f64.
+    F64,
+}
+
+impl DType {
+    /// Bytes per element.
+    pub const fn size(self) -> usize {
+        match self {
+            DType::U8 => 1,
+            DType::F16 => 2,
+            DType::U32 | DType::F32 => 4,
+            DType::F64 => 8,
+        }
+    }
+}
+
+/// Where an array lies in the file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ArrayRef {
+    /// Byte offset from the start of the file (a multiple of [`ALIGN`]).
+    pub offset: u64,
+    /// Number of elements.
+    pub len: u64,
+    /// Element type.
+    pub dtype: DType,
+}
+
+/// Precision of the mean and the data rows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Precision {
+    /// 32-bit floats: exact to ~6e-8 relative.
+    #[default]
+    F32,
+    /// 16-bit floats: half the size, ~5e-4 relative, values up to 65504.
+    F16,
+}
+
+impl Precision {
+    /// The element type used for this precision.
+    pub const fn dtype(self) -> DType {
+        match self {
+            Precision::F32 => DType::F32,
+            Precision::F16 => DType::F16,
+        }
+    }
+}
+
+/// How the mean and the rows are laid out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Layout {
+    /// Row i, channel c, bin b at `(i · 3 + c) · bins + b`; the mean at `c · bins + b`. A material
+    /// touches only the rows it uses.
+    #[default]
+    RowMajor,
+    /// Bin b, row i, channel c at `(b · N + i) · 3 + c`; the mean at `b · 3 + c`. One lookup reads
+    /// one contiguous block.
+    BinMajor,
+}
+
+/// The covariance function.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Kernel {
+    /// `exp(-|x - x'|² / 2)` plus the nugget on the diagonal.
+    #[default]
+    SquaredExponential,
+}
+
+/// The optimiser that placed the latent points.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Optimizer {
+    /// PCA initialisation only.
+    #[default]
+    None,
+    /// Hooke–Jeeves pattern search (the paper's).
+    HookeJeeves,
+    /// L-BFGS on the analytic gradient.
+    Lbfgs,
+}
+
+/// The data transform the latent points were optimised on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum PlacementWeight {
+    /// Raw physical values.
+    #[default]
+    None,
+    /// Values weighted by sqrt(cos θi cos θo) (G weighted by cos θi cos θo).
+    Cosine,
+    /// Values mapped by ln(1 + z).
+    Log,
+}
+
+/// What the fit did and reached.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub struct FitReport {
+    /// GP log-likelihood of the raw data at the final latent points (DESIGN.md §2).
+    pub log_likelihood: f64,
+    /// Log-likelihood at the PCA initialisation (raw data).
+    pub initial_log_likelihood: f64,
+    /// Log-likelihood of the placement data (equals `log_likelihood` for `PlacementWeight::None`).
+    pub placement_log_likelihood: f64,
+    /// The optimiser.
+    pub optimizer: Optimizer,
+    /// The placement transform.
+    pub placement_weight: PlacementWeight,
+    /// Likelihood evaluations the optimiser made.
+    pub evaluations: u32,
+    /// Condition number of K (2-norm, from its eigenvalues).
+    pub cond_k: f64,
+    /// Extra diagonal added beyond the nugget because Cholesky failed (0 when none was needed).
+    pub jitter: f64,
+    /// The seed.
+    pub seed: u64,
+}
+
+/// The model header. Fixed size, so that it decodes without allocation.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    /// Latent dimension d.
+    pub latent_dim: u32,
+    /// Number of materials N.
+    pub materials: u32,
+    /// Table shape of every material.
+    pub table: TableShape,
+    /// Channel scales of the source files (values in the model are already physical).
+    pub scales: [f64; 3],
+    /// Covariance function.
+    pub kernel: Kernel,
+    /// Nugget δ.
+    pub nugget: f64,
+    /// Precision of mean and rows.
+    pub precision: Precision,
+    /// Layout of mean and rows.
+    pub layout: Layout,
+    /// Bins valid in every input.
+    pub valid_bins: u64,
+    /// The fit.
+    pub fit: FitReport,
+    /// Names, NUL-terminated UTF-8 (U8).
+    pub names: ArrayRef,
+    /// Start of each name in `names` (U32, N).
+    pub name_offsets: ArrayRef,
+    /// Latent points (F64, N × d).
+    pub latent: ArrayRef,
+    /// Lower Cholesky factor of K + (δ + jitter) I (F64, N × N).
+    pub factor: ArrayRef,
+    /// Valid-bin mask (U8, ceil(bins / 8)).
+    pub valid: ArrayRef,
+    /// Mean material (F32/F16, bins × 3).
+    pub mean: ArrayRef,
+    /// Data rows (F32/F16, N × bins × 3).
+    pub rows: ArrayRef,
+}
+
+/// FNV-1a, 64-bit: a small, fully specified hash for corruption checks (not for security).
+pub const fn fnv1a64(bytes: &[u8]) -> u64 {
+    fnv1a64_continue(0xcbf2_9ce4_8422_2325, bytes)
+}
+
+/// FNV-1a continued from a previous state (hash a stream in pieces).
+pub const fn fnv1a64_continue(mut state: u64, bytes: &[u8]) -> u64 {
+    let mut i = 0;
+    while i < bytes.len() {
+        state ^= bytes[i] as u64;
+        state = state.wrapping_mul(0x0000_0100_0000_01b3);
+        i += 1;
+    }
+    state
+}
+
+/// The header checksum of a preamble and header: covers everything but the checksum field.
+pub const fn header_checksum(preamble: &[u8; PREAMBLE_BYTES], header: &[u8]) -> u64 {
+    let mut head = [0u8; 24];
+    let mut i = 0;
+    while i < 16 {
+        head[i] = preamble[i];
+        i += 1;
+    }
+    while i < 24 {
+        head[i] = preamble[i + 8];
+        i += 1;
+    }
+    fnv1a64_continue(fnv1a64(&head), header)
+}
+
+/// Rounds `x` up to a multiple of [`ALIGN`].
+pub const fn align_up(x: u64) -> u64 {
+    x.div_ceil(ALIGN as u64) * ALIGN as u64
+}

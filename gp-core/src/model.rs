@@ -1,0 +1,405 @@
+//! [`Model`]: a validated, zero-copy view of a `.gpb` model file ([`crate::format`]).
+//!
+//! Hand it the file's bytes however they are held — memory-mapped, `include_bytes!`, read into a
+//! buffer, in flash — and it validates the whole structure (preamble, header checksum, every
+//! header field, every array's type, length, alignment and bounds, names, latent points, the
+//! kernel factor and the valid-bin mask) without copying the payload and without allocating.
+//! The large mean and row arrays are *not* scanned on open, so memory-mapped rows that a scene
+//! never uses are never paged in; [`Model::verify_payload`] checks them against the payload
+//! checksum when wanted. A corrupt or hostile file gives an [`Error`], never a panic.
+//!
+//! ```
+//! # fn demo(bytes: &[u8]) -> Result<(), gp_core::Error> {
+//! let model = gp_core::Model::from_bytes(bytes)?;
+//! for i in 0..model.material_count() {
+//!     let _name = model.material_name(i).unwrap_or("?");
+//! }
+//! # Ok(()) }
+//! ```
+
+use crate::error::Error;
+use crate::format::{
+    align_up, fnv1a64, fnv1a64_continue, header_checksum, ArrayRef, DType, Header, Layout,
+    Precision, FORMAT_VERSION, MAGIC, MAX_HEADER_BYTES, MAX_LATENT_DIM, MAX_MATERIALS,
+    MAX_NAME_BYTES, PREAMBLE_BYTES,
+};
+use crate::table::TableShape;
+
+/// A validated model over borrowed bytes. Cheap to copy; `Sync`.
+#[derive(Clone, Copy, Debug)]
+pub struct Model<'a> {
+    bytes: &'a [u8],
+    header: Header,
+    payload_start: u64,
+}
+
+/// `N` bytes at `offset`, or zeros if out of range (never the case after validation; this keeps
+/// the accessors free of panics).
+#[inline(always)]
+fn le<const N: usize>(bytes: &[u8], offset: usize) -> [u8; N] {
+    match bytes.get(offset..offset.wrapping_add(N)) {
+        Some(s) => {
+            let mut out = [0u8; N];
+            out.copy_from_slice(s);
+            out
+        }
+        None => [0u8; N],
+    }
+}
+
+fn u32_at(bytes: &[u8], offset: usize) -> u32 {
+    u32::from_le_bytes(le::<4>(bytes, offset))
+}
+
+fn f64_at(bytes: &[u8], offset: usize) -> f64 {
+    f64::from_le_bytes(le::<8>(bytes, offset))
+}
+
+impl<'a> Model<'a> {
+    /// Validates `bytes` as a model and returns a view of it.
+    pub fn from_bytes(bytes: &'a [u8]) -> Result<Self, Error> {
+        let len = bytes.len() as u64;
+        if bytes.len() < PREAMBLE_BYTES {
+            return Err(Error::Truncated {
+                needed: PREAMBLE_BYTES as u64,
+                len,
+            });
+        }
+        if le::<8>(bytes, 0) != MAGIC {
+            return Err(Error::BadMagic);
+        }
+        let version = u32_at(bytes, 8);
+        if version != FORMAT_VERSION {
+            return Err(Error::UnsupportedVersion {
+                found: version,
+                supported: FORMAT_VERSION,
+            });
+        }
+        let header_len = u32_at(bytes, 12);
+        if header_len as usize > MAX_HEADER_BYTES {
+            return Err(Error::HeaderTooLarge { len: header_len });
+        }
+        let header_end = PREAMBLE_BYTES + header_len as usize;
+        let header_bytes = bytes
+            .get(PREAMBLE_BYTES..header_end)
+            .ok_or(Error::Truncated {
+                needed: header_end as u64,
+                len,
+            })?;
+        if header_checksum(&le::<PREAMBLE_BYTES>(bytes, 0), header_bytes)
+            != u64::from_le_bytes(le::<8>(bytes, 16))
+        {
+            return Err(Error::HeaderChecksum);
+        }
+        let (header, rest) =
+            postcard::take_from_bytes::<Header>(header_bytes).map_err(|_| Error::HeaderDecode)?;
+        if !rest.is_empty() {
+            return Err(Error::HeaderDecode);
+        }
+        let payload_start = align_up(header_end as u64);
+        // The padding up to the payload is zero, so that every byte before the payload is checked.
+        let padding = bytes
+            .get(header_end..payload_start as usize)
+            .ok_or(Error::Truncated {
+                needed: payload_start,
+                len,
+            })?;
+        if padding.iter().any(|&b| b != 0) {
+            return Err(Error::HeaderDecode);
+        }
+        let model = Model {
+            bytes,
+            header,
+            payload_start,
+        };
+        model.validate()?;
+        Ok(model)
+    }
+
+    fn validate(&self) -> Result<(), Error> {
+        let h = &self.header;
+        let bad = |field| Err(Error::InvalidHeader { field });
+        if h.latent_dim == 0 || h.latent_dim > MAX_LATENT_DIM {
+            return bad("latent_dim");
+        }
+        if h.materials == 0 || h.materials > MAX_MATERIALS {
+            return bad("materials");
+        }
+        let t = h.table;
+        let shape = TableShape::new(t.theta_h, t.theta_d, t.phi_d, t.channels)
+            .map_err(|_| Error::InvalidHeader { field: "table" })?;
+        if shape.channels != 3 {
+            return bad("table");
+        }
+        if !h.scales.iter().all(|s| s.is_finite() && *s > 0.0) {
+            return bad("scales");
+        }
+        if !(h.nugget.is_finite() && h.nugget > 0.0 && h.nugget <= 1.0) {
+            return bad("nugget");
+        }
+        if !(h.fit.jitter.is_finite() && h.fit.jitter >= 0.0 && h.fit.jitter <= 1.0) {
+            return bad("fit.jitter");
+        }
+        if h.valid_bins > shape.bins() as u64 {
+            return bad("valid_bins");
+        }
+        let n = h.materials as u64;
+        let d = h.latent_dim as u64;
+        let bins = shape.bins() as u64;
+        let values = bins
+            .checked_mul(3)
+            .ok_or(Error::InvalidHeader { field: "table" })?;
+        let rows = values
+            .checked_mul(n)
+            .ok_or(Error::InvalidHeader { field: "table" })?;
+        let precision = h.precision.dtype();
+        if h.names.len > MAX_NAME_BYTES {
+            return Err(Error::BadArray { array: "names" });
+        }
+        self.check_array("names", h.names, DType::U8, h.names.len)?;
+        self.check_array("name_offsets", h.name_offsets, DType::U32, n)?;
+        self.check_array("latent", h.latent, DType::F64, n * d)?;
+        self.check_array("factor", h.factor, DType::F64, n * n)?;
+        self.check_array("valid", h.valid, DType::U8, bins.div_ceil(8))?;
+        self.check_array("mean", h.mean, precision, values)?;
+        self.check_array("rows", h.rows, precision, rows)?;
+        self.check_names()?;
+        for k in 0..n * d {
+            if !f64_at(self.bytes, (h.latent.offset + 8 * k) as usize).is_finite() {
+                return Err(Error::InvalidValue {
+                    array: "latent",
+                    index: k,
+                });
+            }
+        }
+        for i in 0..n {
+            for j in 0..n {
+                let v = self.factor(i as usize, j as usize);
+                let ok = if j > i {
+                    v == 0.0
+                } else if j == i {
+                    v.is_finite() && v > 0.0
+                } else {
+                    v.is_finite()
+                };
+                if !ok {
+                    return Err(Error::InvalidValue {
+                        array: "factor",
+                        index: i * n + j,
+                    });
+                }
+            }
+        }
+        let mask = self.array_bytes(h.valid);
+        let mut count = 0u64;
+        for (k, byte) in mask.iter().enumerate() {
+            let used = (bins - 8 * k as u64).min(8) as u32;
+            if used < 8 && (byte >> used) != 0 {
+                return Err(Error::InvalidValue {
+                    array: "valid",
+                    index: k as u64,
+                });
+            }
+            count += byte.count_ones() as u64;
+        }
+        if count != h.valid_bins {
+            return Err(Error::InvalidHeader {
+                field: "valid_bins",
+            });
+        }
+        Ok(())
+    }
+
+    fn check_array(
+        &self,
+        array: &'static str,
+        a: ArrayRef,
+        dtype: DType,
+        len: u64,
+    ) -> Result<(), Error> {
+        let fail = Err(Error::BadArray { array });
+        if a.dtype != dtype || a.len != len || a.offset % 64 != 0 || a.offset < self.payload_start {
+            return fail;
+        }
+        let end = a
+            .len
+            .checked_mul(dtype.size() as u64)
+            .and_then(|b| b.checked_add(a.offset));
+        match end {
+            Some(end) if end <= self.bytes.len() as u64 => Ok(()),
+            Some(end) => Err(Error::Truncated {
+                needed: end,
+                len: self.bytes.len() as u64,
+            }),
+            None => fail,
+        }
+    }
+
+    fn check_names(&self) -> Result<(), Error> {
+        let blob = self.array_bytes(self.header.names);
+        let mut expected_start = 0usize;
+        for i in 0..self.header.materials as usize {
+            let start =
+                u32_at(self.bytes, self.header.name_offsets.offset as usize + 4 * i) as usize;
+            let invalid = Error::InvalidValue {
+                array: "names",
+                index: i as u64,
+            };
+            // Names are stored back to back: each starts right after the previous NUL.
+            if start != expected_start {
+                return Err(invalid);
+            }
+            let tail = blob.get(start..).ok_or(invalid)?;
+            let nul = tail.iter().position(|&b| b == 0).ok_or(invalid)?;
+            core::str::from_utf8(&tail[..nul]).map_err(|_| invalid)?;
+            expected_start = start + nul + 1;
+        }
+        if expected_start != blob.len() {
+            return Err(Error::InvalidValue {
+                array: "names",
+                index: self.header.materials as u64,
+            });
+        }
+        Ok(())
+    }
+
+    fn array_bytes(&self, a: ArrayRef) -> &'a [u8] {
+        let start = a.offset as usize;
+        let end = start + a.len as usize * a.dtype.size();
+        self.bytes.get(start..end).unwrap_or(&[])
+    }
+
+    /// Checks every payload byte against the payload checksum (reads the whole file).
+    pub fn verify_payload(&self) -> Result<(), Error> {
+        let payload = self.bytes.get(self.payload_start as usize..).unwrap_or(&[]);
+        let mut state = fnv1a64(&[]);
+        for chunk in payload.chunks(1 << 16) {
+            state = fnv1a64_continue(state, chunk);
+        }
+        if state == u64::from_le_bytes(le::<8>(self.bytes, 24)) {
+            Ok(())
+        } else {
+            Err(Error::PayloadChecksum)
+        }
+    }
+
+    /// The decoded header.
+    pub fn header(&self) -> &Header {
+        &self.header
+    }
+
+    /// The file's bytes.
+    pub fn bytes(&self) -> &'a [u8] {
+        self.bytes
+    }
+
+    /// Number of materials N.
+    pub fn material_count(&self) -> usize {
+        self.header.materials as usize
+    }
+
+    /// Latent dimension d.
+    pub fn latent_dim(&self) -> usize {
+        self.header.latent_dim as usize
+    }
+
+    /// Table shape of every material.
+    pub fn shape(&self) -> TableShape {
+        self.header.table
+    }
+
+    /// Precision of the mean and rows.
+    pub fn precision(&self) -> Precision {
+        self.header.precision
+    }
+
+    /// Layout of the mean and rows.
+    pub fn layout(&self) -> Layout {
+        self.header.layout
+    }
+
+    /// Name of material `i` (None when out of range).
+    pub fn material_name(&self, i: usize) -> Option<&'a str> {
+        let bytes = self.material_name_with_nul(i)?;
+        core::str::from_utf8(&bytes[..bytes.len() - 1]).ok()
+    }
+
+    /// Name of material `i` including its terminating NUL (for C callers).
+    pub fn material_name_with_nul(&self, i: usize) -> Option<&'a [u8]> {
+        if i >= self.material_count() {
+            return None;
+        }
+        let blob = self.array_bytes(self.header.names);
+        let start = u32_at(self.bytes, self.header.name_offsets.offset as usize + 4 * i) as usize;
+        let tail = blob.get(start..)?;
+        let nul = tail.iter().position(|&b| b == 0)?;
+        Some(&tail[..=nul])
+    }
+
+    /// Coordinate `k` of material `i`'s latent point (0 when out of range).
+    pub fn latent(&self, i: usize, k: usize) -> f64 {
+        if i >= self.material_count() || k >= self.latent_dim() {
+            return 0.0;
+        }
+        f64_at(
+            self.bytes,
+            self.header.latent.offset as usize + 8 * (i * self.latent_dim() + k),
+        )
+    }
+
+    /// Element (i, j) of the lower Cholesky factor L of K (L Lᵀ = K + (δ + jitter) I).
+    pub fn factor(&self, i: usize, j: usize) -> f64 {
+        let n = self.material_count();
+        if i >= n || j >= n {
+            return 0.0;
+        }
+        f64_at(
+            self.bytes,
+            self.header.factor.offset as usize + 8 * (i * n + j),
+        )
+    }
+
+    /// Whether bin `b` (within-channel offset) was valid in every input.
+    pub fn is_valid_bin(&self, b: usize) -> bool {
+        let byte = self
+            .bytes
+            .get(self.header.valid.offset as usize + b / 8)
+            .copied()
+            .unwrap_or(0);
+        (byte >> (b % 8)) & 1 == 1
+    }
+
+    #[inline(always)]
+    fn value(&self, a: ArrayRef, index: usize) -> f32 {
+        match self.header.precision {
+            Precision::F32 => {
+                f32::from_le_bytes(le::<4>(self.bytes, a.offset as usize + 4 * index))
+            }
+            Precision::F16 => half::f16::from_bits(u16::from_le_bytes(le::<2>(
+                self.bytes,
+                a.offset as usize + 2 * index,
+            )))
+            .to_f32(),
+        }
+    }
+
+    /// The mean material's physical value at channel `c`, bin `b`.
+    #[inline]
+    pub fn mean_value(&self, c: usize, b: usize) -> f32 {
+        let index = match self.header.layout {
+            Layout::RowMajor => c * self.shape().bins() + b,
+            Layout::BinMajor => b * 3 + c,
+        };
+        self.value(self.header.mean, index)
+    }
+
+    /// Material `i`'s physical value at channel `c`, bin `b` (as stored: f32 or f16).
+    #[inline]
+    pub fn row_value(&self, i: usize, c: usize, b: usize) -> f32 {
+        let index = match self.header.layout {
+            Layout::RowMajor => (i * 3 + c) * self.shape().bins() + b,
+            Layout::BinMajor => (b * self.material_count() + i) * 3 + c,
+        };
+        self.value(self.header.rows, index)
+    }
+}

@@ -1,0 +1,247 @@
+//! One streaming pass over the inputs: the mean material μ, the valid-bin mask, the Gram matrix
+//! `G = Zc Zcᵀ` (N × N, f64 accumulation) of the raw physical data, the Gram matrix of the
+//! placement data when it differs, and, unless streaming twice (`--low-memory`), the rows that
+//! go into the model.
+//!
+//! A bin is valid when every channel of every input is measured there (stored value ≥ 0); Z has
+//! one column per valid bin and channel, so D = 3 · valid bins (DESIGN.md §2). Chunks of bins are
+//! processed in parallel and their partial Gram matrices summed in chunk order, so the result
+//! does not depend on the thread count.
+
+use std::ops::Range;
+
+use gp_core::format::PlacementWeight;
+use gp_core::TableShape;
+use rayon::prelude::*;
+
+use crate::error::Result;
+use crate::inputs::InputSet;
+use crate::progress::Progress;
+
+/// Bins per chunk: N · 3 · 16384 f64 ≈ 39 MB for N = 100, per thread.
+pub const CHUNK_BINS: usize = 16384;
+
+/// Everything the fit needs from the big data.
+#[derive(Clone, Debug)]
+pub struct GramPass {
+    /// Number of materials.
+    pub n: usize,
+    /// Table shape.
+    pub shape: TableShape,
+    /// Per bin: valid in every input.
+    pub valid: Vec<bool>,
+    /// Number of valid bins.
+    pub valid_bins: usize,
+    /// Mean material, physical, channel-planar (3 · bins); 0 at invalid bins.
+    pub mean: Vec<f64>,
+    /// `Zc Zcᵀ` of the raw data, row-major N × N.
+    pub gram: Vec<f64>,
+    /// The Gram matrix of the placement data (None for `PlacementWeight::None`).
+    pub placement_gram: Option<Vec<f64>>,
+    /// The rows, physical f32, channel-planar, 0 at invalid bins (None when not kept).
+    pub rows: Option<Vec<Vec<f32>>>,
+}
+
+impl GramPass {
+    /// D: valid bins × 3 channels.
+    pub fn d(&self) -> usize {
+        3 * self.valid_bins
+    }
+
+    /// The Gram matrix the latent points are optimised on.
+    pub fn placement(&self) -> &[f64] {
+        self.placement_gram.as_deref().unwrap_or(&self.gram)
+    }
+}
+
+struct Chunk {
+    valid: Vec<bool>,
+    mean: Vec<f64>,
+    gram: Vec<f64>,
+    placement: Option<Vec<f64>>,
+    rows: Option<Vec<Vec<f32>>>,
+}
+
+/// Dot product with 8 independent accumulators (vectorises without reassociation).
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for k in 0..8 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut tail = 0.0;
+    for (x, y) in ra.iter().zip(rb) {
+        tail += x * y;
+    }
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
+}
+
+/// `M Mᵀ` of the rows of `m` (all the same length), N × N row-major.
+pub fn outer_gram(m: &[Vec<f64>]) -> Vec<f64> {
+    let n = m.len();
+    let mut g = vec![0.0; n * n];
+    for i in 0..n {
+        for j in i..n {
+            let v = dot(&m[i], &m[j]);
+            g[i * n + j] = v;
+            g[j * n + i] = v;
+        }
+    }
+    g
+}
+
+/// Centres the columns of `m` (subtracts the mean over rows) in place.
+fn centre(m: &mut [Vec<f64>]) {
+    let n = m.len() as f64;
+    let len = m.first().map_or(0, |r| r.len());
+    for k in 0..len {
+        let mu = m.iter().map(|r| r[k]).sum::<f64>() / n;
+        for r in m.iter_mut() {
+            r[k] -= mu;
+        }
+    }
+}
+
+/// cos θi · cos θo at a bin's sample angles (0 when below the horizon).
+pub fn cosine_weight(shape: TableShape, b: usize) -> f64 {
+    let (wi, wo) = shape.bin_angles(shape.bin_at(b)).to_directions();
+    (wi[2] * wo[2]).max(0.0)
+}
+
+fn process_chunk(
+    inputs: &InputSet,
+    bins: Range<usize>,
+    placement: PlacementWeight,
+    keep_rows: bool,
+) -> Result<Chunk> {
+    let data = inputs.read_chunk(bins.clone())?;
+    let len = bins.len();
+    let n = data.len();
+    let valid: Vec<bool> = (0..len)
+        .map(|k| {
+            data.iter()
+                .all(|row| (0..3).all(|c| row[c * len + k] >= 0.0))
+        })
+        .collect();
+    let columns: Vec<(usize, usize)> = (0..3)
+        .flat_map(|c| (0..len).filter(|&k| valid[k]).map(move |k| (c, k)))
+        .collect();
+    let mut mean = vec![0.0; 3 * len];
+    for &(c, k) in &columns {
+        mean[c * len + k] = data.iter().map(|r| r[c * len + k]).sum::<f64>() / n as f64;
+    }
+    let raw: Vec<Vec<f64>> = data
+        .iter()
+        .map(|r| columns.iter().map(|&(c, k)| r[c * len + k]).collect())
+        .collect();
+    let transformed = match placement {
+        PlacementWeight::None => None,
+        PlacementWeight::Cosine => {
+            let w: Vec<f64> = columns
+                .iter()
+                .map(|&(_, k)| cosine_weight(inputs.shape, bins.start + k).sqrt())
+                .collect();
+            let mut m = raw.clone();
+            centre(&mut m);
+            for r in &mut m {
+                for (x, w) in r.iter_mut().zip(&w) {
+                    *x *= w;
+                }
+            }
+            Some(m)
+        }
+        PlacementWeight::Log => {
+            let mut m: Vec<Vec<f64>> = raw
+                .iter()
+                .map(|r| r.iter().map(|z| z.ln_1p()).collect())
+                .collect();
+            centre(&mut m);
+            Some(m)
+        }
+    };
+    let mut centred = raw;
+    centre(&mut centred);
+    let rows = keep_rows.then(|| {
+        data.iter()
+            .map(|r| {
+                (0..3 * len)
+                    .map(|ck| if valid[ck % len] { r[ck] as f32 } else { 0.0 })
+                    .collect()
+            })
+            .collect()
+    });
+    Ok(Chunk {
+        valid,
+        mean,
+        gram: outer_gram(&centred),
+        placement: transformed.as_deref().map(outer_gram),
+        rows,
+    })
+}
+
+/// Runs the pass. `keep_rows` holds the model rows in memory (f32); without it the writer reads
+/// the files a second time.
+pub fn gram_pass(
+    inputs: &InputSet,
+    placement: PlacementWeight,
+    keep_rows: bool,
+    progress: &Progress,
+) -> Result<GramPass> {
+    let shape = inputs.shape;
+    let bins = shape.bins();
+    let n = inputs.len();
+    let ranges: Vec<Range<usize>> = (0..bins)
+        .step_by(CHUNK_BINS)
+        .map(|s| s..(s + CHUNK_BINS).min(bins))
+        .collect();
+    let bar = progress.bar(ranges.len() as u64, "reading + Gram");
+    let chunks: Vec<Chunk> = ranges
+        .par_iter()
+        .map(|r| {
+            let c = process_chunk(inputs, r.clone(), placement, keep_rows);
+            bar.inc(1);
+            c
+        })
+        .collect::<Result<_>>()?;
+    bar.finish_and_clear();
+
+    let mut pass = GramPass {
+        n,
+        shape,
+        valid: Vec::with_capacity(bins),
+        valid_bins: 0,
+        mean: vec![0.0; 3 * bins],
+        gram: vec![0.0; n * n],
+        placement_gram: (placement != PlacementWeight::None).then(|| vec![0.0; n * n]),
+        rows: keep_rows.then(|| vec![vec![0.0f32; 3 * bins]; n]),
+    };
+    for (chunk, r) in chunks.into_iter().zip(&ranges) {
+        let len = r.len();
+        pass.valid.extend_from_slice(&chunk.valid);
+        for c in 0..3 {
+            pass.mean[c * bins + r.start..c * bins + r.end]
+                .copy_from_slice(&chunk.mean[c * len..(c + 1) * len]);
+        }
+        for (g, p) in pass.gram.iter_mut().zip(&chunk.gram) {
+            *g += p;
+        }
+        if let (Some(g), Some(p)) = (pass.placement_gram.as_mut(), &chunk.placement) {
+            for (g, p) in g.iter_mut().zip(p) {
+                *g += p;
+            }
+        }
+        if let (Some(rows), Some(part)) = (pass.rows.as_mut(), chunk.rows) {
+            for (row, part) in rows.iter_mut().zip(part) {
+                for c in 0..3 {
+                    row[c * bins + r.start..c * bins + r.end]
+                        .copy_from_slice(&part[c * len..(c + 1) * len]);
+                }
+            }
+        }
+    }
+    pass.valid_bins = pass.valid.iter().filter(|v| **v).count();
+    Ok(pass)
+}

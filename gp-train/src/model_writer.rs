@@ -1,0 +1,325 @@
+//! Writing a `.gpb` model (the format is [`gp_core::format`]): preamble, postcard header, then
+//! the arrays at 64-byte-aligned offsets, written sequentially into a temporary file that is
+//! renamed into place. Same inputs and options ⇒ the same bytes.
+
+use std::io::{self, Seek, SeekFrom, Write};
+use std::path::Path;
+
+use gp_core::format::{
+    align_up, fnv1a64, fnv1a64_continue, header_checksum, ArrayRef, DType, Header, Kernel, Layout,
+    Precision, FORMAT_VERSION, MAGIC, MAX_HEADER_BYTES, PREAMBLE_BYTES,
+};
+use gp_core::MERL_SCALES;
+
+use crate::atomic::write_atomically;
+use crate::error::{Error, Result};
+use crate::fit::Placement;
+use crate::gram::GramPass;
+use crate::inputs::InputSet;
+
+/// Largest value f16 can hold.
+pub const F16_MAX: f32 = 65504.0;
+
+/// A writer that hashes what it writes and counts bytes.
+struct Hashing<W: Write> {
+    inner: W,
+    hash: u64,
+    written: u64,
+}
+
+impl<W: Write> Hashing<W> {
+    fn put(&mut self, bytes: &[u8]) -> io::Result<()> {
+        self.hash = fnv1a64_continue(self.hash, bytes);
+        self.written += bytes.len() as u64;
+        self.inner.write_all(bytes)
+    }
+
+    fn pad_to(&mut self, offset: u64) -> io::Result<()> {
+        let zeros = [0u8; 64];
+        while self.written < offset {
+            let k = ((offset - self.written) as usize).min(64);
+            self.put(&zeros[..k])?;
+        }
+        Ok(())
+    }
+}
+
+/// Encodes values in the model precision, failing on values f16 cannot hold.
+fn encode_values(
+    values: impl Iterator<Item = f32>,
+    precision: Precision,
+    out: &mut Vec<u8>,
+) -> io::Result<()> {
+    for v in values {
+        match precision {
+            Precision::F32 => out.extend_from_slice(&v.to_le_bytes()),
+            Precision::F16 => {
+                if v.abs() > F16_MAX {
+                    return Err(io::Error::other(format!(
+                        "value {v} exceeds the f16 range (±{F16_MAX}); use --precision f32"
+                    )));
+                }
+                out.extend_from_slice(&half::f16::from_f32(v).to_bits().to_le_bytes());
+            }
+        }
+    }
+    Ok(())
+}
+
+fn layout_arrays(
+    header: &mut Header,
+    start: u64,
+    names_len: u64,
+    n: u64,
+    d: u64,
+    bins: u64,
+    precision: Precision,
+) {
+    let mut at = start;
+    let mut next = |len: u64, dtype: DType| {
+        let a = ArrayRef {
+            offset: at,
+            len,
+            dtype,
+        };
+        at = align_up(at + len * dtype.size() as u64);
+        a
+    };
+    header.names = next(names_len, DType::U8);
+    header.name_offsets = next(n, DType::U32);
+    header.latent = next(n * d, DType::F64);
+    header.factor = next(n * n, DType::F64);
+    header.valid = next(bins.div_ceil(8), DType::U8);
+    header.mean = next(3 * bins, precision.dtype());
+    header.rows = next(3 * bins * n, precision.dtype());
+}
+
+/// Writes the model; returns its size in bytes.
+pub fn write_model(
+    path: &Path,
+    inputs: &InputSet,
+    pass: &GramPass,
+    placement: &Placement,
+    precision: Precision,
+    layout: Layout,
+) -> Result<u64> {
+    let shape = pass.shape;
+    let (n, bins) = (pass.n, shape.bins());
+    let dim = placement.latent.len() / n;
+    let mut names = Vec::new();
+    let mut name_offsets = Vec::new();
+    for name in &inputs.names {
+        if name.as_bytes().contains(&0) {
+            return Err(Error::InvalidArgument(format!(
+                "material name {name:?} contains NUL"
+            )));
+        }
+        name_offsets.push(names.len() as u32);
+        names.extend_from_slice(name.as_bytes());
+        names.push(0);
+    }
+    let empty = ArrayRef {
+        offset: 0,
+        len: 0,
+        dtype: DType::U8,
+    };
+    let mut header = Header {
+        latent_dim: dim as u32,
+        materials: n as u32,
+        table: shape,
+        scales: MERL_SCALES,
+        kernel: Kernel::SquaredExponential,
+        nugget: 0.0,
+        precision,
+        layout,
+        valid_bins: pass.valid_bins as u64,
+        fit: placement.report,
+        names: empty,
+        name_offsets: empty,
+        latent: empty,
+        factor: empty,
+        valid: empty,
+        mean: empty,
+        rows: empty,
+    };
+    header.nugget = placement.nugget;
+    // Offsets depend on the header length, which depends (postcard varints) on the offsets:
+    // iterate until the encoded length is stable.
+    let mut start = align_up(PREAMBLE_BYTES as u64);
+    let encoded = loop {
+        layout_arrays(
+            &mut header,
+            start,
+            names.len() as u64,
+            n as u64,
+            dim as u64,
+            bins as u64,
+            precision,
+        );
+        let bytes = postcard::to_stdvec(&header)
+            .map_err(|e| Error::InvalidArgument(format!("header: {e}")))?;
+        let needed = align_up((PREAMBLE_BYTES + bytes.len()) as u64);
+        if needed == start {
+            break bytes;
+        }
+        start = needed;
+    };
+    assert!(
+        encoded.len() <= MAX_HEADER_BYTES,
+        "fixed-size header exceeds its bound"
+    );
+
+    let mut valid_mask = vec![0u8; bins.div_ceil(8)];
+    for (b, v) in pass.valid.iter().enumerate() {
+        if *v {
+            valid_mask[b / 8] |= 1 << (b % 8);
+        }
+    }
+    let mut total = 0u64;
+    write_atomically(path, |file| {
+        let mut preamble = Vec::with_capacity(PREAMBLE_BYTES);
+        preamble.extend_from_slice(&MAGIC);
+        preamble.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        preamble.extend_from_slice(&(encoded.len() as u32).to_le_bytes());
+        // Both checksums are patched in once the payload hash is known.
+        preamble.extend_from_slice(&[0u8; 16]);
+        file.write_all(&preamble)?;
+        file.write_all(&encoded)?;
+        let mut w = Hashing {
+            inner: &mut *file,
+            hash: fnv1a64(&[]),
+            written: start,
+        };
+        let mut at = (PREAMBLE_BYTES + encoded.len()) as u64;
+        // Padding before the payload is not hashed: write it directly.
+        while at < start {
+            w.inner.write_all(&[0])?;
+            at += 1;
+        }
+        w.put(&names)?;
+        w.pad_to(header.name_offsets.offset)?;
+        for o in &name_offsets {
+            w.put(&o.to_le_bytes())?;
+        }
+        w.pad_to(header.latent.offset)?;
+        for v in &placement.latent {
+            w.put(&v.to_le_bytes())?;
+        }
+        w.pad_to(header.factor.offset)?;
+        for v in &placement.factor {
+            w.put(&v.to_le_bytes())?;
+        }
+        w.pad_to(header.valid.offset)?;
+        w.put(&valid_mask)?;
+        w.pad_to(header.mean.offset)?;
+        let mut buf = Vec::new();
+        let mean = |c: usize, b: usize| pass.mean[c * bins + b] as f32;
+        match layout {
+            Layout::RowMajor => encode_values(
+                (0..3 * bins).map(|cb| mean(cb / bins, cb % bins)),
+                precision,
+                &mut buf,
+            )?,
+            Layout::BinMajor => encode_values(
+                (0..3 * bins).map(|bc| mean(bc % 3, bc / 3)),
+                precision,
+                &mut buf,
+            )?,
+        }
+        w.put(&buf)?;
+        w.pad_to(header.rows.offset)?;
+        write_rows(&mut w, inputs, pass, precision, layout)?;
+        total = w.written;
+        let payload_hash = w.hash;
+        preamble[24..32].copy_from_slice(&payload_hash.to_le_bytes());
+        let mut fixed = [0u8; PREAMBLE_BYTES];
+        fixed.copy_from_slice(&preamble);
+        let checksum = header_checksum(&fixed, &encoded);
+        file.seek(SeekFrom::Start(16))?;
+        file.write_all(&checksum.to_le_bytes())?;
+        file.write_all(&payload_hash.to_le_bytes())?;
+        file.seek(SeekFrom::End(0))?;
+        Ok(())
+    })?;
+    Ok(total)
+}
+
+/// Rows in the chosen layout: from memory, or read from the files again (`--low-memory`).
+fn write_rows<W: Write>(
+    w: &mut Hashing<W>,
+    inputs: &InputSet,
+    pass: &GramPass,
+    precision: Precision,
+    layout: Layout,
+) -> io::Result<()> {
+    let bins = pass.shape.bins();
+    let n = pass.n;
+    let to_io = |e: Error| io::Error::other(e.to_string());
+    let mut buf = Vec::new();
+    match (layout, &pass.rows) {
+        (Layout::RowMajor, Some(rows)) => {
+            for row in rows {
+                buf.clear();
+                encode_values(row.iter().copied(), precision, &mut buf)?;
+                w.put(&buf)?;
+            }
+        }
+        (Layout::RowMajor, None) => {
+            for i in 0..n {
+                let m = crate::merl::MerlFile::read(&inputs.paths[i]).map_err(to_io)?;
+                buf.clear();
+                let values = (0..3 * bins).map(|cb| {
+                    if pass.valid[cb % bins] {
+                        (m.values[cb] * MERL_SCALES[cb / bins]) as f32
+                    } else {
+                        0.0
+                    }
+                });
+                encode_values(values, precision, &mut buf)?;
+                w.put(&buf)?;
+            }
+        }
+        (Layout::BinMajor, rows) => {
+            for start in (0..bins).step_by(crate::gram::CHUNK_BINS) {
+                let end = (start + crate::gram::CHUNK_BINS).min(bins);
+                let len = end - start;
+                let chunk: Vec<Vec<f32>> = match rows {
+                    Some(rows) => rows
+                        .iter()
+                        .map(|r| {
+                            (0..3)
+                                .flat_map(|c| r[c * bins + start..c * bins + end].iter().copied())
+                                .collect()
+                        })
+                        .collect(),
+                    None => inputs
+                        .read_chunk(start..end)
+                        .map_err(to_io)?
+                        .into_iter()
+                        .map(|r| {
+                            (0..3 * len)
+                                .map(|ck| {
+                                    if pass.valid[start + ck % len] {
+                                        r[ck] as f32
+                                    } else {
+                                        0.0
+                                    }
+                                })
+                                .collect()
+                        })
+                        .collect(),
+                };
+                buf.clear();
+                let values =
+                    (0..len).flat_map(|k| (0..n).flat_map(move |i| (0..3).map(move |c| (i, c, k))));
+                encode_values(
+                    values.map(|(i, c, k)| chunk[i][c * len + k]),
+                    precision,
+                    &mut buf,
+                )?;
+                w.put(&buf)?;
+            }
+        }
+    }
+    Ok(())
+}

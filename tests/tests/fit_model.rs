@@ -1,0 +1,317 @@
+//! `fit` against independent truth: a dense f64 recomputation of μ, G and L straight from the
+//! input files (own parsing, own LU), finite-difference-free optimiser comparisons, determinism,
+//! `--low-memory`, and corruption of every header byte.
+
+use std::path::{Path, PathBuf};
+
+use gp_core::format::{Layout, Optimizer, PlacementWeight, Precision};
+use gp_core::Model;
+use gp_train::fit::{fit_to_file, place, FitOptions};
+use gp_train::gram::gram_pass;
+use gp_train::inputs::InputSet;
+use gp_train::progress::Progress;
+use gpbrdf_tests::scratch_dir;
+
+const SCALES: [f64; 3] = [1.0 / 1500.0, 1.15 / 1500.0, 1.66 / 1500.0];
+
+fn database(tag: &str, count: usize, resolution: &str) -> (PathBuf, Vec<PathBuf>) {
+    let dir = scratch_dir(tag);
+    let shape = gp_train::tabulate::parse_resolution(resolution).unwrap();
+    let paths =
+        gp_train::synth::write_database(&dir.join("db"), count, 7, shape, &Progress::hidden())
+            .unwrap();
+    (dir, paths)
+}
+
+/// Z (physical, valid bins × channels, in the files' order) read with nothing but from_le_bytes.
+fn dense_z(paths: &[PathBuf]) -> Vec<Vec<f64>> {
+    let tables: Vec<Vec<f64>> = paths
+        .iter()
+        .map(|p| {
+            let b = std::fs::read(p).unwrap();
+            b[12..]
+                .chunks(8)
+                .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+                .collect()
+        })
+        .collect();
+    let bins = tables[0].len() / 3;
+    let valid: Vec<usize> = (0..bins)
+        .filter(|&b| {
+            tables
+                .iter()
+                .all(|t| (0..3).all(|c| t[c * bins + b] >= 0.0))
+        })
+        .collect();
+    tables
+        .iter()
+        .map(|t| {
+            (0..3)
+                .flat_map(|c| valid.iter().map(move |&b| t[c * bins + b] * SCALES[c]))
+                .collect()
+        })
+        .collect()
+}
+
+fn dense_gram(z: &[Vec<f64>]) -> Vec<f64> {
+    let n = z.len();
+    let d = z[0].len();
+    let mu: Vec<f64> = (0..d)
+        .map(|k| z.iter().map(|r| r[k]).sum::<f64>() / n as f64)
+        .collect();
+    let mut g = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..n {
+            g[i * n + j] = (0..d).map(|k| (z[i][k] - mu[k]) * (z[j][k] - mu[k])).sum();
+        }
+    }
+    g
+}
+
+/// LU with partial pivoting: (log |det A|, A⁻¹ B) for square A (n × n) and B (n × m), row-major.
+fn lu_logdet_solve(a: &[f64], b: &[f64], n: usize, m: usize) -> (f64, Vec<f64>) {
+    let mut a = a.to_vec();
+    let mut b = b.to_vec();
+    let mut logdet = 0.0;
+    for col in 0..n {
+        let p = (col..n)
+            .max_by(|&x, &y| a[x * n + col].abs().total_cmp(&a[y * n + col].abs()))
+            .unwrap();
+        for k in 0..n {
+            a.swap(col * n + k, p * n + k);
+        }
+        for k in 0..m {
+            b.swap(col * m + k, p * m + k);
+        }
+        let piv = a[col * n + col];
+        logdet += piv.abs().ln();
+        for r in col + 1..n {
+            let f = a[r * n + col] / piv;
+            for k in col..n {
+                a[r * n + k] -= f * a[col * n + k];
+            }
+            for k in 0..m {
+                b[r * m + k] -= f * b[col * m + k];
+            }
+        }
+    }
+    for col in (0..n).rev() {
+        for k in 0..m {
+            let s: f64 = (col + 1..n).map(|j| a[col * n + j] * b[j * m + k]).sum();
+            b[col * m + k] = (b[col * m + k] - s) / a[col * n + col];
+        }
+    }
+    (logdet, b)
+}
+
+fn dense_log_likelihood(
+    g: &[f64],
+    n: usize,
+    d: usize,
+    x: &[f64],
+    dim: usize,
+    diagonal: f64,
+) -> f64 {
+    let mut k = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..n {
+            let r2: f64 = (0..dim)
+                .map(|c| (x[i * dim + c] - x[j * dim + c]).powi(2))
+                .sum();
+            k[i * n + j] = (-r2 / 2.0).exp() + if i == j { diagonal } else { 0.0 };
+        }
+    }
+    let (logdet, kinv_g) = lu_logdet_solve(&k, g, n, n);
+    let trace: f64 = (0..n).map(|i| kinv_g[i * n + i]).sum();
+    let d = d as f64;
+    -d / 2.0 * logdet - trace / 2.0 - n as f64 * d / 2.0 * (2.0 * std::f64::consts::PI).ln()
+}
+
+#[test]
+fn streaming_gram_equals_dense_and_reported_likelihood_is_recomputable() {
+    let (dir, paths) = database("fit-dense", 24, "quarter");
+    let z = dense_z(&paths);
+    let (n, d) = (z.len(), z[0].len());
+    let g = dense_gram(&z);
+    let set = InputSet::open(&[dir.join("db")]).unwrap();
+    let pass = gram_pass(&set, PlacementWeight::None, false, &Progress::hidden()).unwrap();
+    assert_eq!(pass.d(), d);
+    for i in 0..n {
+        for j in 0..n {
+            let scale = (g[i * n + i] * g[j * n + j]).sqrt();
+            let err = (pass.gram[i * n + j] - g[i * n + j]).abs() / scale;
+            assert!(err <= 1e-12, "G[{i},{j}] relative error {err:e}");
+        }
+    }
+    for optimizer in [Optimizer::Lbfgs, Optimizer::None] {
+        let model_path = dir.join("m.gpb");
+        let opts = FitOptions {
+            dim: 3,
+            optimizer,
+            max_evals: 3000,
+            ..FitOptions::default()
+        };
+        fit_to_file(&[dir.join("db")], &model_path, &opts, &Progress::hidden()).unwrap();
+        let bytes = std::fs::read(&model_path).unwrap();
+        let model = Model::from_bytes(&bytes).unwrap();
+        let h = model.header();
+        let x: Vec<f64> = (0..n)
+            .flat_map(|i| (0..3).map(move |k| (i, k)))
+            .map(|(i, k)| model.latent(i, k))
+            .collect();
+        let want = dense_log_likelihood(&g, n, d, &x, 3, h.nugget + h.fit.jitter);
+        let rel = (h.fit.log_likelihood - want).abs() / want.abs();
+        assert!(
+            rel <= 1e-9,
+            "{optimizer:?}: reported L {} vs dense {want} ({rel:e})",
+            h.fit.log_likelihood
+        );
+        // Names and the mean round-trip through the model.
+        assert_eq!(
+            model.material_name(0).unwrap(),
+            paths[0].file_stem().unwrap().to_str().unwrap()
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn optimisers_raise_the_likelihood_and_lbfgs_needs_fewer_evaluations() {
+    let (dir, _) = database("fit-optimisers", 24, "quarter");
+    let set = InputSet::open(&[dir.join("db")]).unwrap();
+    let pass = gram_pass(&set, PlacementWeight::None, false, &Progress::hidden()).unwrap();
+    let run = |optimizer| {
+        let opts = FitOptions {
+            dim: 2,
+            optimizer,
+            max_evals: 20_000,
+            ..FitOptions::default()
+        };
+        place(&pass, &opts, &Progress::hidden()).unwrap().report
+    };
+    let hj = run(Optimizer::HookeJeeves);
+    let lb = run(Optimizer::Lbfgs);
+    eprintln!(
+        "PCA start L = {:.6e}; Hooke-Jeeves L = {:.6e} in {} evaluations; L-BFGS L = {:.6e} in {} evaluations",
+        hj.initial_log_likelihood, hj.log_likelihood, hj.evaluations, lb.log_likelihood, lb.evaluations
+    );
+    assert_eq!(hj.initial_log_likelihood, lb.initial_log_likelihood);
+    for r in [&hj, &lb] {
+        // "Well above": at least a tenth of the starting magnitude gained.
+        assert!(
+            r.log_likelihood - r.initial_log_likelihood > 0.1 * r.initial_log_likelihood.abs(),
+            "{r:?}"
+        );
+    }
+    assert!(
+        lb.log_likelihood >= hj.log_likelihood - 1e-3 * hj.log_likelihood.abs(),
+        "L-BFGS {lb:?} vs HJ {hj:?}"
+    );
+    assert!(lb.evaluations < hj.evaluations);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn models_are_byte_identical_across_runs_memory_modes_and_layouts() {
+    let (dir, _) = database("fit-determinism", 8, "10x10x20");
+    let inputs = [dir.join("db")];
+    for (layout, precision, placement) in [
+        (Layout::RowMajor, Precision::F32, PlacementWeight::None),
+        (Layout::BinMajor, Precision::F16, PlacementWeight::Cosine),
+        (Layout::RowMajor, Precision::F16, PlacementWeight::Log),
+    ] {
+        let mut files = Vec::new();
+        for (k, low_memory) in [false, false, true].into_iter().enumerate() {
+            let path = dir.join(format!("m{k}.gpb"));
+            let opts = FitOptions {
+                dim: 2,
+                layout,
+                precision,
+                placement,
+                low_memory,
+                max_evals: 500,
+                ..FitOptions::default()
+            };
+            fit_to_file(&inputs, &path, &opts, &Progress::hidden()).unwrap();
+            files.push(std::fs::read(&path).unwrap());
+        }
+        assert!(files[0] == files[1], "{layout:?}: two runs differ");
+        assert!(files[0] == files[2], "{layout:?}: --low-memory differs");
+        let model = Model::from_bytes(&files[0]).unwrap();
+        model.verify_payload().unwrap();
+        assert_eq!((model.layout(), model.precision()), (layout, precision));
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn inspect_error(bytes: &[u8], dir: &Path) -> String {
+    let path = dir.join("corrupt.gpb");
+    std::fs::write(&path, bytes).unwrap();
+    let err = gp_train::commands::inspect(&path, false, false, &mut Vec::new())
+        .expect_err("corrupt model accepted");
+    let msg = err.to_string();
+    assert!(msg.contains("corrupt.gpb"), "{msg}");
+    msg
+}
+
+#[test]
+fn every_header_byte_flip_and_truncation_is_a_clear_error() {
+    let (dir, _) = database("fit-corrupt", 4, "6x6x12");
+    let path = dir.join("m.gpb");
+    fit_to_file(
+        &[dir.join("db")],
+        &path,
+        &FitOptions {
+            max_evals: 50,
+            ..FitOptions::default()
+        },
+        &Progress::hidden(),
+    )
+    .unwrap();
+    let good = std::fs::read(&path).unwrap();
+    let model = Model::from_bytes(&good).unwrap();
+    let payload_start = model.header().names.offset as usize;
+    let mut messages = std::collections::BTreeSet::new();
+    for at in 0..payload_start {
+        for mask in [0x01u8, 0x80, 0xFF] {
+            let mut bad = good.clone();
+            bad[at] ^= mask;
+            assert!(
+                Model::from_bytes(&bad).is_err(),
+                "flip {mask:#x} at byte {at} accepted"
+            );
+        }
+        let mut bad = good.clone();
+        bad[at] ^= 0x10;
+        messages.insert(
+            inspect_error(&bad, &dir)
+                .split(": ")
+                .last()
+                .unwrap()
+                .to_string(),
+        );
+    }
+    eprintln!("distinct messages: {messages:#?}");
+    assert!(messages.iter().any(|m| m.contains("checksum")));
+    assert!(messages.iter().any(|m| m.contains("magic")));
+    assert!(messages.iter().any(|m| m.contains("version")));
+    // Truncation anywhere (every header byte, then every 61st byte of the payload).
+    for len in (0..payload_start)
+        .chain((payload_start..good.len()).step_by(61))
+        .chain([good.len() - 1])
+    {
+        let err = Model::from_bytes(&good[..len])
+            .map(|_| ())
+            .expect_err(&format!("truncated to {len} of {} accepted", good.len()));
+        assert!(!err.to_string().is_empty());
+    }
+    let msg = inspect_error(&good[..good.len() - 1], &dir);
+    assert!(msg.contains("truncated"), "{msg}");
+    // A flipped payload byte passes structural checks but fails verification.
+    let mut bad = good.clone();
+    let last = bad.len() - 1;
+    bad[last] ^= 1;
+    let m = Model::from_bytes(&bad).unwrap();
+    assert_eq!(m.verify_payload(), Err(gp_core::Error::PayloadChecksum));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
