@@ -85,6 +85,27 @@ pub enum Error {
     },
     /// The model payload does not match its checksum (corrupt file).
     PayloadChecksum,
+    /// A latent point has the wrong number of coordinates.
+    DimensionMismatch {
+        /// The model's latent dimension.
+        expected: u32,
+        /// Coordinates given.
+        actual: u32,
+    },
+    /// A latent point has a NaN or infinite coordinate.
+    NonFiniteLatent,
+    /// A caller-provided buffer is too small.
+    BufferTooSmall {
+        /// Elements needed.
+        needed: usize,
+        /// Elements given.
+        actual: usize,
+    },
+    /// A material option is out of range.
+    InvalidOption {
+        /// The option.
+        option: &'static str,
+    },
 }
 
 impl fmt::Display for Error {
@@ -137,6 +158,15 @@ impl fmt::Display for Error {
                 write!(f, "model array `{array}` has an invalid value at element {index}")
             }
             Error::PayloadChecksum => f.write_str("model payload checksum mismatch (corrupt file)"),
+            Error::DimensionMismatch { expected, actual } => write!(
+                f,
+                "latent point has {actual} coordinates but the model's latent dimension is {expected}"
+            ),
+            Error::NonFiniteLatent => f.write_str("latent point has a NaN or infinite coordinate"),
+            Error::BufferTooSmall { needed, actual } => {
+                write!(f, "buffer holds {actual} elements but {needed} are needed")
+            }
+            Error::InvalidOption { option } => write!(f, "material option `{option}` is out of range"),
         }
     }
 }

@@ -17,7 +17,8 @@
 //! Arrays: material names (NUL-terminated UTF-8, concatenated) and their start offsets; latent
 //! points (f64, N × d, row-major); the lower Cholesky factor of K (f64, N × N, row-major); the
 //! valid-bin bit mask (bit b of byte b/8, LSB first); the mean material and the N data rows, in
-//! physical units (sr⁻¹), f32 or f16, laid out as [`Layout`] says. Rows hold the raw inputs Z
+//! physical units (sr⁻¹), f32 or f16, laid out as [`Layout`] says; per material, the norm and
+//! the largest magnitude of its deviation from the mean (f64), for truncation error bounds. Rows hold the raw inputs Z
 //! (not centred), so a training material is reproduced without cancellation:
 //! `m(x) = μ · (1 − Σ wᵢ) + Σ wᵢ Zᵢ`.
 
@@ -204,6 +205,14 @@ pub struct Header {
     pub mean: ArrayRef,
     /// Data rows (F32/F16, N × bins × 3).
     pub rows: ArrayRef,
+    /// ‖Zc_i‖₂ over all valid values, per material (F64, N): bounds a truncation's RMS error.
+    pub deviation_norms: ArrayRef,
+    /// max |Zc_i| over all valid values, per material (F64, N): bounds its pointwise error.
+    pub deviation_max: ArrayRef,
+    /// Power-of-two factor each stored row is multiplied by on reading (F64, N + 1; the last is
+    /// the mean's). 1 for f32; for f16 chosen so that no stored value exceeds 32768, which keeps
+    /// f16's relative precision whatever the data's range.
+    pub row_scales: ArrayRef,
 }
 
 /// FNV-1a, 64-bit: a small, fully specified hash for corruption checks (not for security).

@@ -8,6 +8,8 @@
 //!   ([`HalfDiff`]) exactly as the MERL reference reader does, and back.
 //! - [`table`] is a borrowed view of a tabulated BRDF ([`MerlTable`]) with nearest-bin lookup (the
 //!   reference behaviour) and trilinear lookup.
+//! - [`material`] makes a [`Material`] at a latent point (top-M rows, error bounds) and
+//!   evaluates or bakes it; [`kernel`] computes the kriging weights.
 //! - [`model`] is a validated, zero-copy view of a `.gpb` model file ([`Model`]); [`format`]
 //!   describes the file's bytes.
 //! - [`error`] holds the one error enum, [`Error`].
@@ -31,10 +33,13 @@
 pub mod error;
 pub mod format;
 pub mod geometry;
+pub mod kernel;
+pub mod material;
 pub mod model;
 pub mod table;
 
 pub use error::Error;
 pub use geometry::{HalfDiff, Vec3};
+pub use material::{BakedMaterial, Material, MaterialOptions};
 pub use model::Model;
 pub use table::{BinIndex, Interpolation, MerlTable, Sample, TableShape, MERL_SCALES, MERL_SHAPE};

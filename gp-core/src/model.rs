@@ -163,6 +163,27 @@ impl<'a> Model<'a> {
         self.check_array("valid", h.valid, DType::U8, bins.div_ceil(8))?;
         self.check_array("mean", h.mean, precision, values)?;
         self.check_array("rows", h.rows, precision, rows)?;
+        self.check_array("deviation_norms", h.deviation_norms, DType::F64, n)?;
+        self.check_array("deviation_max", h.deviation_max, DType::F64, n)?;
+        self.check_array("row_scales", h.row_scales, DType::F64, n + 1)?;
+        for (array, a, len) in [
+            ("deviation_norms", h.deviation_norms, n),
+            ("deviation_max", h.deviation_max, n),
+            ("row_scales", h.row_scales, n + 1),
+        ] {
+            for i in 0..len {
+                let v = f64_at(self.bytes, (a.offset + 8 * i) as usize);
+                let ok = v.is_finite()
+                    && if array == "row_scales" {
+                        v > 0.0
+                    } else {
+                        v >= 0.0
+                    };
+                if !ok {
+                    return Err(Error::InvalidValue { array, index: i });
+                }
+            }
+        }
         self.check_names()?;
         for k in 0..n * d {
             if !f64_at(self.bytes, (h.latent.offset + 8 * k) as usize).is_finite() {
@@ -359,6 +380,36 @@ impl<'a> Model<'a> {
         )
     }
 
+    /// ‖Zc_i‖₂: the norm of material `i`'s deviation from the mean over all valid values.
+    pub fn deviation_norm(&self, i: usize) -> f64 {
+        if i >= self.material_count() {
+            return 0.0;
+        }
+        f64_at(
+            self.bytes,
+            self.header.deviation_norms.offset as usize + 8 * i,
+        )
+    }
+
+    /// max |Zc_i|: the largest deviation of material `i` from the mean at any valid value.
+    pub fn deviation_max(&self, i: usize) -> f64 {
+        if i >= self.material_count() {
+            return 0.0;
+        }
+        f64_at(
+            self.bytes,
+            self.header.deviation_max.offset as usize + 8 * i,
+        )
+    }
+
+    /// Factor row `i`'s stored values are multiplied by; `i = N` is the mean's.
+    pub fn row_scale(&self, i: usize) -> f64 {
+        if i > self.material_count() {
+            return 1.0;
+        }
+        f64_at(self.bytes, self.header.row_scales.offset as usize + 8 * i)
+    }
+
     /// Whether bin `b` (within-channel offset) was valid in every input.
     pub fn is_valid_bin(&self, b: usize) -> bool {
         let byte = self
@@ -383,7 +434,8 @@ impl<'a> Model<'a> {
         }
     }
 
-    /// The mean material's physical value at channel `c`, bin `b`.
+    /// The mean material's stored value at channel `c`, bin `b` (physical = stored ×
+    /// [`row_scale`](Self::row_scale)(N)).
     #[inline]
     pub fn mean_value(&self, c: usize, b: usize) -> f32 {
         let index = match self.header.layout {
@@ -393,7 +445,8 @@ impl<'a> Model<'a> {
         self.value(self.header.mean, index)
     }
 
-    /// Material `i`'s physical value at channel `c`, bin `b` (as stored: f32 or f16).
+    /// Material `i`'s stored value at channel `c`, bin `b` (physical = stored ×
+    /// [`row_scale`](Self::row_scale)(i)).
     #[inline]
     pub fn row_value(&self, i: usize, c: usize, b: usize) -> f32 {
         let index = match self.header.layout {

@@ -305,42 +305,17 @@ impl<'a, S: Sample> MerlTable<'a, S> {
     /// of the others renormalised; a channel with no valid sample is 0.
     pub fn trilinear(&self, hd: &HalfDiff) -> [f64; 3] {
         let s = self.shape;
-        let [u, v, w] = s.coordinates(hd);
-        let (h0, h1, fh) = clamped_pair(u, s.theta_h);
-        let (d0, d1, fd) = clamped_pair(v, s.theta_d);
-        let (p0, p1, fp) = wrapped_pair(w, s.phi_d);
-        let mut sum = [0.0f64; 3];
-        let mut weight = [0.0f64; 3];
-        for (ith, wh) in [(h0, 1.0 - fh), (h1, fh)] {
-            for (itd, wd) in [(d0, 1.0 - fd), (d1, fd)] {
-                for (ipd, wp) in [(p0, 1.0 - fp), (p1, fp)] {
-                    let wt = wh * wd * wp;
-                    if wt == 0.0 {
-                        continue;
-                    }
-                    let off = s.bin_offset(BinIndex {
-                        theta_h: ith,
-                        theta_d: itd,
-                        phi_d: ipd,
-                    });
-                    for c in 0..3 {
-                        let plane = if s.channels == 1 { 0 } else { c };
-                        let x = self.data[plane * s.bins() + off].to_f64();
-                        if x >= 0.0 {
-                            sum[c] += wt * x;
-                            weight[c] += wt;
-                        }
-                    }
+        trilinear_blend(s, hd, |off| {
+            let mut v = [None; 3];
+            for (c, out) in v.iter_mut().enumerate() {
+                let plane = if s.channels == 1 { 0 } else { c };
+                let x = self.data[plane * s.bins() + off].to_f64();
+                if x >= 0.0 {
+                    *out = Some(x * self.scales[c]);
                 }
             }
-        }
-        let mut rgb = [0.0; 3];
-        for c in 0..3 {
-            if weight[c] > 0.0 {
-                rgb[c] = libm::fmax(sum[c] / weight[c], 0.0) * self.scales[c];
-            }
-        }
-        rgb
+            v
+        })
     }
 
     /// Physical RGB at the given angles with the chosen interpolation.
@@ -359,6 +334,50 @@ impl<'a, S: Sample> MerlTable<'a, S> {
             Err(_) => [0.0; 3],
         }
     }
+}
+
+/// Trilinear blend of the 8 samples around `hd`: `sample(offset)` gives a bin's RGB, `None` for
+/// a missing channel, which is left out (the other weights are renormalised; a channel with no
+/// valid sample is 0). Shared by every tabulated source (tables, materials).
+pub fn trilinear_blend(
+    shape: TableShape,
+    hd: &HalfDiff,
+    sample: impl Fn(usize) -> [Option<f64>; 3],
+) -> [f64; 3] {
+    let [u, v, w] = shape.coordinates(hd);
+    let (h0, h1, fh) = clamped_pair(u, shape.theta_h);
+    let (d0, d1, fd) = clamped_pair(v, shape.theta_d);
+    let (p0, p1, fp) = wrapped_pair(w, shape.phi_d);
+    let mut sum = [0.0f64; 3];
+    let mut weight = [0.0f64; 3];
+    for (ith, wh) in [(h0, 1.0 - fh), (h1, fh)] {
+        for (itd, wd) in [(d0, 1.0 - fd), (d1, fd)] {
+            for (ipd, wp) in [(p0, 1.0 - fp), (p1, fp)] {
+                let wt = wh * wd * wp;
+                if wt == 0.0 {
+                    continue;
+                }
+                let off = shape.bin_offset(BinIndex {
+                    theta_h: ith,
+                    theta_d: itd,
+                    phi_d: ipd,
+                });
+                for (c, x) in sample(off).into_iter().enumerate() {
+                    if let Some(x) = x {
+                        sum[c] += wt * x;
+                        weight[c] += wt;
+                    }
+                }
+            }
+        }
+    }
+    let mut rgb = [0.0; 3];
+    for c in 0..3 {
+        if weight[c] > 0.0 {
+            rgb[c] = sum[c] / weight[c];
+        }
+    }
+    rgb
 }
 
 /// Lower and upper sample along a clamped axis, and the blend fraction towards the upper one.

@@ -40,12 +40,23 @@ pub struct GramPass {
     pub placement_gram: Option<Vec<f64>>,
     /// The rows, physical f32, channel-planar, 0 at invalid bins (None when not kept).
     pub rows: Option<Vec<Vec<f32>>>,
+    /// max |Zc_i| over valid values, per material.
+    pub deviation_max: Vec<f64>,
+    /// max |Z_i| over valid values, per material, then the mean's (N + 1).
+    pub value_max: Vec<f64>,
 }
 
 impl GramPass {
     /// D: valid bins × 3 channels.
     pub fn d(&self) -> usize {
         3 * self.valid_bins
+    }
+
+    /// ‖Zc_i‖₂ = sqrt(G_ii), per material.
+    pub fn deviation_norms(&self) -> Vec<f64> {
+        (0..self.n)
+            .map(|i| self.gram[i * self.n + i].max(0.0).sqrt())
+            .collect()
     }
 
     /// The Gram matrix the latent points are optimised on.
@@ -60,6 +71,8 @@ struct Chunk {
     gram: Vec<f64>,
     placement: Option<Vec<f64>>,
     rows: Option<Vec<Vec<f32>>>,
+    deviation_max: Vec<f64>,
+    value_max: Vec<f64>,
 }
 
 /// Dot product with 8 independent accumulators (vectorises without reassociation).
@@ -162,6 +175,9 @@ fn process_chunk(
             Some(m)
         }
     };
+    let abs_max = |r: &[f64]| r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut value_max: Vec<f64> = raw.iter().map(|r| abs_max(r)).collect();
+    value_max.push(abs_max(&mean));
     let mut centred = raw;
     centre(&mut centred);
     let rows = keep_rows.then(|| {
@@ -173,13 +189,48 @@ fn process_chunk(
             })
             .collect()
     });
+    let deviation_max = centred.iter().map(|r| abs_max(r)).collect();
     Ok(Chunk {
         valid,
         mean,
+        deviation_max,
+        value_max,
         gram: outer_gram(&centred),
         placement: transformed.as_deref().map(outer_gram),
         rows,
     })
+}
+
+fn merge(pass: &mut GramPass, chunk: Chunk, r: &Range<usize>) {
+    let bins = pass.shape.bins();
+    let len = r.len();
+    pass.valid.extend_from_slice(&chunk.valid);
+    for (m, c) in pass.deviation_max.iter_mut().zip(&chunk.deviation_max) {
+        *m = m.max(*c);
+    }
+    for (m, c) in pass.value_max.iter_mut().zip(&chunk.value_max) {
+        *m = m.max(*c);
+    }
+    for c in 0..3 {
+        pass.mean[c * bins + r.start..c * bins + r.end]
+            .copy_from_slice(&chunk.mean[c * len..(c + 1) * len]);
+    }
+    for (g, p) in pass.gram.iter_mut().zip(&chunk.gram) {
+        *g += p;
+    }
+    if let (Some(g), Some(p)) = (pass.placement_gram.as_mut(), &chunk.placement) {
+        for (g, p) in g.iter_mut().zip(p) {
+            *g += p;
+        }
+    }
+    if let (Some(rows), Some(part)) = (pass.rows.as_mut(), chunk.rows) {
+        for (row, part) in rows.iter_mut().zip(part) {
+            for c in 0..3 {
+                row[c * bins + r.start..c * bins + r.end]
+                    .copy_from_slice(&part[c * len..(c + 1) * len]);
+            }
+        }
+    }
 }
 
 /// Runs the pass. `keep_rows` holds the model rows in memory (f32); without it the writer reads
@@ -198,16 +249,6 @@ pub fn gram_pass(
         .map(|s| s..(s + CHUNK_BINS).min(bins))
         .collect();
     let bar = progress.bar(ranges.len() as u64, "reading + Gram");
-    let chunks: Vec<Chunk> = ranges
-        .par_iter()
-        .map(|r| {
-            let c = process_chunk(inputs, r.clone(), placement, keep_rows);
-            bar.inc(1);
-            c
-        })
-        .collect::<Result<_>>()?;
-    bar.finish_and_clear();
-
     let mut pass = GramPass {
         n,
         shape,
@@ -217,31 +258,26 @@ pub fn gram_pass(
         gram: vec![0.0; n * n],
         placement_gram: (placement != PlacementWeight::None).then(|| vec![0.0; n * n]),
         rows: keep_rows.then(|| vec![vec![0.0f32; 3 * bins]; n]),
+        deviation_max: vec![0.0; n],
+        value_max: vec![0.0; n + 1],
     };
-    for (chunk, r) in chunks.into_iter().zip(&ranges) {
-        let len = r.len();
-        pass.valid.extend_from_slice(&chunk.valid);
-        for c in 0..3 {
-            pass.mean[c * bins + r.start..c * bins + r.end]
-                .copy_from_slice(&chunk.mean[c * len..(c + 1) * len]);
-        }
-        for (g, p) in pass.gram.iter_mut().zip(&chunk.gram) {
-            *g += p;
-        }
-        if let (Some(g), Some(p)) = (pass.placement_gram.as_mut(), &chunk.placement) {
-            for (g, p) in g.iter_mut().zip(p) {
-                *g += p;
-            }
-        }
-        if let (Some(rows), Some(part)) = (pass.rows.as_mut(), chunk.rows) {
-            for (row, part) in rows.iter_mut().zip(part) {
-                for c in 0..3 {
-                    row[c * bins + r.start..c * bins + r.end]
-                        .copy_from_slice(&part[c * len..(c + 1) * len]);
-                }
-            }
+    // Batches of chunks run in parallel and are merged in order as each batch ends, so peak
+    // memory is the kept rows plus one batch, and the sums do not depend on the thread count.
+    let batch = 2 * rayon::current_num_threads().max(1);
+    for group in ranges.chunks(batch) {
+        let chunks: Vec<Chunk> = group
+            .par_iter()
+            .map(|r| {
+                let c = process_chunk(inputs, r.clone(), placement, keep_rows);
+                bar.inc(1);
+                c
+            })
+            .collect::<Result<_>>()?;
+        for (chunk, r) in chunks.into_iter().zip(group) {
+            merge(&mut pass, chunk, r);
         }
     }
+    bar.finish_and_clear();
     pass.valid_bins = pass.valid.iter().filter(|v| **v).count();
     Ok(pass)
 }

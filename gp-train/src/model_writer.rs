@@ -20,6 +20,21 @@ use crate::inputs::InputSet;
 /// Largest value f16 can hold.
 pub const F16_MAX: f32 = 65504.0;
 
+/// Largest stored magnitude a scaled f16 row may have.
+pub const F16_SCALED_MAX: f64 = 32768.0;
+
+/// The power-of-two storage scale of a row whose largest magnitude is `max`: 1 for f32; for f16
+/// the smallest power of two (≥ 1) that brings `max` to at most [`F16_SCALED_MAX`].
+pub fn row_scale(max: f64, precision: Precision) -> f64 {
+    let mut scale = 1.0f64;
+    if precision == Precision::F16 {
+        while max / scale > F16_SCALED_MAX {
+            scale *= 2.0;
+        }
+    }
+    scale
+}
+
 /// A writer that hashes what it writes and counts bytes.
 struct Hashing<W: Write> {
     inner: W,
@@ -92,6 +107,9 @@ fn layout_arrays(
     header.valid = next(bins.div_ceil(8), DType::U8);
     header.mean = next(3 * bins, precision.dtype());
     header.rows = next(3 * bins * n, precision.dtype());
+    header.deviation_norms = next(n, DType::F64);
+    header.deviation_max = next(n, DType::F64);
+    header.row_scales = next(n + 1, DType::F64);
 }
 
 /// Writes the model; returns its size in bytes.
@@ -141,6 +159,9 @@ pub fn write_model(
         valid: empty,
         mean: empty,
         rows: empty,
+        deviation_norms: empty,
+        deviation_max: empty,
+        row_scales: empty,
     };
     header.nugget = placement.nugget;
     // Offsets depend on the header length, which depends (postcard varints) on the offsets:
@@ -211,9 +232,14 @@ pub fn write_model(
         }
         w.pad_to(header.valid.offset)?;
         w.put(&valid_mask)?;
+        let scales: Vec<f64> = pass
+            .value_max
+            .iter()
+            .map(|m| row_scale(*m, precision))
+            .collect();
         w.pad_to(header.mean.offset)?;
         let mut buf = Vec::new();
-        let mean = |c: usize, b: usize| pass.mean[c * bins + b] as f32;
+        let mean = |c: usize, b: usize| (pass.mean[c * bins + b] / scales[n]) as f32;
         match layout {
             Layout::RowMajor => encode_values(
                 (0..3 * bins).map(|cb| mean(cb / bins, cb % bins)),
@@ -228,7 +254,19 @@ pub fn write_model(
         }
         w.put(&buf)?;
         w.pad_to(header.rows.offset)?;
-        write_rows(&mut w, inputs, pass, precision, layout)?;
+        write_rows(&mut w, inputs, pass, &scales, precision, layout)?;
+        w.pad_to(header.deviation_norms.offset)?;
+        for v in pass.deviation_norms() {
+            w.put(&v.to_le_bytes())?;
+        }
+        w.pad_to(header.deviation_max.offset)?;
+        for v in &pass.deviation_max {
+            w.put(&v.to_le_bytes())?;
+        }
+        w.pad_to(header.row_scales.offset)?;
+        for v in &scales {
+            w.put(&v.to_le_bytes())?;
+        }
         total = w.written;
         let payload_hash = w.hash;
         preamble[24..32].copy_from_slice(&payload_hash.to_le_bytes());
@@ -249,6 +287,7 @@ fn write_rows<W: Write>(
     w: &mut Hashing<W>,
     inputs: &InputSet,
     pass: &GramPass,
+    scales: &[f64],
     precision: Precision,
     layout: Layout,
 ) -> io::Result<()> {
@@ -258,9 +297,13 @@ fn write_rows<W: Write>(
     let mut buf = Vec::new();
     match (layout, &pass.rows) {
         (Layout::RowMajor, Some(rows)) => {
-            for row in rows {
+            for (row, scale) in rows.iter().zip(scales) {
                 buf.clear();
-                encode_values(row.iter().copied(), precision, &mut buf)?;
+                encode_values(
+                    row.iter().map(|v| (*v as f64 / scale) as f32),
+                    precision,
+                    &mut buf,
+                )?;
                 w.put(&buf)?;
             }
         }
@@ -270,7 +313,7 @@ fn write_rows<W: Write>(
                 buf.clear();
                 let values = (0..3 * bins).map(|cb| {
                     if pass.valid[cb % bins] {
-                        (m.values[cb] * MERL_SCALES[cb / bins]) as f32
+                        ((m.values[cb] * MERL_SCALES[cb / bins]) as f32 as f64 / scales[i]) as f32
                     } else {
                         0.0
                     }

@@ -1,0 +1,352 @@
+//! [`Material`]: one point of the material manifold, ready for lookups (DESIGN.md §5).
+//!
+//! A scene uses a few latent points. For each, make a `Material` once: the kriging weights are
+//! computed in f64 from the model's Cholesky factor, then only the rows whose |wᵢ| matter are
+//! kept: at most `capacity` (≤ the const generic `M`) rows, and none with |wᵢ| ≤ `threshold`.
+//! The weight mass that was dropped and the error bounds it implies are reported. Lookups then
+//! cost O(kept rows), read only those rows of the model, and never allocate.
+//!
+//! When to use what:
+//! - [`Material::eval`] for point queries (shaders, CPU callbacks); `Material` is `Sync`, so any
+//!   number of threads can share one.
+//! - [`Material::bake`] into a caller's buffer, then [`BakedMaterial::eval`], for heavy use: a
+//!   baked lookup costs the same as a plain MERL table lookup.
+//!
+//! ```no_run
+//! use gp_core::{material::{Material, MaterialOptions}, Model};
+//! # fn demo(bytes: &[u8]) -> Result<(), gp_core::Error> {
+//! let model = Model::from_bytes(bytes)?;
+//! let m: Material<'_, 32> = Material::new(&model, &[0.1, -0.4], MaterialOptions::default())?;
+//! let rgb = m.eval([0.0, 0.3, 0.95], [0.2, -0.1, 0.97]);
+//! # let _ = rgb; Ok(()) }
+//! ```
+
+use heapless::Vec;
+
+use crate::error::Error;
+use crate::geometry::HalfDiff;
+use crate::kernel::kriging_weights;
+use crate::model::Model;
+use crate::table::{trilinear_blend, Interpolation, MerlTable, TableShape};
+
+/// Largest N that [`Material::new`] handles with its own stack scratch (16 KiB); larger models
+/// need [`Material::new_with_scratch`].
+pub const STACK_SCRATCH: usize = 2048;
+
+/// How a material is made and evaluated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MaterialOptions {
+    /// Most rows to keep (clamped to the const capacity `M`).
+    pub capacity: usize,
+    /// Rows with |wᵢ| at or below this are dropped.
+    pub threshold: f64,
+    /// Lookup mode.
+    pub interpolation: Interpolation,
+    /// Clamp negative results (possible between materials) to 0.
+    pub clamp_negative: bool,
+}
+
+impl Default for MaterialOptions {
+    fn default() -> Self {
+        MaterialOptions {
+            capacity: 32,
+            threshold: 1e-6,
+            interpolation: Interpolation::Nearest,
+            clamp_negative: true,
+        }
+    }
+}
+
+/// One kept row: material index and its kriging weight.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WeightedRow {
+    /// Material (row) index in the model.
+    pub index: u32,
+    /// Its kriging weight wᵢ.
+    pub weight: f64,
+    /// wᵢ times the row's storage scale: what a lookup multiplies stored values by.
+    pub coefficient: f64,
+}
+
+/// A material at a latent point, holding at most `M` weighted rows of the model.
+#[derive(Clone, Debug)]
+pub struct Material<'a, const M: usize> {
+    model: Model<'a>,
+    rows: Vec<WeightedRow, M>,
+    mean_weight: f64,
+    mean_coefficient: f64,
+    dropped_mass: f64,
+    error_bound_max: f64,
+    error_bound_rms: f64,
+    options: MaterialOptions,
+}
+
+impl<'a, const M: usize> Material<'a, M> {
+    /// A material at `latent` (length = the model's latent dimension, finite).
+    pub fn new(model: &Model<'a>, latent: &[f64], options: MaterialOptions) -> Result<Self, Error> {
+        let mut scratch = [0.0f64; STACK_SCRATCH];
+        Self::new_with_scratch(model, latent, options, &mut scratch)
+    }
+
+    /// As [`new`](Self::new), with caller-provided scratch of at least N elements.
+    pub fn new_with_scratch(
+        model: &Model<'a>,
+        latent: &[f64],
+        options: MaterialOptions,
+        scratch: &mut [f64],
+    ) -> Result<Self, Error> {
+        if !(options.threshold.is_finite() && options.threshold >= 0.0) {
+            return Err(Error::InvalidOption {
+                option: "threshold",
+            });
+        }
+        if options.capacity == 0 {
+            return Err(Error::InvalidOption { option: "capacity" });
+        }
+        kriging_weights(model, latent, scratch)?;
+        let n = model.material_count();
+        let weights = &scratch[..n];
+        let limit = options.capacity.min(M);
+        // Keep the `limit` largest |wᵢ| above the threshold, sorted by decreasing |wᵢ| (ties by index).
+        let mut rows: Vec<WeightedRow, M> = Vec::new();
+        for (i, &w) in weights.iter().enumerate() {
+            if libm::fabs(w) <= options.threshold {
+                continue;
+            }
+            let pos = rows
+                .iter()
+                .position(|r| libm::fabs(r.weight) < libm::fabs(w))
+                .unwrap_or(rows.len());
+            if pos >= limit {
+                continue;
+            }
+            if rows.len() == limit {
+                rows.pop();
+            }
+            // Cannot fail: the length is below `limit` ≤ M here.
+            let coefficient = w * model.row_scale(i);
+            let _ = rows.insert(
+                pos,
+                WeightedRow {
+                    index: i as u32,
+                    weight: w,
+                    coefficient,
+                },
+            );
+        }
+        let mut kept_sum = 0.0;
+        for r in &rows {
+            kept_sum += r.weight;
+        }
+        let (mut dropped, mut bound_max, mut bound_rms) = (0.0, 0.0, 0.0);
+        for (i, &w) in weights.iter().enumerate() {
+            if !rows.iter().any(|r| r.index as usize == i) {
+                dropped += libm::fabs(w);
+                bound_max += libm::fabs(w) * model.deviation_max(i);
+                bound_rms += libm::fabs(w) * model.deviation_norm(i);
+            }
+        }
+        let valid_values = 3.0 * model.header().valid_bins as f64;
+        Ok(Material {
+            model: *model,
+            rows,
+            // m̃ = μ (1 − Σ_kept wᵢ) + Σ_kept wᵢ Zᵢ: exactly μ + Σ_kept wᵢ Zcᵢ.
+            mean_weight: 1.0 - kept_sum,
+            mean_coefficient: (1.0 - kept_sum) * model.row_scale(n),
+            dropped_mass: dropped,
+            error_bound_max: bound_max,
+            error_bound_rms: if valid_values > 0.0 {
+                bound_rms / libm::sqrt(valid_values)
+            } else {
+                0.0
+            },
+            options,
+        })
+    }
+
+    /// The kept rows, by decreasing |wᵢ|.
+    pub fn rows(&self) -> &[WeightedRow] {
+        &self.rows
+    }
+
+    /// Weight on the mean material: 1 − Σ kept wᵢ.
+    pub fn mean_weight(&self) -> f64 {
+        self.mean_weight
+    }
+
+    /// Σ |wᵢ| over the dropped rows.
+    pub fn dropped_mass(&self) -> f64 {
+        self.dropped_mass
+    }
+
+    /// Bound on |m̃ − m| at any valid value (sr⁻¹): Σ_dropped |wᵢ| · max |Zcᵢ|.
+    pub fn error_bound_max(&self) -> f64 {
+        self.error_bound_max
+    }
+
+    /// Bound on the RMS of m̃ − m over all valid values (sr⁻¹): Σ_dropped |wᵢ| ‖Zcᵢ‖₂ / √D.
+    pub fn error_bound_rms(&self) -> f64 {
+        self.error_bound_rms
+    }
+
+    /// The options it was made with.
+    pub fn options(&self) -> MaterialOptions {
+        self.options
+    }
+
+    /// The model it reads.
+    pub fn model(&self) -> &Model<'a> {
+        &self.model
+    }
+
+    /// Physical RGB at bin `b` (within-channel offset), `None` where the model has no data.
+    #[inline]
+    pub fn bin_value(&self, b: usize) -> Option<[f64; 3]> {
+        if !self.model.is_valid_bin(b) {
+            return None;
+        }
+        let mut rgb = [0.0f64; 3];
+        for (c, v) in rgb.iter_mut().enumerate() {
+            let mut s = if self.mean_coefficient != 0.0 {
+                self.mean_coefficient * self.model.mean_value(c, b) as f64
+            } else {
+                0.0
+            };
+            for r in &self.rows {
+                s += r.coefficient * self.model.row_value(r.index as usize, c, b) as f64;
+            }
+            *v = s;
+        }
+        Some(rgb)
+    }
+
+    fn finish(&self, rgb: [f64; 3]) -> [f32; 3] {
+        let mut out = [0.0f32; 3];
+        for c in 0..3 {
+            let v = if self.options.clamp_negative {
+                libm::fmax(rgb[c], 0.0)
+            } else {
+                rgb[c]
+            };
+            out[c] = v as f32;
+        }
+        out
+    }
+
+    /// The BRDF at angles `hd` with the material's interpolation.
+    pub fn lookup(&self, hd: &HalfDiff) -> [f32; 3] {
+        let shape = self.model.shape();
+        let rgb = match self.options.interpolation {
+            Interpolation::Nearest => self
+                .bin_value(shape.bin_offset(shape.bin_of(hd)))
+                .unwrap_or([0.0; 3]),
+            Interpolation::Trilinear => trilinear_blend(shape, hd, |b| match self.bin_value(b) {
+                Some(v) => [Some(v[0]), Some(v[1]), Some(v[2])],
+                None => [None; 3],
+            }),
+        };
+        self.finish(rgb)
+    }
+
+    /// The BRDF (linear RGB, sr⁻¹) for ωi towards the light and ωo towards the viewer in the
+    /// local frame (z = normal). Below the horizon, zero-length or non-finite directions give 0.
+    pub fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3] {
+        let wi = [wi[0] as f64, wi[1] as f64, wi[2] as f64];
+        let wo = [wo[0] as f64, wo[1] as f64, wo[2] as f64];
+        match HalfDiff::from_directions(wi, wo) {
+            Ok(hd) => self.lookup(&hd),
+            Err(_) => [0.0; 3],
+        }
+    }
+
+    /// [`eval`](Self::eval) for many pairs; `out.len()` must equal `wi.len()` and `wo.len()`.
+    pub fn eval_batch(
+        &self,
+        wi: &[[f32; 3]],
+        wo: &[[f32; 3]],
+        out: &mut [[f32; 3]],
+    ) -> Result<(), Error> {
+        if wi.len() != out.len() || wo.len() != out.len() {
+            return Err(Error::LengthMismatch {
+                expected: out.len(),
+                actual: if wi.len() != out.len() {
+                    wi.len()
+                } else {
+                    wo.len()
+                },
+            });
+        }
+        for ((a, b), o) in wi.iter().zip(wo).zip(out.iter_mut()) {
+            *o = self.eval(*a, *b);
+        }
+        Ok(())
+    }
+
+    /// Number of f32 values [`bake`](Self::bake) writes: bins × 3.
+    pub fn baked_len(&self) -> usize {
+        self.model.shape().values()
+    }
+
+    /// Tabulates the material into `out` (physical values, MERL channel-planar layout; bins with
+    /// no data are −1, "missing"; negative values are clamped to 0 whatever `clamp_negative`
+    /// says, since the layout reads them as missing) and returns a table view of it.
+    pub fn bake<'b>(&self, out: &'b mut [f32]) -> Result<BakedMaterial<'b>, Error> {
+        let shape = self.model.shape();
+        let bins = shape.bins();
+        if out.len() != 3 * bins {
+            return Err(Error::BufferTooSmall {
+                needed: 3 * bins,
+                actual: out.len(),
+            });
+        }
+        for b in 0..bins {
+            // A MERL-layout table reads negative values as "missing", so a bake always clamps.
+            let v = match self.bin_value(b) {
+                Some(v) => [0, 1, 2].map(|c| libm::fmax(v[c], 0.0) as f32),
+                None => [-1.0; 3],
+            };
+            for c in 0..3 {
+                out[c * bins + b] = v[c];
+            }
+        }
+        let table = MerlTable::new(shape, [1.0; 3], &*out)?;
+        Ok(BakedMaterial {
+            table,
+            interpolation: self.options.interpolation,
+        })
+    }
+}
+
+/// A material baked into a plain table: lookups cost what a MERL table lookup costs.
+#[derive(Clone, Copy, Debug)]
+pub struct BakedMaterial<'b> {
+    table: MerlTable<'b, f32>,
+    interpolation: Interpolation,
+}
+
+impl<'b> BakedMaterial<'b> {
+    /// A baked table over values made by [`Material::bake`] (or any physical-unit table).
+    pub fn new(
+        shape: TableShape,
+        values: &'b [f32],
+        interpolation: Interpolation,
+    ) -> Result<Self, Error> {
+        Ok(BakedMaterial {
+            table: MerlTable::new(shape, [1.0; 3], values)?,
+            interpolation,
+        })
+    }
+
+    /// The table.
+    pub fn table(&self) -> &MerlTable<'b, f32> {
+        &self.table
+    }
+
+    /// The BRDF for a direction pair (as [`Material::eval`]).
+    pub fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3] {
+        let wi = [wi[0] as f64, wi[1] as f64, wi[2] as f64];
+        let wo = [wo[0] as f64, wo[1] as f64, wo[2] as f64];
+        let v = self.table.eval(wi, wo, self.interpolation);
+        [v[0] as f32, v[1] as f32, v[2] as f32]
+    }
+}
