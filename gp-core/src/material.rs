@@ -42,7 +42,8 @@ pub struct MaterialOptions {
     pub threshold: f64,
     /// Lookup mode.
     pub interpolation: Interpolation,
-    /// Clamp negative results (possible between materials) to 0.
+    /// Clamp negative values (possible between materials) to 0; in trilinear mode each sample
+    /// is clamped before blending, as in a baked table.
     pub clamp_negative: bool,
 }
 
@@ -240,8 +241,16 @@ impl<'a, const M: usize> Material<'a, M> {
             Interpolation::Nearest => self
                 .bin_value(shape.bin_offset(shape.bin_of(hd)))
                 .unwrap_or([0.0; 3]),
+            // Samples are clamped before blending (when clamping), so that a lookup equals the
+            // lookup of the baked table, whose samples are clamped.
             Interpolation::Trilinear => trilinear_blend(shape, hd, |b| match self.bin_value(b) {
-                Some(v) => [Some(v[0]), Some(v[1]), Some(v[2])],
+                Some(v) => v.map(|x| {
+                    Some(if self.options.clamp_negative {
+                        libm::fmax(x, 0.0)
+                    } else {
+                        x
+                    })
+                }),
                 None => [None; 3],
             }),
         };

@@ -2,7 +2,7 @@
 //! input files (own parsing, own LU), finite-difference-free optimiser comparisons, determinism,
 //! `--low-memory`, and corruption of every header byte.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use gp_core::format::{Layout, Optimizer, PlacementWeight, Precision};
 use gp_core::Model;
@@ -10,122 +10,8 @@ use gp_train::fit::{fit_to_file, place, FitOptions};
 use gp_train::gram::gram_pass;
 use gp_train::inputs::InputSet;
 use gp_train::progress::Progress;
-use gpbrdf_tests::scratch_dir;
-
-const SCALES: [f64; 3] = [1.0 / 1500.0, 1.15 / 1500.0, 1.66 / 1500.0];
-
-fn database(tag: &str, count: usize, resolution: &str) -> (PathBuf, Vec<PathBuf>) {
-    let dir = scratch_dir(tag);
-    let shape = gp_train::tabulate::parse_resolution(resolution).unwrap();
-    let paths =
-        gp_train::synth::write_database(&dir.join("db"), count, 7, shape, &Progress::hidden())
-            .unwrap();
-    (dir, paths)
-}
-
-/// Z (physical, valid bins × channels, in the files' order) read with nothing but from_le_bytes.
-fn dense_z(paths: &[PathBuf]) -> Vec<Vec<f64>> {
-    let tables: Vec<Vec<f64>> = paths
-        .iter()
-        .map(|p| {
-            let b = std::fs::read(p).unwrap();
-            b[12..]
-                .chunks(8)
-                .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
-                .collect()
-        })
-        .collect();
-    let bins = tables[0].len() / 3;
-    let valid: Vec<usize> = (0..bins)
-        .filter(|&b| {
-            tables
-                .iter()
-                .all(|t| (0..3).all(|c| t[c * bins + b] >= 0.0))
-        })
-        .collect();
-    tables
-        .iter()
-        .map(|t| {
-            (0..3)
-                .flat_map(|c| valid.iter().map(move |&b| t[c * bins + b] * SCALES[c]))
-                .collect()
-        })
-        .collect()
-}
-
-fn dense_gram(z: &[Vec<f64>]) -> Vec<f64> {
-    let n = z.len();
-    let d = z[0].len();
-    let mu: Vec<f64> = (0..d)
-        .map(|k| z.iter().map(|r| r[k]).sum::<f64>() / n as f64)
-        .collect();
-    let mut g = vec![0.0; n * n];
-    for i in 0..n {
-        for j in 0..n {
-            g[i * n + j] = (0..d).map(|k| (z[i][k] - mu[k]) * (z[j][k] - mu[k])).sum();
-        }
-    }
-    g
-}
-
-/// LU with partial pivoting: (log |det A|, A⁻¹ B) for square A (n × n) and B (n × m), row-major.
-fn lu_logdet_solve(a: &[f64], b: &[f64], n: usize, m: usize) -> (f64, Vec<f64>) {
-    let mut a = a.to_vec();
-    let mut b = b.to_vec();
-    let mut logdet = 0.0;
-    for col in 0..n {
-        let p = (col..n)
-            .max_by(|&x, &y| a[x * n + col].abs().total_cmp(&a[y * n + col].abs()))
-            .unwrap();
-        for k in 0..n {
-            a.swap(col * n + k, p * n + k);
-        }
-        for k in 0..m {
-            b.swap(col * m + k, p * m + k);
-        }
-        let piv = a[col * n + col];
-        logdet += piv.abs().ln();
-        for r in col + 1..n {
-            let f = a[r * n + col] / piv;
-            for k in col..n {
-                a[r * n + k] -= f * a[col * n + k];
-            }
-            for k in 0..m {
-                b[r * m + k] -= f * b[col * m + k];
-            }
-        }
-    }
-    for col in (0..n).rev() {
-        for k in 0..m {
-            let s: f64 = (col + 1..n).map(|j| a[col * n + j] * b[j * m + k]).sum();
-            b[col * m + k] = (b[col * m + k] - s) / a[col * n + col];
-        }
-    }
-    (logdet, b)
-}
-
-fn dense_log_likelihood(
-    g: &[f64],
-    n: usize,
-    d: usize,
-    x: &[f64],
-    dim: usize,
-    diagonal: f64,
-) -> f64 {
-    let mut k = vec![0.0; n * n];
-    for i in 0..n {
-        for j in 0..n {
-            let r2: f64 = (0..dim)
-                .map(|c| (x[i * dim + c] - x[j * dim + c]).powi(2))
-                .sum();
-            k[i * n + j] = (-r2 / 2.0).exp() + if i == j { diagonal } else { 0.0 };
-        }
-    }
-    let (logdet, kinv_g) = lu_logdet_solve(&k, g, n, n);
-    let trace: f64 = (0..n).map(|i| kinv_g[i * n + i]).sum();
-    let d = d as f64;
-    -d / 2.0 * logdet - trace / 2.0 - n as f64 * d / 2.0 * (2.0 * std::f64::consts::PI).ln()
-}
+use gpbrdf_tests::database;
+use gpbrdf_tests::dense::{dense_gram, dense_log_likelihood, dense_z};
 
 #[test]
 fn streaming_gram_equals_dense_and_reported_likelihood_is_recomputable() {

@@ -5,10 +5,17 @@
 use core::hint::black_box;
 use core::panic::PanicInfo;
 
-use gp_core::{HalfDiff, Interpolation, MerlTable, TableShape, MERL_SCALES};
+use gp_core::{HalfDiff, Interpolation, Material, MaterialOptions, MerlTable, Model, TableShape, MERL_SCALES};
 
 #[panic_handler]
 fn panic(_: &PanicInfo) -> ! {
+    // Model parsing, kriging weights and material lookups: the renderer's whole path.
+    static BYTES: [u8; 64] = [0; 64];
+    if let Ok(model) = Model::from_bytes(black_box(&BYTES[..])) {
+        if let Ok(m) = Material::<16>::new(&model, black_box(&[0.0, 0.0]), MaterialOptions::default()) {
+            black_box(m.eval([0.0, 0.0, 1.0], [0.1, 0.0, 0.9]));
+        }
+    }
     loop {}
 }
 
@@ -29,6 +36,13 @@ pub extern "C" fn _start() -> ! {
             black_box(table.eval(wi, wo, Interpolation::Nearest));
             black_box(table.eval(wi, wo, Interpolation::Trilinear));
             black_box(HalfDiff::from_directions(wi, wo).map(|hd| hd.to_directions()).ok());
+        }
+    }
+    // Model parsing, kriging weights and material lookups: the renderer's whole path.
+    static BYTES: [u8; 64] = [0; 64];
+    if let Ok(model) = Model::from_bytes(black_box(&BYTES[..])) {
+        if let Ok(m) = Material::<16>::new(&model, black_box(&[0.0, 0.0]), MaterialOptions::default()) {
+            black_box(m.eval([0.0, 0.0, 1.0], [0.1, 0.0, 0.9]));
         }
     }
     loop {}

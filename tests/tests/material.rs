@@ -1,0 +1,276 @@
+//! Materials against independent truth: kriging weights vs a dense f64 solve, exact
+//! reproduction of every training table, the reported truncation bounds, bake, concurrency and
+//! bad input.
+
+use gp_core::{BakedMaterial, Error, HalfDiff, Interpolation, Material, MaterialOptions, Model};
+use gp_train::fit::{fit_to_file, FitOptions};
+use gp_train::merl::MerlFile;
+use gp_train::progress::Progress;
+use gpbrdf_tests::database;
+use gpbrdf_tests::dense::lu_logdet_solve;
+
+fn fitted(
+    tag: &str,
+    count: usize,
+    resolution: &str,
+    dim: usize,
+) -> (std::path::PathBuf, Vec<std::path::PathBuf>, Vec<u8>) {
+    let (dir, paths) = database(tag, count, resolution);
+    let model = dir.join("m.gpb");
+    let opts = FitOptions {
+        dim,
+        max_evals: 2000,
+        ..FitOptions::default()
+    };
+    fit_to_file(&[dir.join("db")], &model, &opts, &Progress::hidden()).unwrap();
+    let bytes = std::fs::read(&model).unwrap();
+    (dir, paths, bytes)
+}
+
+fn latent_of(model: &Model<'_>, i: usize) -> Vec<f64> {
+    (0..model.latent_dim())
+        .map(|k| model.latent(i, k))
+        .collect()
+}
+
+/// A deterministic spread of query points around the training points.
+fn queries(model: &Model<'_>, count: usize) -> Vec<Vec<f64>> {
+    (0..count)
+        .map(|q| {
+            let a = latent_of(model, q % model.material_count());
+            let b = latent_of(model, (q * 7 + 3) % model.material_count());
+            let t = (q as f64 * 0.618).fract();
+            a.iter()
+                .zip(&b)
+                .enumerate()
+                .map(|(k, (x, y))| x + t * (y - x) + 0.05 * ((q + k) as f64).sin())
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn weights_match_a_dense_solve() {
+    let (dir, _, bytes) = fitted("mat-weights", 16, "6x6x12", 3);
+    let model = Model::from_bytes(&bytes).unwrap();
+    let n = model.material_count();
+    let h = model.header();
+    let x: Vec<Vec<f64>> = (0..n).map(|i| latent_of(&model, i)).collect();
+    let diag = h.nugget + h.fit.jitter;
+    let k_matrix: Vec<f64> = (0..n * n)
+        .map(|ij| {
+            let (i, j) = (ij / n, ij % n);
+            let r2: f64 = x[i].iter().zip(&x[j]).map(|(a, b)| (a - b).powi(2)).sum();
+            (-r2 / 2.0).exp() + if i == j { diag } else { 0.0 }
+        })
+        .collect();
+    for q in queries(&model, 40) {
+        let k: Vec<f64> = x
+            .iter()
+            .map(|xi| (-xi.iter().zip(&q).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / 2.0).exp())
+            .collect();
+        let (_, want) = lu_logdet_solve(&k_matrix, &k, n, 1);
+        let mut got = vec![0.0; n];
+        gp_core::kernel::kriging_weights(&model, &q, &mut got).unwrap();
+        let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1.0);
+        for i in 0..n {
+            assert!(
+                (got[i] - want[i]).abs() <= 1e-10 * scale,
+                "w[{i}] {} vs {}",
+                got[i],
+                want[i]
+            );
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn every_training_point_reproduces_its_table() {
+    let (dir, paths, bytes) = fitted("mat-exact", 12, "10x10x20", 2);
+    let model = Model::from_bytes(&bytes).unwrap();
+    for (i, path) in paths.iter().enumerate() {
+        let table = MerlFile::read(path).unwrap();
+        let m: Material<'_, 8> =
+            Material::new(&model, &latent_of(&model, i), MaterialOptions::default()).unwrap();
+        assert_eq!(
+            m.rows().len(),
+            1,
+            "material {i} keeps {} rows",
+            m.rows().len()
+        );
+        assert_eq!(
+            (
+                m.rows()[0].index as usize,
+                m.rows()[0].weight,
+                m.mean_weight()
+            ),
+            (i, 1.0, 0.0)
+        );
+        let t = table.table();
+        let shape = table.shape;
+        for b in 0..shape.bins() {
+            let want = t.bin_value(shape.bin_at(b));
+            match m.bin_value(b) {
+                Some(got) => {
+                    // 1e-6 relative within f32's normal range; below it (< 1.2e-38 sr⁻¹) f32 flushes.
+                    for c in 0..3 {
+                        let tol = (1e-6 * want[c].abs()).max(f32::MIN_POSITIVE as f64);
+                        assert!(
+                            (got[c] - want[c]).abs() <= tol,
+                            "material {i} bin {b}: {got:?} vs {want:?}"
+                        );
+                    }
+                }
+                None => assert!(
+                    table.values[b] < 0.0 || model.header().valid_bins < shape.bins() as u64
+                ),
+            }
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn truncation_bounds_hold_at_random_latent_points() {
+    let (dir, _, bytes) = fitted("mat-bounds", 24, "8x8x16", 2);
+    let model = Model::from_bytes(&bytes).unwrap();
+    let bins = model.shape().bins();
+    let mut exercised = 0;
+    for q in queries(&model, 60) {
+        let full: Material<'_, 64> = Material::new(
+            &model,
+            &q,
+            MaterialOptions {
+                capacity: 64,
+                threshold: 0.0,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(full.dropped_mass(), 0.0);
+        for capacity in [1, 2, 4, 8] {
+            let opts = MaterialOptions {
+                capacity,
+                threshold: 0.0,
+                clamp_negative: false,
+                ..Default::default()
+            };
+            let m: Material<'_, 8> = Material::new(&model, &q, opts).unwrap();
+            let (mut max_err, mut sq, mut count) = (0.0f64, 0.0, 0usize);
+            for b in 0..bins {
+                if let (Some(a), Some(r)) = (m.bin_value(b), full.bin_value(b)) {
+                    for c in 0..3 {
+                        let e = (a[c] - r[c]).abs();
+                        max_err = max_err.max(e);
+                        sq += e * e;
+                        count += 1;
+                    }
+                }
+            }
+            let rms = (sq / count as f64).sqrt();
+            // f32 storage rounding of the kept rows adds ~1e-7 relative on top of the bound.
+            let slack = 1e-6 * (1.0 + m.error_bound_max());
+            assert!(
+                max_err <= m.error_bound_max() + slack,
+                "max {max_err} > bound {}",
+                m.error_bound_max()
+            );
+            assert!(
+                rms <= m.error_bound_rms() + slack,
+                "rms {rms} > bound {}",
+                m.error_bound_rms()
+            );
+            if m.dropped_mass() > 1e-3 {
+                exercised += 1;
+            }
+        }
+    }
+    assert!(
+        exercised > 20,
+        "truncation rarely dropped anything ({exercised})"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bake_concurrency_and_bad_input() {
+    let (dir, _, bytes) = fitted("mat-misc", 10, "10x10x20", 2);
+    let model = Model::from_bytes(&bytes).unwrap();
+    let q = queries(&model, 1).remove(0);
+    for interpolation in [Interpolation::Nearest, Interpolation::Trilinear] {
+        let m: Material<'_, 16> = Material::new(
+            &model,
+            &q,
+            MaterialOptions {
+                interpolation,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let mut buf = vec![0.0f32; m.baked_len()];
+        let baked: BakedMaterial<'_> = m.bake(&mut buf).unwrap();
+        let dirs: Vec<([f32; 3], [f32; 3])> = (0..4000)
+            .map(|k| {
+                let hd = HalfDiff {
+                    theta_h: (k as f64 * 0.618).fract() * 1.4,
+                    phi_h: (k as f64 * 0.414).fract() * 6.0,
+                    theta_d: (k as f64 * 0.732).fract() * 1.4,
+                    phi_d: (k as f64 * 0.236).fract() * 6.0 - 3.0,
+                };
+                let (wi, wo) = hd.to_directions();
+                (wi.map(|v| v as f32), wo.map(|v| v as f32))
+            })
+            .collect();
+        for (wi, wo) in &dirs {
+            let a = m.eval(*wi, *wo);
+            let b = baked.eval(*wi, *wo);
+            for c in 0..3 {
+                assert!(
+                    (a[c] - b[c]).abs() <= 1e-5 * a[c].abs().max(1e-6),
+                    "{interpolation:?}: {a:?} vs {b:?}"
+                );
+            }
+        }
+        let serial: Vec<[f32; 3]> = dirs.iter().map(|(a, b)| m.eval(*a, *b)).collect();
+        std::thread::scope(|s| {
+            let handles: Vec<_> = (0..8)
+                .map(|_| s.spawn(|| dirs.iter().map(|(a, b)| m.eval(*a, *b)).collect::<Vec<_>>()))
+                .collect();
+            for h in handles {
+                assert!(h.join().unwrap() == serial, "threads disagree");
+            }
+        });
+        let mut out = vec![[0.0f32; 3]; dirs.len()];
+        let (wi, wo): (Vec<_>, Vec<_>) = dirs.iter().cloned().unzip();
+        m.eval_batch(&wi, &wo, &mut out).unwrap();
+        assert!(out == serial);
+        assert!(m.eval_batch(&wi[1..], &wo, &mut out).is_err());
+        for bad in [
+            [f32::NAN, 0.0, 1.0],
+            [0.0, 0.0, -1.0],
+            [0.0; 3],
+            [f32::INFINITY, 0.0, 1.0],
+        ] {
+            assert_eq!(m.eval(bad, [0.0, 0.0, 1.0]), [0.0; 3]);
+            assert_eq!(m.eval([0.0, 0.0, 1.0], bad), [0.0; 3]);
+        }
+    }
+    let opts = MaterialOptions::default();
+    assert_eq!(
+        Material::<8>::new(&model, &[0.0], opts).unwrap_err(),
+        Error::DimensionMismatch {
+            expected: 2,
+            actual: 1
+        }
+    );
+    assert_eq!(
+        Material::<8>::new(&model, &[f64::NAN, 0.0], opts).unwrap_err(),
+        Error::NonFiniteLatent
+    );
+    // Far from every material: the weights vanish and the mean remains.
+    let far: Material<'_, 8> = Material::new(&model, &[1e6, -1e6], opts).unwrap();
+    assert!(far.rows().is_empty());
+    assert_eq!(far.mean_weight(), 1.0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
