@@ -104,8 +104,8 @@ impl Precision {
 /// How the mean and the rows are laid out.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub enum Layout {
-    /// Row i, channel c, bin b at `(i · 3 + c) · bins + b`; the mean at `c · bins + b`. A material
-    /// touches only the rows it uses.
+    /// Row i, bin b, channel c at `(i · bins + b) · 3 + c`; the mean at `b · 3 + c`. A material
+    /// touches only the rows it uses, and one lookup reads one 3-value group per row.
     #[default]
     RowMajor,
     /// Bin b, row i, channel c at `(b · N + i) · 3 + c`; the mean at `b · 3 + c`. One lookup reads

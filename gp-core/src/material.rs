@@ -308,14 +308,31 @@ impl<'a, const M: usize> Material<'a, M> {
                 actual: out.len(),
             });
         }
-        for b in 0..bins {
-            // A MERL-layout table reads negative values as "missing", so a bake always clamps.
-            let v = match self.bin_value(b) {
-                Some(v) => [0, 1, 2].map(|c| libm::fmax(v[c], 0.0) as f32),
-                None => [-1.0; 3],
-            };
-            for c in 0..3 {
-                out[c * bins + b] = v[c];
+        // Blocks of bins, accumulated in f64 on the stack: each kept row (and the mean) is read
+        // sequentially within a block, and the sums match `bin_value` to rounding.
+        const BLOCK: usize = 256;
+        let n = self.model.material_count();
+        let mut acc = [0.0f64; 3 * BLOCK];
+        for start in (0..bins).step_by(BLOCK) {
+            let end = (start + BLOCK).min(bins);
+            let len = end - start;
+            let acc = &mut acc[..3 * len];
+            acc.fill(0.0);
+            if self.mean_coefficient != 0.0 {
+                self.model
+                    .accumulate_block(n, self.mean_coefficient, start, acc);
+            }
+            for r in &self.rows {
+                self.model
+                    .accumulate_block(r.index as usize, r.coefficient, start, acc);
+            }
+            for b in start..end {
+                let valid = self.model.is_valid_bin(b);
+                for c in 0..3 {
+                    // A MERL-layout table reads negative values as "missing", so a bake always clamps.
+                    let v = libm::fmax(acc[(b - start) * 3 + c], 0.0) as f32;
+                    out[c * bins + b] = if valid { v } else { -1.0 };
+                }
             }
         }
         let table = MerlTable::new(shape, [1.0; 3], &*out)?;

@@ -438,11 +438,29 @@ impl<'a> Model<'a> {
     /// [`row_scale`](Self::row_scale)(N)).
     #[inline]
     pub fn mean_value(&self, c: usize, b: usize) -> f32 {
-        let index = match self.header.layout {
-            Layout::RowMajor => c * self.shape().bins() + b,
-            Layout::BinMajor => b * 3 + c,
-        };
-        self.value(self.header.mean, index)
+        // Both layouts interleave the mean's channels per bin.
+        self.value(self.header.mean, b * 3 + c)
+    }
+
+    /// Adds `coefficient` × row `i`'s stored values for bins `start..start + out.len() / 3` to
+    /// `out` (channel-interleaved: `out[k · 3 + c]`): a sequential read for baking. `i = N` adds
+    /// the mean. Out-of-range requests add nothing.
+    pub fn accumulate_block(&self, i: usize, coefficient: f64, start: usize, out: &mut [f64]) {
+        let n = self.material_count();
+        let len = out.len() / 3;
+        if i > n || start.saturating_add(len) > self.shape().bins() {
+            return;
+        }
+        for (k, group) in out.chunks_exact_mut(3).enumerate() {
+            for (c, v) in group.iter_mut().enumerate() {
+                let x = if i == n {
+                    self.mean_value(c, start + k)
+                } else {
+                    self.row_value(i, c, start + k)
+                };
+                *v += coefficient * x as f64;
+            }
+        }
     }
 
     /// Material `i`'s stored value at channel `c`, bin `b` (physical = stored ×
@@ -450,7 +468,7 @@ impl<'a> Model<'a> {
     #[inline]
     pub fn row_value(&self, i: usize, c: usize, b: usize) -> f32 {
         let index = match self.header.layout {
-            Layout::RowMajor => (i * 3 + c) * self.shape().bins() + b,
+            Layout::RowMajor => (i * self.shape().bins() + b) * 3 + c,
             Layout::BinMajor => (b * self.material_count() + i) * 3 + c,
         };
         self.value(self.header.rows, index)

@@ -240,18 +240,12 @@ pub fn write_model(
         w.pad_to(header.mean.offset)?;
         let mut buf = Vec::new();
         let mean = |c: usize, b: usize| (pass.mean[c * bins + b] / scales[n]) as f32;
-        match layout {
-            Layout::RowMajor => encode_values(
-                (0..3 * bins).map(|cb| mean(cb / bins, cb % bins)),
-                precision,
-                &mut buf,
-            )?,
-            Layout::BinMajor => encode_values(
-                (0..3 * bins).map(|bc| mean(bc % 3, bc / 3)),
-                precision,
-                &mut buf,
-            )?,
-        }
+        // The mean is channel-interleaved per bin in both layouts.
+        encode_values(
+            (0..3 * bins).map(|bc| mean(bc % 3, bc / 3)),
+            precision,
+            &mut buf,
+        )?;
         w.put(&buf)?;
         w.pad_to(header.rows.offset)?;
         write_rows(&mut w, inputs, pass, &scales, precision, layout)?;
@@ -299,11 +293,10 @@ fn write_rows<W: Write>(
         (Layout::RowMajor, Some(rows)) => {
             for (row, scale) in rows.iter().zip(scales) {
                 buf.clear();
-                encode_values(
-                    row.iter().map(|v| (*v as f64 / scale) as f32),
-                    precision,
-                    &mut buf,
-                )?;
+                // Rows are held channel-planar; the layout interleaves channels per bin.
+                let values =
+                    (0..3 * bins).map(|bc| (row[(bc % 3) * bins + bc / 3] as f64 / scale) as f32);
+                encode_values(values, precision, &mut buf)?;
                 w.put(&buf)?;
             }
         }
@@ -311,9 +304,10 @@ fn write_rows<W: Write>(
             for i in 0..n {
                 let m = crate::merl::MerlFile::read(&inputs.paths[i]).map_err(to_io)?;
                 buf.clear();
-                let values = (0..3 * bins).map(|cb| {
-                    if pass.valid[cb % bins] {
-                        ((m.values[cb] * MERL_SCALES[cb / bins]) as f32 as f64 / scales[i]) as f32
+                let values = (0..3 * bins).map(|bc| {
+                    let (b, c) = (bc / 3, bc % 3);
+                    if pass.valid[b] {
+                        ((m.values[c * bins + b] * MERL_SCALES[c]) as f32 as f64 / scales[i]) as f32
                     } else {
                         0.0
                     }

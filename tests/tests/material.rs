@@ -136,6 +136,23 @@ fn truncation_bounds_hold_at_random_latent_points() {
     let (dir, _, bytes) = fitted("mat-bounds", 24, "8x8x16", 2);
     let model = Model::from_bytes(&bytes).unwrap();
     let bins = model.shape().bins();
+    let n = model.material_count();
+    // Largest stored magnitude per row (and the mean, last): for the f32 rounding slack.
+    let row_max: Vec<f64> = (0..=n)
+        .map(|i| {
+            (0..bins)
+                .flat_map(|b| (0..3).map(move |c| (b, c)))
+                .map(|(b, c)| {
+                    if i == n {
+                        model.mean_value(c, b)
+                    } else {
+                        model.row_value(i, c, b)
+                    }
+                    .abs() as f64
+                })
+                .fold(0.0, f64::max)
+        })
+        .collect();
     let mut exercised = 0;
     for q in queries(&model, 60) {
         let full: Material<'_, 64> = Material::new(
@@ -149,6 +166,12 @@ fn truncation_bounds_hold_at_random_latent_points() {
         )
         .unwrap();
         assert_eq!(full.dropped_mass(), 0.0);
+        let mut w = vec![0.0; n];
+        gp_core::kernel::kriging_weights(&model, &q, &mut w).unwrap();
+        // Each evaluation sums f32-stored values (relative rounding ≤ 2⁻²⁴) with these weights.
+        let storage = (0..n).map(|i| w[i].abs() * row_max[i]).sum::<f64>()
+            + (1.0 - w.iter().sum::<f64>()).abs() * row_max[n];
+        let slack = 2.0 * storage * 2f64.powi(-24) + 1e-12;
         for capacity in [1, 2, 4, 8] {
             let opts = MaterialOptions {
                 capacity,
@@ -169,8 +192,6 @@ fn truncation_bounds_hold_at_random_latent_points() {
                 }
             }
             let rms = (sq / count as f64).sqrt();
-            // f32 storage rounding of the kept rows adds ~1e-7 relative on top of the bound.
-            let slack = 1e-6 * (1.0 + m.error_bound_max());
             assert!(
                 max_err <= m.error_bound_max() + slack,
                 "max {max_err} > bound {}",

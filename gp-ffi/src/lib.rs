@@ -1,0 +1,25 @@
+//! `libgpbrdf`: the C API of gpbrdf (`include/gpbrdf.h`), built as `libgpbrdf.so` and
+//! `libgpbrdf.a`.
+//!
+//! One module per C object: [`model`] (`GpbModel`), [`material`] (`GpbMaterial`,
+//! `GpbMaterialOptions`); [`error`] has the status codes and the thread-local error message;
+//! [`panic`] is the one boundary every entry point goes through, so no panic ever crosses into C.
+//!
+//! Conventions: every function checks its pointers (NULL gives `GPB_NULL_POINTER` or a neutral
+//! value), returns a status, and on failure leaves a message for
+//! [`gpb_last_error_message`](error::gpb_last_error_message). Objects are reference-counted: a
+//! material keeps its model alive, so they may be freed in any order. Every object may be used
+//! from any number of threads at once (lookups take no locks and allocate nothing).
+
+pub mod error;
+pub mod material;
+pub mod model;
+pub mod panic;
+
+/// The library version, e.g. "gpbrdf 0.1.0" (static, NUL-terminated).
+#[no_mangle]
+pub extern "C" fn gpb_version() -> *const core::ffi::c_char {
+    concat!("gpbrdf ", env!("CARGO_PKG_VERSION"), "\0")
+        .as_ptr()
+        .cast()
+}

@@ -1,0 +1,359 @@
+//! `GpbMaterial`: a material at a latent point, and its options (`GpbMaterialOptions`).
+
+use std::ffi::{c_char, CStr};
+use std::io::Write;
+use std::sync::Arc;
+
+use gp_core::{Interpolation, Material, MaterialOptions, MERL_SCALES};
+
+use crate::error::{
+    fail, fail_core, GpbStatus, GPB_CAPACITY, GPB_DIMENSION, GPB_INVALID_ARGUMENT, GPB_IO,
+    GPB_NULL_POINTER, GPB_NUMERIC, GPB_OK,
+};
+use crate::model::{model_arc, GpbModel};
+use crate::panic::{ffi_boundary, ffi_status};
+
+/// Most rows a material can keep.
+pub const GPB_MAX_CAPACITY: u32 = 64;
+/// Nearest-bin lookup (the MERL reference).
+pub const GPB_INTERP_NEAREST: u32 = 0;
+/// Trilinear lookup.
+pub const GPB_INTERP_TRILINEAR: u32 = 1;
+
+/// How a material is made and evaluated. Start from `gpb_material_options_default()`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct GpbMaterialOptions {
+    /// Most model rows to keep, 1..=GPB_MAX_CAPACITY.
+    pub capacity: u32,
+    /// Rows whose |weight| is at or below this are dropped (≥ 0).
+    pub threshold: f64,
+    /// GPB_INTERP_NEAREST or GPB_INTERP_TRILINEAR.
+    pub interpolation: u32,
+    /// Clamp negative values to 0.
+    pub clamp_negative: bool,
+}
+
+impl From<MaterialOptions> for GpbMaterialOptions {
+    fn from(o: MaterialOptions) -> Self {
+        GpbMaterialOptions {
+            capacity: o.capacity as u32,
+            threshold: o.threshold,
+            interpolation: match o.interpolation {
+                Interpolation::Nearest => GPB_INTERP_NEAREST,
+                Interpolation::Trilinear => GPB_INTERP_TRILINEAR,
+            },
+            clamp_negative: o.clamp_negative,
+        }
+    }
+}
+
+/// A material (opaque to C). Holds a reference to its model.
+pub struct GpbMaterial {
+    material: Material<'static, { GPB_MAX_CAPACITY as usize }>,
+    /// Keeps the bytes `material` reads alive.
+    _model: Arc<GpbModel>,
+}
+
+/// The default options (capacity 32, threshold 1e-6, nearest, clamping on).
+#[no_mangle]
+pub extern "C" fn gpb_material_options_default() -> GpbMaterialOptions {
+    MaterialOptions::default().into()
+}
+
+fn options_from(o: &GpbMaterialOptions) -> Result<MaterialOptions, GpbStatus> {
+    if o.capacity == 0 || o.capacity > GPB_MAX_CAPACITY {
+        return Err(fail(
+            GPB_CAPACITY,
+            format!("capacity {} is not in 1..={GPB_MAX_CAPACITY}", o.capacity),
+        ));
+    }
+    if !(o.threshold.is_finite() && o.threshold >= 0.0) {
+        return Err(fail(
+            GPB_INVALID_ARGUMENT,
+            format!("threshold {} must be finite and >= 0", o.threshold),
+        ));
+    }
+    let interpolation = match o.interpolation {
+        GPB_INTERP_NEAREST => Interpolation::Nearest,
+        GPB_INTERP_TRILINEAR => Interpolation::Trilinear,
+        other => {
+            return Err(fail(
+                GPB_INVALID_ARGUMENT,
+                format!("interpolation {other} is not GPB_INTERP_*"),
+            ))
+        }
+    };
+    Ok(MaterialOptions {
+        capacity: o.capacity as usize,
+        threshold: o.threshold,
+        interpolation,
+        clamp_negative: o.clamp_negative,
+    })
+}
+
+/// Makes the material at `latent[0..dim]` (`dim` = the model's latent dimension; finite values).
+/// `opts` NULL means the defaults. On success `*out` receives it; free it with
+/// `gpb_material_free`. The model may be freed before the material.
+///
+/// # Safety
+/// `model` is NULL or live; `latent` is NULL or readable for `dim` floats; `opts` is NULL or
+/// readable; `out` is NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_material_new(
+    model: *const GpbModel,
+    latent: *const f32,
+    dim: u32,
+    opts: *const GpbMaterialOptions,
+    out: *mut *mut GpbMaterial,
+) -> GpbStatus {
+    ffi_status(|| {
+        if model.is_null() || latent.is_null() || out.is_null() {
+            return fail(
+                GPB_NULL_POINTER,
+                "gpb_material_new: model, latent and out must not be NULL",
+            );
+        }
+        // SAFETY: non-null; a live model by the contract.
+        let model = unsafe { model_arc(model) };
+        let m = &model.model;
+        if dim as usize != m.latent_dim() {
+            return fail(
+                GPB_DIMENSION,
+                format!("gpb_material_new: latent has {dim} coordinates but the model's dimension is {}", m.latent_dim()),
+            );
+        }
+        // SAFETY: non-null and readable for `dim` floats by the contract.
+        let latent: Vec<f64> = unsafe { std::slice::from_raw_parts(latent, dim as usize) }
+            .iter()
+            .map(|v| *v as f64)
+            .collect();
+        if latent.iter().any(|v| !v.is_finite()) {
+            return fail(
+                GPB_NUMERIC,
+                "gpb_material_new: latent point has a NaN or infinite coordinate",
+            );
+        }
+        // SAFETY: NULL or readable by the contract.
+        let options = match unsafe { opts.as_ref() } {
+            None => MaterialOptions::default(),
+            Some(o) => match options_from(o) {
+                Ok(o) => o,
+                Err(status) => return status,
+            },
+        };
+        let mut scratch = vec![0.0f64; m.material_count()];
+        let material = match Material::new_with_scratch(m, &latent, options, &mut scratch) {
+            Ok(mat) => mat,
+            Err(e) => return fail_core("gpb_material_new", &e),
+        };
+        let boxed = Box::new(GpbMaterial {
+            material,
+            _model: model,
+        });
+        // SAFETY: `out` is non-null and writable by the contract.
+        unsafe { *out = Box::into_raw(boxed) };
+        GPB_OK
+    })
+}
+
+/// Frees a material (NULL is ignored).
+///
+/// # Safety
+/// `material` is NULL or from `gpb_material_new`, freed only once.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_material_free(material: *mut GpbMaterial) {
+    ffi_boundary((), || {
+        if !material.is_null() {
+            // SAFETY: from Box::into_raw in gpb_material_new, released once by the contract.
+            drop(unsafe { Box::from_raw(material) });
+        }
+    })
+}
+
+/// Reads 3 floats.
+///
+/// # Safety
+/// `p` is non-null and readable for 3 floats.
+unsafe fn read3(p: *const f32) -> [f32; 3] {
+    // SAFETY: by this function's contract.
+    unsafe { [*p, *p.add(1), *p.add(2)] }
+}
+
+/// Evaluates the BRDF (linear RGB, sr⁻¹) for `wi` (towards the light) and `wo` (towards the
+/// viewer), 3 floats each, in the local shading frame (z = normal), into `rgb` (3 floats).
+/// Directions below the horizon, of zero length or with NaN give 0; NULL `material`, `wi` or
+/// `wo` give 0; NULL `rgb` does nothing. Never allocates, never locks: call it from any thread.
+///
+/// # Safety
+/// Each pointer is NULL or valid for 3 floats (`rgb` writable); `material` is NULL or live.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_material_eval(
+    material: *const GpbMaterial,
+    wi: *const f32,
+    wo: *const f32,
+    rgb: *mut f32,
+) {
+    ffi_boundary((), || {
+        if rgb.is_null() {
+            return;
+        }
+        let value = if material.is_null() || wi.is_null() || wo.is_null() {
+            [0.0; 3]
+        } else {
+            // SAFETY: non-null and valid by the contract.
+            let (m, a, b) = unsafe { (&*material, read3(wi), read3(wo)) };
+            m.material.eval(a, b)
+        };
+        // SAFETY: non-null and writable for 3 floats by the contract.
+        unsafe {
+            for (k, v) in value.iter().enumerate() {
+                *rgb.add(k) = *v;
+            }
+        }
+    })
+}
+
+/// Evaluates `n` direction pairs: `wi`, `wo` and `rgb` each hold `n` × 3 floats.
+///
+/// # Safety
+/// `material` is NULL or live; each array is NULL or valid for `n` × 3 floats (`rgb` writable).
+#[no_mangle]
+pub unsafe extern "C" fn gpb_material_eval_batch(
+    material: *const GpbMaterial,
+    n: usize,
+    wi: *const f32,
+    wo: *const f32,
+    rgb: *mut f32,
+) -> GpbStatus {
+    ffi_status(|| {
+        if material.is_null() || wi.is_null() || wo.is_null() || rgb.is_null() {
+            return fail(
+                GPB_NULL_POINTER,
+                "gpb_material_eval_batch: pointers must not be NULL",
+            );
+        }
+        let Some(len) = n.checked_mul(3).filter(|l| *l <= isize::MAX as usize / 4) else {
+            return fail(
+                GPB_INVALID_ARGUMENT,
+                format!("gpb_material_eval_batch: n = {n} is too large"),
+            );
+        };
+        // SAFETY: non-null, valid for `len` floats by the contract, and `rgb` does not alias
+        // the inputs (they are const).
+        let (m, wi, wo, rgb) = unsafe {
+            (
+                &*material,
+                std::slice::from_raw_parts(wi, len),
+                std::slice::from_raw_parts(wo, len),
+                std::slice::from_raw_parts_mut(rgb, len),
+            )
+        };
+        for ((a, b), out) in wi
+            .chunks_exact(3)
+            .zip(wo.chunks_exact(3))
+            .zip(rgb.chunks_exact_mut(3))
+        {
+            let v = m.material.eval([a[0], a[1], a[2]], [b[0], b[1], b[2]]);
+            out.copy_from_slice(&v);
+        }
+        GPB_OK
+    })
+}
+
+/// Bakes the material to a MERL `.binary` file at `merl_path` (written atomically: a temporary
+/// file in the same folder, then renamed). Bins without data are written as missing (-1).
+///
+/// # Safety
+/// `material` is NULL or live; `merl_path` is NULL or NUL-terminated.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_material_bake(
+    material: *const GpbMaterial,
+    merl_path: *const c_char,
+) -> GpbStatus {
+    ffi_status(|| {
+        if material.is_null() || merl_path.is_null() {
+            return fail(
+                GPB_NULL_POINTER,
+                "gpb_material_bake: material and merl_path must not be NULL",
+            );
+        }
+        // SAFETY: non-null, live / NUL-terminated by the contract.
+        let (m, path) = unsafe { (&*material, CStr::from_ptr(merl_path)) };
+        let Ok(path) = path.to_str() else {
+            return fail(GPB_INVALID_ARGUMENT, "gpb_material_bake: path is not UTF-8");
+        };
+        let mut values = vec![0.0f32; m.material.baked_len()];
+        if let Err(e) = m.material.bake(&mut values) {
+            return fail_core("gpb_material_bake", &e);
+        }
+        match write_merl(
+            std::path::Path::new(path),
+            m.material.model().shape(),
+            &values,
+        ) {
+            Ok(()) => GPB_OK,
+            Err(e) => fail(GPB_IO, format!("{path}: {e}")),
+        }
+    })
+}
+
+/// Writes physical values as a MERL `.binary` (stored = physical / channel scale), atomically.
+fn write_merl(
+    path: &std::path::Path,
+    shape: gp_core::TableShape,
+    values: &[f32],
+) -> std::io::Result<()> {
+    let bins = shape.bins();
+    let mut bytes = Vec::with_capacity(12 + 8 * values.len());
+    for d in [shape.theta_h, shape.theta_d, shape.phi_d] {
+        bytes.extend_from_slice(&(d as i32).to_le_bytes());
+    }
+    for (k, v) in values.iter().enumerate() {
+        let stored = if *v < 0.0 {
+            -1.0
+        } else {
+            *v as f64 / MERL_SCALES[k / bins]
+        };
+        bytes.extend_from_slice(&stored.to_le_bytes());
+    }
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(&bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Rows the material kept (0 for NULL).
+///
+/// # Safety
+/// `material` is NULL or live.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_material_row_count(material: *const GpbMaterial) -> u32 {
+    ffi_boundary(0, || {
+        // SAFETY: NULL or live by the contract.
+        unsafe { material.as_ref() }.map_or(0, |m| m.material.rows().len() as u32)
+    })
+}
+
+/// Bound on the error the dropped rows cause at any bin, in sr⁻¹ (0 for NULL).
+///
+/// # Safety
+/// `material` is NULL or live.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_material_error_bound(material: *const GpbMaterial) -> f64 {
+    ffi_boundary(0.0, || {
+        // SAFETY: NULL or live by the contract.
+        unsafe { material.as_ref() }.map_or(0.0, |m| m.material.error_bound_max())
+    })
+}

@@ -1,0 +1,253 @@
+//! `GpbModel`: an opened `.gpb` model (memory-mapped file or caller-owned bytes).
+
+use std::ffi::{c_char, CStr};
+use std::fs::File;
+use std::sync::Arc;
+
+use gp_core::Model;
+
+use crate::error::{
+    fail, fail_core, GpbStatus, GPB_INVALID_ARGUMENT, GPB_IO, GPB_NULL_POINTER, GPB_OK,
+};
+use crate::panic::{ffi_boundary, ffi_status};
+
+/// What holds a model's bytes.
+enum Storage {
+    /// A read-only memory map of the file.
+    Mapped(#[allow(dead_code)] memmap2::Mmap),
+    /// Bytes the caller owns (`gpb_model_from_bytes`).
+    Borrowed,
+}
+
+/// An opened model (opaque to C). Handed out as `Arc<GpbModel>` raw pointers; materials hold
+/// further references, so the bytes stay valid while anything uses them.
+pub struct GpbModel {
+    /// The validated view. Declared before `storage`, so it is dropped first; it borrows the
+    /// bytes `storage` keeps alive (the 'static is this struct's own lifetime, never exposed).
+    pub(crate) model: Model<'static>,
+    #[allow(dead_code)]
+    storage: Storage,
+}
+
+impl GpbModel {
+    fn publish(self, out: *mut *mut GpbModel) -> GpbStatus {
+        let ptr = Arc::into_raw(Arc::new(self)) as *mut GpbModel;
+        // SAFETY: `out` was checked non-null by every caller and points to writable storage for
+        // one pointer (the API contract).
+        unsafe { *out = ptr };
+        GPB_OK
+    }
+}
+
+/// Borrows a model handed out by this library; None for NULL.
+///
+/// # Safety
+/// `model` is NULL or a pointer from `gpb_model_open`/`gpb_model_from_bytes` not yet freed.
+pub(crate) unsafe fn model_ref<'a>(model: *const GpbModel) -> Option<&'a GpbModel> {
+    // SAFETY: by this function's contract the pointer is NULL or a live Arc<GpbModel>.
+    unsafe { model.as_ref() }
+}
+
+/// A new reference to a model (for a material to hold).
+///
+/// # Safety
+/// `model` is a non-null pointer from `gpb_model_open`/`gpb_model_from_bytes` not yet freed.
+pub(crate) unsafe fn model_arc(model: *const GpbModel) -> Arc<GpbModel> {
+    // SAFETY: the pointer came from Arc::into_raw and its count is ≥ 1 while the caller's
+    // reference lives; incrementing first makes the from_raw below own a new reference.
+    unsafe {
+        Arc::increment_strong_count(model);
+        Arc::from_raw(model)
+    }
+}
+
+/// Opens and validates the model file at `path` (NUL-terminated, UTF-8) by memory-mapping it.
+/// On success `*out` receives the model; free it with `gpb_model_free`. The file must not be
+/// modified while the model (or a material made from it) is alive.
+///
+/// # Safety
+/// `path` is NULL or a NUL-terminated string; `out` is NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_model_open(path: *const c_char, out: *mut *mut GpbModel) -> GpbStatus {
+    ffi_status(|| {
+        if path.is_null() || out.is_null() {
+            return fail(
+                GPB_NULL_POINTER,
+                "gpb_model_open: path and out must not be NULL",
+            );
+        }
+        // SAFETY: non-null and NUL-terminated by the contract above.
+        let path = unsafe { CStr::from_ptr(path) };
+        let Ok(path) = path.to_str() else {
+            return fail(GPB_INVALID_ARGUMENT, "gpb_model_open: path is not UTF-8");
+        };
+        let file = match File::open(path) {
+            Ok(f) => f,
+            Err(e) => return fail(GPB_IO, format!("{path}: {e}")),
+        };
+        // SAFETY: the map is read-only and private; the documented contract is that the file is
+        // not modified while mapped (as for any memory map, a concurrent writer could otherwise
+        // change bytes under a validated view).
+        let map = match unsafe { memmap2::Mmap::map(&file) } {
+            Ok(m) => m,
+            Err(e) => return fail(GPB_IO, format!("{path}: cannot map: {e}")),
+        };
+        // SAFETY: the mapping lives in the same GpbModel as the view and is dropped after it
+        // (field order); the view is never handed out beyond that struct's lifetime.
+        let bytes: &'static [u8] = unsafe { std::slice::from_raw_parts(map.as_ptr(), map.len()) };
+        match Model::from_bytes(bytes) {
+            Ok(model) => GpbModel {
+                model,
+                storage: Storage::Mapped(map),
+            }
+            .publish(out),
+            Err(e) => fail_core(path, &e),
+        }
+    })
+}
+
+/// Validates `len` bytes at `bytes` as a model without copying them. The bytes must stay valid
+/// and unchanged until the model and every material made from it are freed.
+///
+/// # Safety
+/// `bytes` is NULL or readable for `len` bytes for that whole time; `out` is NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_model_from_bytes(
+    bytes: *const u8,
+    len: usize,
+    out: *mut *mut GpbModel,
+) -> GpbStatus {
+    ffi_status(|| {
+        if bytes.is_null() || out.is_null() {
+            return fail(
+                GPB_NULL_POINTER,
+                "gpb_model_from_bytes: bytes and out must not be NULL",
+            );
+        }
+        if len > isize::MAX as usize {
+            return fail(
+                GPB_INVALID_ARGUMENT,
+                "gpb_model_from_bytes: len is too large",
+            );
+        }
+        // SAFETY: non-null, readable for `len` bytes and kept alive by the caller for the
+        // model's whole life (the documented contract); len ≤ isize::MAX was checked.
+        let slice: &'static [u8] = unsafe { std::slice::from_raw_parts(bytes, len) };
+        match Model::from_bytes(slice) {
+            Ok(model) => GpbModel {
+                model,
+                storage: Storage::Borrowed,
+            }
+            .publish(out),
+            Err(e) => fail_core("gpb_model_from_bytes", &e),
+        }
+    })
+}
+
+/// Releases the caller's reference to a model (NULL is ignored). Materials made from it keep it
+/// alive until they are freed too.
+///
+/// # Safety
+/// `model` is NULL or a pointer from `gpb_model_open`/`gpb_model_from_bytes`, freed only once.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_model_free(model: *mut GpbModel) {
+    ffi_boundary((), || {
+        if !model.is_null() {
+            // SAFETY: the pointer came from Arc::into_raw and this is the caller's one release.
+            drop(unsafe { Arc::from_raw(model as *const GpbModel) });
+        }
+    })
+}
+
+/// The model's latent dimension (0 for NULL).
+///
+/// # Safety
+/// `model` is NULL or a live model.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_model_latent_dim(model: *const GpbModel) -> u32 {
+    ffi_boundary(0, || {
+        // SAFETY: NULL or live, by the contract.
+        unsafe { model_ref(model) }.map_or(0, |m| m.model.latent_dim() as u32)
+    })
+}
+
+/// Number of materials in the model (0 for NULL).
+///
+/// # Safety
+/// `model` is NULL or a live model.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_model_material_count(model: *const GpbModel) -> u32 {
+    ffi_boundary(0, || {
+        // SAFETY: NULL or live, by the contract.
+        unsafe { model_ref(model) }.map_or(0, |m| m.model.material_count() as u32)
+    })
+}
+
+/// Name of material `index` (NUL-terminated UTF-8, owned by the model, valid while it lives), or
+/// NULL when `model` is NULL or `index` is out of range.
+///
+/// # Safety
+/// `model` is NULL or a live model.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_model_material_name(
+    model: *const GpbModel,
+    index: u32,
+) -> *const c_char {
+    ffi_boundary(std::ptr::null(), || {
+        // SAFETY: NULL or live, by the contract.
+        let Some(m) = (unsafe { model_ref(model) }) else {
+            return std::ptr::null();
+        };
+        m.model
+            .material_name_with_nul(index as usize)
+            .map_or(std::ptr::null(), |s| s.as_ptr().cast())
+    })
+}
+
+/// Writes material `index`'s latent point into `out[0..dim]`; `dim` must equal the model's
+/// latent dimension.
+///
+/// # Safety
+/// `model` is NULL or a live model; `out` is NULL or writable for `dim` floats.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_model_latent_point(
+    model: *const GpbModel,
+    index: u32,
+    out: *mut f32,
+    dim: u32,
+) -> GpbStatus {
+    ffi_status(|| {
+        // SAFETY: NULL or live, by the contract.
+        let Some(m) = (unsafe { model_ref(model) }) else {
+            return fail(GPB_NULL_POINTER, "gpb_model_latent_point: model is NULL");
+        };
+        if out.is_null() {
+            return fail(GPB_NULL_POINTER, "gpb_model_latent_point: out is NULL");
+        }
+        let m = &m.model;
+        if dim as usize != m.latent_dim() {
+            return fail(
+                crate::error::GPB_DIMENSION,
+                format!(
+                    "gpb_model_latent_point: dim {dim} but the model's latent dimension is {}",
+                    m.latent_dim()
+                ),
+            );
+        }
+        if index as usize >= m.material_count() {
+            return fail(
+                GPB_INVALID_ARGUMENT,
+                format!(
+                    "gpb_model_latent_point: index {index} out of range (model has {})",
+                    m.material_count()
+                ),
+            );
+        }
+        // SAFETY: non-null and writable for `dim` floats by the contract.
+        let out = unsafe { std::slice::from_raw_parts_mut(out, dim as usize) };
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = m.latent(index as usize, k) as f32;
+        }
+        GPB_OK
+    })
+}

@@ -1,0 +1,29 @@
+//! The panic boundary: every `extern "C"` function body runs inside [`ffi_boundary`], so a
+//! panic (a bug) becomes `GPB_PANIC` and a message instead of unwinding into C or aborting the host.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use crate::error::{fail, GpbStatus, GPB_PANIC};
+
+/// Runs `body`; a panic returns `on_panic` after recording `GPB_PANIC` and its message.
+pub(crate) fn ffi_boundary<T>(on_panic: T, body: impl FnOnce() -> T) -> T {
+    // AssertUnwindSafe: after a panic the only state touched is the thread-local message; the
+    // caller's objects are only read by lookups, and constructors publish nothing until done.
+    match catch_unwind(AssertUnwindSafe(body)) {
+        Ok(v) => v,
+        Err(payload) => {
+            let what = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            fail(GPB_PANIC, format!("internal error (please report): {what}"));
+            on_panic
+        }
+    }
+}
+
+/// [`ffi_boundary`] for functions that return a status.
+pub(crate) fn ffi_status(body: impl FnOnce() -> GpbStatus) -> GpbStatus {
+    ffi_boundary(GPB_PANIC, body)
+}

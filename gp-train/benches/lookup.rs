@@ -1,0 +1,202 @@
+//! Point-query benchmarks at full MERL resolution with 100 materials (DESIGN.md §7): a plain
+//! nearest-bin MERL lookup (the baseline, same run), then materials with M = 8, 16, 32 and all N
+//! rows, in both payload layouts, and a baked material. Also material creation, bake, open.
+//!
+//! The data (100 synthetic materials, models in both layouts, ~6 GB) is made once under
+//! `target/gpbrdf-bench/` and reused. `GPBRDF_BENCH_COUNT` changes the material count.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use gp_core::format::{Layout, Optimizer};
+use gp_core::{HalfDiff, Interpolation, Material, MaterialOptions, Model, MERL_SHAPE};
+use gp_train::fit::{fit_to_file, FitOptions};
+use gp_train::merl::MerlFile;
+use gp_train::progress::Progress;
+
+fn data_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/gpbrdf-bench")
+}
+
+fn count() -> usize {
+    std::env::var("GPBRDF_BENCH_COUNT")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(100)
+}
+
+/// The database and one model per layout, made on first use.
+fn ensure_data() -> (PathBuf, Vec<(Layout, PathBuf)>) {
+    let dir = data_dir().join(format!("n{}", count()));
+    let db = dir.join("db");
+    if !db.join("materials.json").is_file() {
+        gp_train::synth::write_database(&db, count(), 1, MERL_SHAPE, &Progress::new(false))
+            .unwrap();
+    }
+    let models = [Layout::RowMajor, Layout::BinMajor]
+        .into_iter()
+        .map(|layout| {
+            let path = dir.join(format!("{layout:?}.gpb"));
+            if !path.is_file() {
+                let opts = FitOptions {
+                    dim: 5,
+                    optimizer: Optimizer::None,
+                    layout,
+                    ..FitOptions::default()
+                };
+                fit_to_file(
+                    std::slice::from_ref(&db),
+                    &path,
+                    &opts,
+                    &Progress::new(false),
+                )
+                .unwrap();
+            }
+            (layout, path)
+        })
+        .collect();
+    (db.join(first_table(&db)), models)
+}
+
+fn first_table(db: &Path) -> String {
+    let mut names: Vec<String> = std::fs::read_dir(db)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".binary"))
+        .collect();
+    names.sort();
+    names.remove(0)
+}
+
+/// A fixed set of random direction pairs above the horizon.
+fn directions(count: usize) -> Vec<([f32; 3], [f32; 3])> {
+    let mut state = 0x2545_F491_4F6C_DD1Du64;
+    let mut unit = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut out = Vec::with_capacity(count);
+    while out.len() < count {
+        let hd = HalfDiff {
+            theta_h: unit() * 1.5,
+            phi_h: unit() * std::f64::consts::TAU,
+            theta_d: unit() * 1.5,
+            phi_d: (unit() - 0.5) * std::f64::consts::TAU,
+        };
+        let (wi, wo) = hd.to_directions();
+        if wi[2] > 0.0 && wo[2] > 0.0 {
+            out.push((wi.map(|v| v as f32), wo.map(|v| v as f32)));
+        }
+    }
+    out
+}
+
+fn latent_between(model: &Model<'_>) -> Vec<f64> {
+    (0..model.latent_dim())
+        .map(|k| 0.5 * (model.latent(0, k) + model.latent(1, k)) + 0.1)
+        .collect()
+}
+
+fn lookups(c: &mut Criterion) {
+    let (table_path, models) = ensure_data();
+    let dirs = directions(4096);
+    let mut group = c.benchmark_group("lookup");
+    group.throughput(Throughput::Elements(dirs.len() as u64));
+    group.measurement_time(Duration::from_secs(3));
+    let merl = MerlFile::read(&table_path).unwrap();
+    let table = merl.table();
+    group.bench_function("merl-nearest-baseline", |b| {
+        b.iter(|| {
+            let mut s = 0.0f64;
+            for (wi, wo) in &dirs {
+                let v = table.eval(
+                    wi.map(|x| x as f64),
+                    wo.map(|x| x as f64),
+                    Interpolation::Nearest,
+                );
+                s += v[0];
+            }
+            s
+        })
+    });
+    for (layout, path) in &models {
+        let bytes = std::fs::read(path).unwrap();
+        let model = Model::from_bytes(&bytes).unwrap();
+        let q = latent_between(&model);
+        for capacity in [8usize, 16, 32, 128] {
+            let opts = MaterialOptions {
+                capacity,
+                threshold: 0.0,
+                ..Default::default()
+            };
+            let m: Material<'_, 128> = Material::new(&model, &q, opts).unwrap();
+            let label = if capacity >= model.material_count() {
+                "full-N".to_string()
+            } else {
+                format!("M{capacity}")
+            };
+            group.bench_with_input(
+                BenchmarkId::new(format!("{layout:?}"), label),
+                &m,
+                |b, m| {
+                    b.iter(|| {
+                        let mut s = 0.0f32;
+                        for (wi, wo) in &dirs {
+                            s += m.eval(*wi, *wo)[0];
+                        }
+                        s
+                    })
+                },
+            );
+        }
+        if *layout == Layout::RowMajor {
+            let m: Material<'_, 32> =
+                Material::new(&model, &q, MaterialOptions::default()).unwrap();
+            let mut buf = vec![0.0f32; m.baked_len()];
+            let baked = m.bake(&mut buf).unwrap();
+            group.bench_function("baked", |b| {
+                b.iter(|| {
+                    let mut s = 0.0f32;
+                    for (wi, wo) in &dirs {
+                        s += baked.eval(*wi, *wo)[0];
+                    }
+                    s
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+fn setup_costs(c: &mut Criterion) {
+    let (_, models) = ensure_data();
+    let bytes = std::fs::read(&models[0].1).unwrap();
+    let mut group = c.benchmark_group("setup");
+    group.sample_size(10);
+    group.bench_function("model-open", |b| {
+        b.iter(|| Model::from_bytes(&bytes).unwrap().material_count())
+    });
+    let model = Model::from_bytes(&bytes).unwrap();
+    let q = latent_between(&model);
+    group.bench_function("material-new-M32", |b| {
+        b.iter(|| {
+            Material::<32>::new(&model, &q, MaterialOptions::default())
+                .unwrap()
+                .rows()
+                .len()
+        })
+    });
+    let m: Material<'_, 32> = Material::new(&model, &q, MaterialOptions::default()).unwrap();
+    let mut buf = vec![0.0f32; m.baked_len()];
+    group.bench_function("bake-M32-full-resolution", |b| {
+        b.iter(|| m.bake(&mut buf).map(|_| ()).unwrap())
+    });
+    group.finish();
+}
+
+criterion_group!(benches, lookups, setup_costs);
+criterion_main!(benches);
