@@ -24,11 +24,22 @@ pub fn check_latent(model: &Model<'_>, latent: &[f64]) -> Result<(), Error> {
     Ok(())
 }
 
+/// Whether `query` is training point `point` up to f32 rounding: renderers and the C API pass
+/// latent points as f32, and a training point must still reproduce its material exactly (the
+/// nugget makes `m` discontinuous there, so "almost equal" would not be close).
+pub fn same_point(point: &[f64], query: &[f64]) -> bool {
+    point
+        .iter()
+        .zip(query)
+        .all(|(p, q)| libm::fabs(p - q) <= libm::fabs(*p) * f32::EPSILON as f64 + 1e-38)
+}
+
 /// Kriging weights at `latent` into `out[..N]` (`out` needs at least N elements).
 ///
 /// `k(x)_i = exp(-|x - x_i|²/2) + (δ + jitter)·[x == x_i]`, so at a training point `k` is exactly
 /// column i of K and the weights are `e_i`; that case is returned exactly rather than through
-/// the solve (a material at a training point reproduces it bit for bit).
+/// the solve (a material at a training point reproduces it bit for bit). "x == x_i" allows f32
+/// rounding of each coordinate ([`same_point`]).
 pub fn kriging_weights(model: &Model<'_>, latent: &[f64], out: &mut [f64]) -> Result<(), Error> {
     check_latent(model, latent)?;
     let n = model.material_count();
@@ -45,7 +56,7 @@ pub fn kriging_weights(model: &Model<'_>, latent: &[f64], out: &mut [f64]) -> Re
         for (k, p) in point.iter_mut().enumerate().take(d) {
             *p = model.latent(i, k);
         }
-        if point[..d] == *latent {
+        if same_point(&point[..d], latent) {
             out.fill(0.0);
             out[i] = 1.0;
             return Ok(());

@@ -99,7 +99,8 @@ fn optimisers_raise_the_likelihood_and_lbfgs_needs_fewer_evaluations() {
 
 #[test]
 fn models_are_byte_identical_across_runs_memory_modes_and_layouts() {
-    let (dir, _) = database("fit-determinism", 8, "10x10x20");
+    // More than one streaming chunk of bins (16,384).
+    let (dir, _) = database("fit-determinism", 8, "24x24x48");
     let inputs = [dir.join("db")];
     for (layout, precision, placement) in [
         (Layout::RowMajor, Precision::F32, PlacementWeight::None),

@@ -87,7 +87,8 @@ fn weights_match_a_dense_solve() {
 
 #[test]
 fn every_training_point_reproduces_its_table() {
-    let (dir, paths, bytes) = fitted("mat-exact", 12, "10x10x20", 2);
+    // 24×24×48 = 27,648 bins: more than one streaming chunk (16,384 bins).
+    let (dir, paths, bytes) = fitted("mat-exact", 12, "24x24x48", 2);
     let model = Model::from_bytes(&bytes).unwrap();
     for (i, path) in paths.iter().enumerate() {
         let table = MerlFile::read(path).unwrap();

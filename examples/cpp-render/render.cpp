@@ -1,0 +1,171 @@
+// A small C++17 renderer on libgpbrdf: a row of spheres, one per material (latent points of
+// training materials and points between them), lit by directional lights, multithreaded,
+// tone-mapped and written as a binary PPM.
+//
+//   render MODEL.gpb OUT.ppm [WIDTH] [THREADS]
+//
+// Build (from the repository root, after `cargo build --release -p gp-ffi`):
+//   c++ -std=c++17 -O2 -pthread -Iinclude examples/cpp-render/render.cpp
+//       target/release/libgpbrdf.a -ldl -lm -o render
+#include "gpbrdf.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+
+using Vec3 = std::array<float, 3>;
+
+// RAII owners for the C objects.
+struct ModelDeleter {
+    void operator()(GpbModel *m) const { gpb_model_free(m); }
+};
+struct MaterialDeleter {
+    void operator()(GpbMaterial *m) const { gpb_material_free(m); }
+};
+using Model = std::unique_ptr<GpbModel, ModelDeleter>;
+using Material = std::unique_ptr<GpbMaterial, MaterialDeleter>;
+
+void check(GpbStatus status, const char *what) {
+    if (status != GPB_OK) {
+        throw std::runtime_error(std::string(what) + ": " + gpb_last_error_message());
+    }
+}
+
+Model open_model(const char *path) {
+    GpbModel *raw = nullptr;
+    check(gpb_model_open(path, &raw), "gpb_model_open");
+    return Model(raw);
+}
+
+Material make_material(const GpbModel *model, const std::vector<float> &latent) {
+    GpbMaterial *raw = nullptr;
+    GpbMaterialOptions options = gpb_material_options_default();
+    options.interpolation = GPB_INTERP_TRILINEAR;
+    check(gpb_material_new(model, latent.data(), static_cast<uint32_t>(latent.size()), &options, &raw),
+          "gpb_material_new");
+    return Material(raw);
+}
+
+float dot(const Vec3 &a, const Vec3 &b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+Vec3 normalize(Vec3 v) {
+    float l = std::sqrt(dot(v, v));
+    return {v[0] / l, v[1] / l, v[2] / l};
+}
+
+Vec3 cross(const Vec3 &a, const Vec3 &b) {
+    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+
+// Expresses world vector v in the shading frame (t, b, n).
+Vec3 to_local(const Vec3 &v, const Vec3 &t, const Vec3 &b, const Vec3 &n) {
+    return {dot(v, t), dot(v, b), dot(v, n)};
+}
+
+struct Light {
+    Vec3 direction;  // towards the light
+    float intensity; // irradiance at normal incidence
+};
+
+}  // namespace
+
+int main(int argc, char **argv) {
+    if (argc < 3) {
+        std::fprintf(stderr, "usage: %s MODEL.gpb OUT.ppm [WIDTH] [THREADS]\n", argv[0]);
+        return 2;
+    }
+    try {
+        const int width = argc > 3 ? std::atoi(argv[3]) : 640;
+        const unsigned threads = argc > 4 ? static_cast<unsigned>(std::atoi(argv[4]))
+                                          : std::max(1u, std::thread::hardware_concurrency());
+        Model model = open_model(argv[1]);
+        const uint32_t dim = gpb_model_latent_dim(model.get());
+        const uint32_t count = gpb_model_material_count(model.get());
+
+        // Materials: the first three training points and the midpoints between them.
+        std::vector<std::vector<float>> points;
+        for (uint32_t i = 0; i < std::min<uint32_t>(count, 3); ++i) {
+            std::vector<float> p(dim);
+            check(gpb_model_latent_point(model.get(), i, p.data(), dim), "gpb_model_latent_point");
+            points.push_back(p);
+        }
+        const size_t training = points.size();
+        for (size_t i = 0; i + 1 < training; ++i) {
+            std::vector<float> mid(dim);
+            for (uint32_t k = 0; k < dim; ++k) mid[k] = 0.5f * (points[i][k] + points[i + 1][k]);
+            points.push_back(mid);
+        }
+        std::vector<Material> materials;
+        for (const auto &p : points) materials.push_back(make_material(model.get(), p));
+        // The materials keep the model alive; release our reference early to show it.
+        model.reset();
+
+        const int spheres = static_cast<int>(materials.size());
+        const int cell = width / spheres;
+        const int height = cell;
+        const std::array<Light, 2> lights{{{normalize({-0.5f, 0.6f, 0.8f}), 3.0f},
+                                           {normalize({0.7f, 0.2f, 0.4f}), 1.2f}}};
+        const Vec3 view{0.0f, 0.0f, 1.0f};  // orthographic camera looking down -z
+        std::vector<float> radiance(static_cast<size_t>(width) * height * 3, 0.0f);
+
+        auto render_rows = [&](int first, int step) {
+            for (int y = first; y < height; y += step) {
+                for (int x = 0; x < width; ++x) {
+                    const int s = x / cell;
+                    if (s >= spheres) continue;
+                    // Sphere of radius 0.45 cell centred in its cell; 2x2 supersampling.
+                    Vec3 sum{0, 0, 0};
+                    for (int sy = 0; sy < 2; ++sy) {
+                        for (int sx = 0; sx < 2; ++sx) {
+                            const float u = ((x - s * cell) + 0.25f + 0.5f * sx) / cell * 2.0f - 1.0f;
+                            const float v = 1.0f - (y + 0.25f + 0.5f * sy) / cell * 2.0f;
+                            const float r2 = (u * u + v * v) / (0.9f * 0.9f);
+                            if (r2 >= 1.0f) continue;
+                            const Vec3 n{u / 0.9f, v / 0.9f, std::sqrt(1.0f - r2)};
+                            const Vec3 t = normalize(cross({0.0f, 1.0f, 0.0f}, n));
+                            const Vec3 b = cross(n, t);
+                            const Vec3 wo = to_local(view, t, b, n);
+                            for (const Light &light : lights) {
+                                const Vec3 wi = to_local(light.direction, t, b, n);
+                                if (wi[2] <= 0.0f) continue;
+                                float f[3];
+                                gpb_material_eval(materials[s].get(), wi.data(), wo.data(), f);
+                                for (int c = 0; c < 3; ++c) sum[c] += f[c] * wi[2] * light.intensity;
+                            }
+                        }
+                    }
+                    for (int c = 0; c < 3; ++c) radiance[(static_cast<size_t>(y) * width + x) * 3 + c] = sum[c] / 4.0f;
+                }
+            }
+        };
+        std::vector<std::thread> pool;
+        for (unsigned k = 0; k < threads; ++k) pool.emplace_back(render_rows, static_cast<int>(k), static_cast<int>(threads));
+        for (auto &t : pool) t.join();
+
+        std::ofstream out(argv[2], std::ios::binary);
+        out << "P6\n" << width << " " << height << "\n255\n";
+        for (float value : radiance) {
+            const float mapped = value / (1.0f + value);  // Reinhard
+            const float srgb = std::pow(std::clamp(mapped, 0.0f, 1.0f), 1.0f / 2.2f);
+            out.put(static_cast<char>(static_cast<unsigned char>(std::lround(srgb * 255.0f))));
+        }
+        if (!out) throw std::runtime_error(std::string("cannot write ") + argv[2]);
+        std::printf("rendered %d spheres (%d training, %d between) at %dx%d with %u threads to %s\n", spheres,
+                    static_cast<int>(training), spheres - static_cast<int>(training), width, height, threads,
+                    argv[2]);
+        return 0;
+    } catch (const std::exception &e) {
+        std::fprintf(stderr, "render: %s\n", e.what());
+        return 1;
+    }
+}

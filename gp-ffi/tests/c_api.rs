@@ -1,0 +1,117 @@
+//! The C API through a C program (tests/c/api_test.c) that calls every entry point: exact
+//! reproduction of every training table, NULL everywhere, corrupt and wrong-version models, bad
+//! latent points and options, lifetimes, bake. Run natively, then under valgrind memcheck.
+
+mod common;
+
+use std::f64::consts::{FRAC_PI_2, PI};
+use std::path::PathBuf;
+
+use common::*;
+use gp_core::{BinIndex, HalfDiff, Model};
+use gp_train::merl::MerlFile;
+
+/// Per material: the centre of every bin the model has data for, and the table's value there.
+fn write_vectors(model_path: &std::path::Path, tables: &[PathBuf], out: &std::path::Path) {
+    let bytes = std::fs::read(model_path).unwrap();
+    let model = Model::from_bytes(&bytes).unwrap();
+    let shape = model.shape();
+    let mut file = (tables.len() as u32).to_le_bytes().to_vec();
+    for path in tables {
+        let table = MerlFile::read(path).unwrap();
+        let t = table.table();
+        let mut records = Vec::new();
+        for b in 0..shape.bins() {
+            if !model.is_valid_bin(b) {
+                continue;
+            }
+            let bin = shape.bin_at(b);
+            let hd = HalfDiff {
+                theta_h: ((bin.theta_h as f64 + 0.5) / shape.theta_h as f64).powi(2) * FRAC_PI_2,
+                phi_h: 0.3,
+                theta_d: (bin.theta_d as f64 + 0.5) / shape.theta_d as f64 * FRAC_PI_2,
+                phi_d: (bin.phi_d as f64 + 0.5) / shape.phi_d as f64 * PI,
+            };
+            let (wi, wo) = hd.to_directions();
+            let (wi, wo) = (wi.map(|v| v as f32), wo.map(|v| v as f32));
+            // Keep only centres that land in their own bin after rounding to f32.
+            let back = HalfDiff::from_directions(wi.map(|v| v as f64), wo.map(|v| v as f64));
+            if back.map(|h| shape.bin_of(&h)) != Ok(bin) {
+                continue;
+            }
+            let value = t.bin_value(BinIndex { ..bin });
+            records.extend(
+                wi.iter()
+                    .chain(&wo)
+                    .copied()
+                    .chain(value.iter().map(|v| *v as f32)),
+            );
+        }
+        assert!(records.len() / 9 > shape.bins() / 2, "too few usable bins");
+        file.extend(((records.len() / 9) as u32).to_le_bytes());
+        for v in records {
+            file.extend(v.to_le_bytes());
+        }
+    }
+    std::fs::write(out, file).unwrap();
+}
+
+#[test]
+fn c_program_exercises_every_entry_point() {
+    let lib_dir = build_library();
+    let dir = scratch("c-api");
+    let (model, tables) = small_model(&dir, 6, 2);
+    let good = std::fs::read(&model).unwrap();
+    let truncated = dir.join("truncated.gpb");
+    std::fs::write(&truncated, &good[..good.len() - 100]).unwrap();
+    let wrong_version = dir.join("version.gpb");
+    let mut v = good.clone();
+    v[8..12].copy_from_slice(&2u32.to_le_bytes());
+    std::fs::write(&wrong_version, v).unwrap();
+    let vectors = dir.join("vectors.bin");
+    write_vectors(&model, &tables, &vectors);
+    let exe = dir.join("api_test");
+    compile(
+        "cc",
+        &[
+            "-std=c11",
+            "-O1",
+            "-g",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+        ],
+        &[root().join("gp-ffi/tests/c/api_test.c")],
+        &lib_dir,
+        &exe,
+    );
+    let args = [
+        model,
+        truncated,
+        wrong_version,
+        vectors,
+        dir.join("baked.binary"),
+    ];
+    let output = std::process::Command::new(&exe)
+        .args(&args)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    eprintln!("{stdout}{}", String::from_utf8_lossy(&output.stderr));
+    assert!(output.status.success(), "C API test failed");
+    assert!(stdout.contains(" passed, 0 failed"), "{stdout}");
+    // The baked file reads back as a MERL table.
+    assert!(MerlFile::read(&dir.join("baked.binary")).is_ok());
+    if valgrind_available() {
+        let out = run_under_valgrind(&exe, &args);
+        assert!(
+            out.status.success(),
+            "under valgrind: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    } else {
+        eprintln!("SKIPPED: valgrind not installed; memcheck not run");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,0 +1,107 @@
+//! Shared by the C and C++ tests: build libgpbrdf, make a model, compile and run programs.
+
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use gp_core::format::Optimizer;
+use gp_train::fit::{fit_to_file, FitOptions};
+use gp_train::progress::Progress;
+
+/// The repository root.
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// A fresh scratch folder.
+pub fn scratch(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("gpbrdf-ffi-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Builds libgpbrdf (static and shared) for this test profile; returns the folder holding it.
+pub fn build_library() -> PathBuf {
+    // The test binary lives in <target>/<profile>/deps.
+    let exe = std::env::current_exe().unwrap();
+    let profile_dir = exe.parent().unwrap().parent().unwrap().to_path_buf();
+    let target_dir = profile_dir.parent().unwrap();
+    let mut cmd = Command::new(env!("CARGO"));
+    cmd.args(["build", "-q", "-p", "gp-ffi", "--lib", "--target-dir"])
+        .arg(target_dir);
+    if profile_dir.file_name().is_some_and(|n| n == "release") {
+        cmd.arg("--release");
+    }
+    let status = cmd.status().expect("cargo runs");
+    assert!(status.success(), "building libgpbrdf failed");
+    assert!(profile_dir.join("libgpbrdf.a").is_file());
+    profile_dir
+}
+
+/// A small fitted model (synthetic materials at 10×10×20) in `dir`; returns (model, tables).
+pub fn small_model(dir: &Path, count: usize, dim: usize) -> (PathBuf, Vec<PathBuf>) {
+    let shape = gp_train::tabulate::parse_resolution("10x10x20").unwrap();
+    let tables =
+        gp_train::synth::write_database(&dir.join("db"), count, 3, shape, &Progress::hidden())
+            .unwrap();
+    let model = dir.join("model.gpb");
+    let opts = FitOptions {
+        dim,
+        optimizer: Optimizer::Lbfgs,
+        max_evals: 500,
+        ..FitOptions::default()
+    };
+    fit_to_file(&[dir.join("db")], &model, &opts, &Progress::hidden()).unwrap();
+    (model, tables)
+}
+
+/// Compiles `sources` with `compiler` (cc or c++) against the static library.
+pub fn compile(compiler: &str, flags: &[&str], sources: &[PathBuf], lib_dir: &Path, out: &Path) {
+    let output = Command::new(compiler)
+        .args(flags)
+        .arg("-I")
+        .arg(root().join("include"))
+        .args(sources)
+        .arg(lib_dir.join("libgpbrdf.a"))
+        .args(["-lpthread", "-ldl", "-lm", "-o"])
+        .arg(out)
+        .output()
+        .unwrap_or_else(|e| panic!("{compiler} runs: {e}"));
+    assert!(
+        output.status.success(),
+        "{compiler} failed:\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
+
+/// Whether valgrind can run here.
+pub fn valgrind_available() -> bool {
+    Command::new("valgrind")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+/// Runs `program` under valgrind memcheck; fails the test on any memcheck error.
+pub fn run_under_valgrind(program: &Path, args: &[PathBuf]) -> Output {
+    let output = Command::new("valgrind")
+        .args([
+            "--error-exitcode=97",
+            "--leak-check=full",
+            "--errors-for-leak-kinds=definite",
+            "-q",
+        ])
+        .arg(program)
+        .args(args)
+        .output()
+        .unwrap();
+    assert_ne!(
+        output.status.code(),
+        Some(97),
+        "valgrind found errors:\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    output
+}
