@@ -19,9 +19,9 @@
 
 use crate::error::Error;
 use crate::format::{
-    align_up, fnv1a64, fnv1a64_continue, header_checksum, ArrayRef, DType, Header, Layout,
-    Precision, FORMAT_VERSION, MAGIC, MAX_HEADER_BYTES, MAX_LATENT_DIM, MAX_MATERIALS,
-    MAX_NAME_BYTES, PREAMBLE_BYTES,
+    align_up, header_checksum, ArrayRef, DType, Header, Layout, PayloadHasher, Precision,
+    FORMAT_VERSION, MAGIC, MAX_HEADER_BYTES, MAX_LATENT_DIM, MAX_MATERIALS, MAX_NAME_BYTES,
+    PREAMBLE_BYTES,
 };
 use crate::table::TableShape;
 
@@ -293,11 +293,9 @@ impl<'a> Model<'a> {
     /// Checks every payload byte against the payload checksum (reads the whole file).
     pub fn verify_payload(&self) -> Result<(), Error> {
         let payload = self.bytes.get(self.payload_start as usize..).unwrap_or(&[]);
-        let mut state = fnv1a64(&[]);
-        for chunk in payload.chunks(1 << 16) {
-            state = fnv1a64_continue(state, chunk);
-        }
-        if state == u64::from_le_bytes(le::<8>(self.bytes, 24)) {
+        let mut hasher = PayloadHasher::new();
+        hasher.update(payload);
+        if hasher.finish() == u64::from_le_bytes(le::<8>(self.bytes, 24)) {
             Ok(())
         } else {
             Err(Error::PayloadChecksum)

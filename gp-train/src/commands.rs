@@ -138,7 +138,9 @@ pub fn eval_merl(
 pub fn demo(out_dir: &Path, progress: &Progress, out: &mut dyn Write) -> Result<()> {
     let shape = crate::tabulate::parse_resolution("quarter")?;
     let (count, seed) = (12, 1);
-    let paths = synth(out_dir, count, seed, shape, progress, out)?;
+    // Tables in their own folder, so that a second run's outputs never become fit inputs.
+    let tables = out_dir.join("tables");
+    let paths = synth(&tables, count, seed, shape, progress, out)?;
     // Read every table back and check it against a fresh tabulation, bit for bit.
     for (i, path) in paths.iter().enumerate() {
         let read = MerlFile::read(path)?;
@@ -177,6 +179,52 @@ pub fn demo(out_dir: &Path, progress: &Progress, out: &mut dyn Write) -> Result<
             ),
         )?;
     }
+
+    // Fit a 2-D manifold, then evaluate and bake materials from the model.
+    let model_path = out_dir.join("demo.gpb");
+    let opts = crate::fit::FitOptions {
+        dim: 2,
+        max_evals: 5000,
+        ..Default::default()
+    };
+    fit(&[tables], &model_path, &opts, progress, out)?;
+    let bytes = read_model(&model_path, true)?;
+    let model = gp_core::Model::from_bytes(&bytes).map_err(|e| core_error(&model_path, e))?;
+    let point = |i: usize| (0..2).map(|k| model.latent(i, k)).collect::<Vec<_>>();
+    let (a, b) = (point(0), point(1));
+    let mid: Vec<f64> = a.iter().zip(&b).map(|(x, y)| 0.5 * (x + y)).collect();
+    let (wi32, wo32) = (wi.map(|v| v as f32), wo.map(|v| v as f32));
+    for (what, latent) in [
+        (model.material_name(0).unwrap_or("?"), &a),
+        ("halfway to the next material", &mid),
+    ] {
+        let m: gp_core::Material<'_, 32> =
+            gp_core::Material::new(&model, latent, gp_core::MaterialOptions::default())
+                .map_err(|e| core_error(&model_path, e))?;
+        let rgb = m.eval(wi32, wo32);
+        report(
+            out,
+            format_args!(
+                "model at {what} ({:+.3}, {:+.3}): {:.6} {:.6} {:.6} sr^-1 from {} rows\n",
+                latent[0],
+                latent[1],
+                rgb[0],
+                rgb[1],
+                rgb[2],
+                m.rows().len()
+            ),
+        )?;
+    }
+    let baked = out_dir.join("halfway.binary");
+    let mid_text = format!("{},{}", mid[0], mid[1]);
+    bake(&model_path, &mid_text, &baked, 32, out)?;
+    report(
+        out,
+        format_args!(
+            "everything is in {}: tables/ (with materials.json), demo.gpb, halfway.binary\n",
+            out_dir.display()
+        ),
+    )?;
     Ok(())
 }
 
@@ -332,4 +380,110 @@ pub fn inspect(path: &Path, json: bool, verify: bool, out: &mut dyn Write) -> Re
         )?;
     }
     Ok(())
+}
+
+/// Parses a comma-separated latent point.
+pub fn parse_latent(text: &str) -> Result<Vec<f64>> {
+    text.split(',')
+        .map(|p| {
+            p.trim().parse::<f64>().map_err(|_| {
+                Error::InvalidArgument(format!(
+                    "--latent {text:?}: expected comma-separated numbers"
+                ))
+            })
+        })
+        .collect()
+}
+
+fn core_error(context: &Path, source: gp_core::Error) -> Error {
+    Error::Core {
+        context: context.display().to_string(),
+        source,
+    }
+}
+
+/// The material at `latent` of the model in `bytes`.
+fn material_at<'a>(
+    path: &Path,
+    model: &gp_core::Model<'a>,
+    latent: &str,
+    options: gp_core::MaterialOptions,
+) -> Result<gp_core::Material<'a, 64>> {
+    let latent = parse_latent(latent)?;
+    let mut scratch = vec![0.0; model.material_count()];
+    gp_core::Material::new_with_scratch(model, &latent, options, &mut scratch)
+        .map_err(|e| core_error(path, e))
+}
+
+/// `gp-train eval MODEL --latent`: the BRDF of the material at a latent point.
+pub fn eval_model(
+    path: &Path,
+    latent: &str,
+    wi: Vec3,
+    wo: Vec3,
+    interp: Interpolation,
+    out: &mut dyn Write,
+) -> Result<[f32; 3]> {
+    let bytes = read_model(path, false)?;
+    let model = gp_core::Model::from_bytes(&bytes).map_err(|e| core_error(path, e))?;
+    let options = gp_core::MaterialOptions {
+        capacity: 64,
+        interpolation: interp,
+        ..Default::default()
+    };
+    let m = material_at(path, &model, latent, options)?;
+    let rgb = m.eval(wi.map(|v| v as f32), wo.map(|v| v as f32));
+    report(
+        out,
+        format_args!("{:.9e} {:.9e} {:.9e}\n", rgb[0], rgb[1], rgb[2]),
+    )?;
+    Ok(rgb)
+}
+
+/// `gp-train bake`: the material at a latent point written as a MERL `.binary`.
+pub fn bake(
+    path: &Path,
+    latent: &str,
+    out_path: &Path,
+    capacity: usize,
+    out: &mut dyn Write,
+) -> Result<()> {
+    let bytes = read_model(path, false)?;
+    let model = gp_core::Model::from_bytes(&bytes).map_err(|e| core_error(path, e))?;
+    if !(1..=64).contains(&capacity) {
+        return Err(Error::InvalidArgument(format!(
+            "--capacity {capacity} is not in 1..=64"
+        )));
+    }
+    let options = gp_core::MaterialOptions {
+        capacity,
+        ..Default::default()
+    };
+    let m = material_at(path, &model, latent, options)?;
+    let mut values = vec![0.0f32; m.baked_len()];
+    m.bake(&mut values).map_err(|e| core_error(path, e))?;
+    let shape = model.shape();
+    let bins = shape.bins();
+    let stored = values
+        .iter()
+        .enumerate()
+        .map(|(k, v)| {
+            if *v < 0.0 {
+                crate::tabulate::MISSING
+            } else {
+                *v as f64 / gp_core::MERL_SCALES[k / bins]
+            }
+        })
+        .collect();
+    MerlFile::new(shape, stored)?.write(out_path)?;
+    report(
+        out,
+        format_args!(
+            "baked {} rows (dropped weight {:.3e}, error bound {:.3e} sr^-1) to {}\n",
+            m.rows().len(),
+            m.dropped_mass(),
+            m.error_bound_max(),
+            out_path.display()
+        ),
+    )
 }

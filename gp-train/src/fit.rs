@@ -46,7 +46,8 @@ impl Default for FitOptions {
             max_evals: 20_000,
             placement: PlacementWeight::None,
             precision: Precision::F32,
-            layout: Layout::RowMajor,
+            // Measured: bin-major point queries are 1.3–3.5× faster at every capacity (README).
+            layout: Layout::BinMajor,
             low_memory: false,
         }
     }

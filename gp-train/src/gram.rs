@@ -92,28 +92,97 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
 }
 
-/// `M Mᵀ` of the rows of `m` (all the same length), N × N row-major.
+/// Columns per cache block: N rows × 512 f64 = 400 KB for N = 100, resident in L2 while every
+/// pair of rows is multiplied.
+const COLUMN_BLOCK: usize = 512;
+
+/// Adds the 2 × 2 tile of dot products of rows (a0, a1) with rows (b0, b1) over one column block
+/// to `acc` (a 4-lane accumulator per product, so it vectorises without reassociation).
+#[inline(always)]
+fn tile(a0: &[f64], a1: &[f64], b0: &[f64], b1: &[f64], acc: &mut [[f64; 4]; 4]) {
+    let quads = a0
+        .chunks_exact(4)
+        .zip(a1.chunks_exact(4))
+        .zip(b0.chunks_exact(4).zip(b1.chunks_exact(4)));
+    for ((x0, x1), (y0, y1)) in quads {
+        for l in 0..4 {
+            acc[0][l] += x0[l] * y0[l];
+            acc[1][l] += x0[l] * y1[l];
+            acc[2][l] += x1[l] * y0[l];
+            acc[3][l] += x1[l] * y1[l];
+        }
+    }
+    for k in a0.len() / 4 * 4..a0.len() {
+        acc[0][0] += a0[k] * b0[k];
+        acc[1][0] += a0[k] * b1[k];
+        acc[2][0] += a1[k] * b0[k];
+        acc[3][0] += a1[k] * b1[k];
+    }
+}
+
+/// `M Mᵀ` of the rows of `m` (all the same length), N × N row-major: blocked over columns for
+/// cache reuse and over 2 × 2 row pairs for register reuse. The summation order depends only on
+/// N and the row length, so results are reproducible.
 pub fn outer_gram(m: &[Vec<f64>]) -> Vec<f64> {
     let n = m.len();
+    let len = m.first().map_or(0, |r| r.len());
     let mut g = vec![0.0; n * n];
-    for i in 0..n {
-        for j in i..n {
-            let v = dot(&m[i], &m[j]);
-            g[i * n + j] = v;
-            g[j * n + i] = v;
+    // Odd N: a zero row pads the last tile.
+    let zero = vec![0.0; len];
+    let row = |i: usize| if i < n { &m[i][..] } else { &zero[..] };
+    for k0 in (0..len).step_by(COLUMN_BLOCK) {
+        let k1 = (k0 + COLUMN_BLOCK).min(len);
+        for i in (0..n).step_by(2) {
+            for j in (i..n).step_by(2) {
+                let mut acc = [[0.0f64; 4]; 4];
+                tile(
+                    &row(i)[k0..k1],
+                    &row(i + 1)[k0..k1],
+                    &row(j)[k0..k1],
+                    &row(j + 1)[k0..k1],
+                    &mut acc,
+                );
+                for (t, (a, b)) in [(i, j), (i, j + 1), (i + 1, j), (i + 1, j + 1)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    if a < n && b < n && a <= b {
+                        let v = (acc[t][0] + acc[t][2]) + (acc[t][1] + acc[t][3]);
+                        g[a * n + b] += v;
+                    }
+                }
+            }
+        }
+    }
+    for a in 0..n {
+        for b in 0..a {
+            g[a * n + b] = g[b * n + a];
         }
     }
     g
 }
 
+/// The mean over rows of `m` (all the same length), accumulated row by row.
+fn column_mean(m: &[Vec<f64>]) -> Vec<f64> {
+    let mut mu = vec![0.0; m.first().map_or(0, |r| r.len())];
+    for r in m {
+        for (acc, x) in mu.iter_mut().zip(r) {
+            *acc += x;
+        }
+    }
+    let n = m.len() as f64;
+    for v in &mut mu {
+        *v /= n;
+    }
+    mu
+}
+
 /// Centres the columns of `m` (subtracts the mean over rows) in place.
 fn centre(m: &mut [Vec<f64>]) {
-    let n = m.len() as f64;
-    let len = m.first().map_or(0, |r| r.len());
-    for k in 0..len {
-        let mu = m.iter().map(|r| r[k]).sum::<f64>() / n;
-        for r in m.iter_mut() {
-            r[k] -= mu;
+    let mu = column_mean(m);
+    for r in m.iter_mut() {
+        for (x, mu) in r.iter_mut().zip(&mu) {
+            *x -= mu;
         }
     }
 }
@@ -132,31 +201,42 @@ fn process_chunk(
 ) -> Result<Chunk> {
     let data = inputs.read_chunk(bins.clone())?;
     let len = bins.len();
-    let n = data.len();
-    let valid: Vec<bool> = (0..len)
-        .map(|k| {
-            data.iter()
-                .all(|row| (0..3).all(|c| row[c * len + k] >= 0.0))
-        })
-        .collect();
-    let columns: Vec<(usize, usize)> = (0..3)
-        .flat_map(|c| (0..len).filter(|&k| valid[k]).map(move |k| (c, k)))
-        .collect();
-    let mut mean = vec![0.0; 3 * len];
-    for &(c, k) in &columns {
-        mean[c * len + k] = data.iter().map(|r| r[c * len + k]).sum::<f64>() / n as f64;
+    // Every pass below walks each row sequentially (rows are ~400 KB; column-first loops across
+    // 100 of them miss the cache on nearly every access).
+    let mut valid = vec![true; len];
+    for row in &data {
+        for c in 0..3 {
+            for (v, x) in valid.iter_mut().zip(&row[c * len..(c + 1) * len]) {
+                *v &= *x >= 0.0;
+            }
+        }
     }
+    // Z's columns in this chunk: the valid bins of each channel, channel-major.
+    let columns: Vec<usize> = (0..3)
+        .flat_map(|c| (0..len).filter(|&k| valid[k]).map(move |k| c * len + k))
+        .collect();
     let raw: Vec<Vec<f64>> = data
         .iter()
-        .map(|r| columns.iter().map(|&(c, k)| r[c * len + k]).collect())
+        .map(|r| columns.iter().map(|&ck| r[ck]).collect())
         .collect();
+    let mu = column_mean(&raw);
+    let mut mean = vec![0.0; 3 * len];
+    for (&ck, m) in columns.iter().zip(&mu) {
+        mean[ck] = *m;
+    }
     let transformed = match placement {
         PlacementWeight::None => None,
         PlacementWeight::Cosine => {
-            let w: Vec<f64> = columns
-                .iter()
-                .map(|&(_, k)| cosine_weight(inputs.shape, bins.start + k).sqrt())
+            let per_bin: Vec<f64> = (0..len)
+                .map(|k| {
+                    if valid[k] {
+                        cosine_weight(inputs.shape, bins.start + k).sqrt()
+                    } else {
+                        0.0
+                    }
+                })
                 .collect();
+            let w: Vec<f64> = columns.iter().map(|&ck| per_bin[ck % len]).collect();
             let mut m = raw.clone();
             centre(&mut m);
             for r in &mut m {
@@ -179,7 +259,11 @@ fn process_chunk(
     let mut value_max: Vec<f64> = raw.iter().map(|r| abs_max(r)).collect();
     value_max.push(abs_max(&mean));
     let mut centred = raw;
-    centre(&mut centred);
+    for r in centred.iter_mut() {
+        for (x, m) in r.iter_mut().zip(&mu) {
+            *x -= m;
+        }
+    }
     let rows = keep_rows.then(|| {
         data.iter()
             .map(|r| {

@@ -83,11 +83,18 @@ enum Command {
         #[arg(long, default_value = "full", value_parser = parse_resolution)]
         resolution: TableShape,
     },
-    /// Print the RGB BRDF value (sr⁻¹) of a MERL file at one direction pair.
+    /// Print the RGB BRDF value (sr⁻¹) at one direction pair: of a model at a latent point
+    /// (`eval MODEL --latent a,b,...`) or of a MERL file (`eval --merl FILE`).
     Eval {
+        /// Model file (with --latent).
+        #[arg(required_unless_present = "merl", conflicts_with = "merl")]
+        model: Option<PathBuf>,
+        /// Latent point, comma-separated (with MODEL).
+        #[arg(long, allow_hyphen_values = true, requires = "model")]
+        latent: Option<String>,
         /// MERL .binary file.
         #[arg(long)]
-        merl: PathBuf,
+        merl: Option<PathBuf>,
         /// Direction towards the light, x,y,z in the local frame (z = normal).
         #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
         wi: Vec3,
@@ -97,6 +104,20 @@ enum Command {
         /// Lookup mode.
         #[arg(long, value_enum, default_value = "nearest")]
         interp: Interp,
+    },
+    /// Bake the material at a latent point into a MERL .binary file.
+    Bake {
+        /// Model file.
+        model: PathBuf,
+        /// Latent point, comma-separated.
+        #[arg(long, allow_hyphen_values = true)]
+        latent: String,
+        /// Output .binary file.
+        #[arg(long)]
+        out: PathBuf,
+        /// Most model rows to keep.
+        #[arg(long, default_value_t = 32)]
+        capacity: usize,
     },
     /// Fit a model: latent points maximising the GP log-likelihood, written as a .gpb file.
     Fit {
@@ -128,7 +149,7 @@ enum Command {
         #[arg(long, value_enum, default_value = "f32")]
         precision: PrecisionArg,
         /// Payload layout.
-        #[arg(long, value_enum, default_value = "row-major")]
+        #[arg(long, value_enum, default_value = "bin-major")]
         layout: LayoutArg,
         /// Stream the input files twice instead of holding the rows in memory.
         #[arg(long)]
@@ -178,6 +199,8 @@ fn main() -> ExitCode {
             resolution,
         } => commands::import_nbrdf(&npy, &out, resolution, &progress, &mut stdout).map(drop),
         Command::Eval {
+            model,
+            latent,
             merl,
             wi,
             wo,
@@ -187,8 +210,28 @@ fn main() -> ExitCode {
                 Interp::Nearest => Interpolation::Nearest,
                 Interp::Trilinear => Interpolation::Trilinear,
             };
-            commands::eval_merl(&merl, wi, wo, interp, &mut stdout).map(drop)
+            match (merl, model) {
+                (Some(merl), _) => {
+                    commands::eval_merl(&merl, wi, wo, interp, &mut stdout).map(drop)
+                }
+                (None, Some(model)) => commands::eval_model(
+                    &model,
+                    latent.as_deref().unwrap_or(""),
+                    wi,
+                    wo,
+                    interp,
+                    &mut stdout,
+                )
+                .map(drop),
+                (None, None) => unreachable!("clap requires MODEL or --merl"),
+            }
         }
+        Command::Bake {
+            model,
+            latent,
+            out,
+            capacity,
+        } => commands::bake(&model, &latent, &out, capacity, &mut stdout),
         Command::Fit {
             inputs,
             out,

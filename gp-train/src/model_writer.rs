@@ -6,8 +6,8 @@ use std::io::{self, Seek, SeekFrom, Write};
 use std::path::Path;
 
 use gp_core::format::{
-    align_up, fnv1a64, fnv1a64_continue, header_checksum, ArrayRef, DType, Header, Kernel, Layout,
-    Precision, FORMAT_VERSION, MAGIC, MAX_HEADER_BYTES, PREAMBLE_BYTES,
+    align_up, header_checksum, ArrayRef, DType, Header, Kernel, Layout, PayloadHasher, Precision,
+    FORMAT_VERSION, MAGIC, MAX_HEADER_BYTES, PREAMBLE_BYTES,
 };
 use gp_core::MERL_SCALES;
 
@@ -38,13 +38,13 @@ pub fn row_scale(max: f64, precision: Precision) -> f64 {
 /// A writer that hashes what it writes and counts bytes.
 struct Hashing<W: Write> {
     inner: W,
-    hash: u64,
+    hash: PayloadHasher,
     written: u64,
 }
 
 impl<W: Write> Hashing<W> {
     fn put(&mut self, bytes: &[u8]) -> io::Result<()> {
-        self.hash = fnv1a64_continue(self.hash, bytes);
+        self.hash.update(bytes);
         self.written += bytes.len() as u64;
         self.inner.write_all(bytes)
     }
@@ -208,7 +208,7 @@ pub fn write_model(
         file.write_all(&encoded)?;
         let mut w = Hashing {
             inner: &mut *file,
-            hash: fnv1a64(&[]),
+            hash: PayloadHasher::new(),
             written: start,
         };
         let mut at = (PREAMBLE_BYTES + encoded.len()) as u64;
@@ -262,7 +262,7 @@ pub fn write_model(
             w.put(&v.to_le_bytes())?;
         }
         total = w.written;
-        let payload_hash = w.hash;
+        let payload_hash = w.hash.finish();
         preamble[24..32].copy_from_slice(&payload_hash.to_le_bytes());
         let mut fixed = [0u8; PREAMBLE_BYTES];
         fixed.copy_from_slice(&preamble);
@@ -346,15 +346,24 @@ fn write_rows<W: Write>(
                         })
                         .collect(),
                 };
-                buf.clear();
-                let values =
-                    (0..len).flat_map(|k| (0..n).flat_map(move |i| (0..3).map(move |c| (i, c, k))));
-                encode_values(
-                    values.map(|(i, c, k)| chunk[i][c * len + k]),
-                    precision,
-                    &mut buf,
-                )?;
-                w.put(&buf)?;
+                // Transpose in blocks of 64 bins: each row is read sequentially, and the
+                // block being filled (64 × N × 3 values) stays in cache.
+                const BLOCK: usize = 64;
+                for k0 in (0..len).step_by(BLOCK) {
+                    let k1 = (k0 + BLOCK).min(len);
+                    let mut block = vec![0.0f32; (k1 - k0) * n * 3];
+                    for (i, row) in chunk.iter().enumerate() {
+                        for c in 0..3 {
+                            for k in k0..k1 {
+                                block[((k - k0) * n + i) * 3 + c] =
+                                    (row[c * len + k] as f64 / scales[i]) as f32;
+                            }
+                        }
+                    }
+                    buf.clear();
+                    encode_values(block.into_iter(), precision, &mut buf)?;
+                    w.put(&buf)?;
+                }
             }
         }
     }

@@ -158,8 +158,135 @@ fn synth_and_demo_write_what_they_say() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(
-        text.contains("bit-identical") && text.contains("Trilinear lookup"),
+        text.contains("bit-identical")
+            && text.contains("Trilinear lookup")
+            && text.contains("halfway"),
         "{text}"
     );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn fit_inspect_eval_and_bake_through_the_binary() {
+    let dir = tempdir("model");
+    let db = dir.join("db");
+    let d = db.to_str().unwrap();
+    assert!(gp_train(&[
+        "--quiet",
+        "synth",
+        "--out",
+        d,
+        "--count",
+        "5",
+        "--resolution",
+        "8x8x16"
+    ])
+    .status
+    .success());
+    let model = dir.join("m.gpb");
+    let m = model.to_str().unwrap();
+    let out = gp_train(&[
+        "--quiet",
+        "fit",
+        d,
+        "--out",
+        m,
+        "--dim",
+        "2",
+        "--max-evals",
+        "300",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value =
+        serde_json::from_slice(&gp_train(&["inspect", m, "--json", "--verify"]).stdout).unwrap();
+    for key in [
+        "format_version",
+        "latent_dim",
+        "nugget",
+        "log_likelihood",
+        "table",
+        "materials",
+    ] {
+        assert!(json.get(key).is_some(), "inspect --json lacks {key}");
+    }
+    assert_eq!(json["table"]["theta_h"], 8);
+    let first = &json["materials"][0];
+    let latent: Vec<String> = first["latent"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.to_string())
+        .collect();
+    let latent = latent.join(",");
+    let name = first["name"].as_str().unwrap();
+    let table = db.join(format!("{name}.binary"));
+    let (wi, wo) = ("0.3,0.1,0.9", "-0.2,0.05,0.95");
+    let parse = |o: Output| -> Vec<f64> {
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8(o.stdout)
+            .unwrap()
+            .split_whitespace()
+            .map(|s| s.parse().unwrap())
+            .collect()
+    };
+    let via_model = parse(gp_train(&[
+        "eval",
+        m,
+        &format!("--latent={latent}"),
+        "--wi",
+        wi,
+        "--wo",
+        wo,
+    ]));
+    let via_file = parse(gp_train(&[
+        "eval",
+        "--merl",
+        table.to_str().unwrap(),
+        "--wi",
+        wi,
+        "--wo",
+        wo,
+    ]));
+    for c in 0..3 {
+        assert!(
+            (via_model[c] - via_file[c]).abs() <= 1e-6 * via_file[c].abs(),
+            "{via_model:?} vs {via_file:?}"
+        );
+    }
+    let baked = dir.join("baked.binary");
+    let out = gp_train(&[
+        "bake",
+        m,
+        &format!("--latent={latent}"),
+        "--out",
+        baked.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (a, b) = (
+        MerlFile::read(&baked).unwrap(),
+        MerlFile::read(&table).unwrap(),
+    );
+    for (x, y) in a.values.iter().zip(&b.values) {
+        assert!(
+            (x - y).abs() <= 1e-6 * y.abs() + 1e-30 || (*x < 0.0 && *y < 0.0),
+            "{x} vs {y}"
+        );
+    }
+    let out = gp_train(&["eval", m, "--latent", "0", "--wi", wi, "--wo", wo]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("latent dimension is 2"));
+    let out = gp_train(&[
+        "inspect",
+        dir.join("db").join("materials.json").to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("bad magic"));
     std::fs::remove_dir_all(&dir).unwrap();
 }

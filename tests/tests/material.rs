@@ -296,3 +296,72 @@ fn bake_concurrency_and_bad_input() {
     assert_eq!(far.mean_weight(), 1.0);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn f16_models_keep_their_relative_precision_beyond_the_f16_range() {
+    // Tables whose values reach 1e6 sr⁻¹ (f16's largest finite value is 65504): the per-row
+    // power-of-two scales must keep every value at f16's relative precision, in both layouts.
+    use gp_core::format::{Layout, Precision};
+    use gp_core::TableShape;
+    let dir = gpbrdf_tests::scratch_dir("mat-f16");
+    let shape = TableShape::new(24, 24, 48, 3).unwrap(); // two streaming chunks
+    let bins = shape.bins();
+    let mut paths = Vec::new();
+    for m in 0..4 {
+        let values = (0..3 * bins)
+            .map(|k| {
+                let b = k % bins;
+                // Spans 1e-3 .. 1e6 physical, different per material and channel.
+                let e = ((b * 7 + m * 13 + k / bins) % 90) as f64 / 10.0 - 3.0;
+                10f64.powf(e) / gp_core::MERL_SCALES[k / bins]
+            })
+            .collect();
+        let p = dir.join(format!("m{m}.binary"));
+        MerlFile::new(shape, values).unwrap().write(&p).unwrap();
+        paths.push(p);
+    }
+    for layout in [Layout::RowMajor, Layout::BinMajor] {
+        let model_path = dir.join(format!("{layout:?}.gpb"));
+        let opts = FitOptions {
+            dim: 2,
+            precision: Precision::F16,
+            layout,
+            max_evals: 200,
+            ..FitOptions::default()
+        };
+        fit_to_file(
+            std::slice::from_ref(&dir),
+            &model_path,
+            &opts,
+            &Progress::hidden(),
+        )
+        .unwrap();
+        let bytes = std::fs::read(&model_path).unwrap();
+        let model = Model::from_bytes(&bytes).unwrap();
+        assert!(
+            model.row_scale(0) > 1.0,
+            "rows beyond f16's range must be scaled"
+        );
+        for (i, p) in paths.iter().enumerate() {
+            let table = MerlFile::read(p).unwrap();
+            let m: Material<'_, 8> =
+                Material::new(&model, &latent_of(&model, i), MaterialOptions::default()).unwrap();
+            for b in (0..bins).step_by(7) {
+                let got = m.bin_value(b).unwrap();
+                let want = table.table().bin_value(shape.bin_at(b));
+                for c in 0..3 {
+                    // f16: relative 2⁻¹¹ in its normal range; below 2⁻¹⁴ (after scaling) the
+                    // spacing is 2⁻²⁴, so the error is at most half of that times the row scale.
+                    let tol = (2f64.powi(-11) * want[c]).max(2f64.powi(-25) * model.row_scale(i));
+                    assert!(
+                        (got[c] - want[c]).abs() <= tol,
+                        "{layout:?} {i} {b} {c}: {} vs {}",
+                        got[c],
+                        want[c]
+                    );
+                }
+            }
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
