@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
+use gp_core::HalfDiff;
 use gp_train::progress::Progress;
 
 /// A fresh scratch folder for one test (removed and recreated), unique per process and tag.
@@ -153,4 +154,20 @@ pub mod dense {
         let d = d as f64;
         -d / 2.0 * logdet - trace / 2.0 - n as f64 * d / 2.0 * (2.0 * std::f64::consts::PI).ln()
     }
+}
+
+/// `count` half/difference configurations spread over θh, θd ∈ [0, max_theta) and all azimuths
+/// (a fixed low-discrepancy sequence: deterministic, no RNG).
+pub fn spread_half_diffs(count: usize, max_theta: f64) -> Vec<HalfDiff> {
+    (0..count)
+        .map(|k| {
+            let k = k as f64;
+            HalfDiff {
+                theta_h: (k * 0.618).fract() * max_theta,
+                phi_h: (k * 0.414).fract() * 6.0,
+                theta_d: (k * 0.732).fract() * max_theta,
+                phi_d: (k * 0.236).fract() * 6.0 - 3.0,
+            }
+        })
+        .collect()
 }

@@ -2,7 +2,7 @@
 //! reproduction of every training table, the reported truncation bounds, bake, concurrency and
 //! bad input.
 
-use gp_core::{BakedMaterial, Error, HalfDiff, Interpolation, Material, MaterialOptions, Model};
+use gp_core::{BakedMaterial, Error, Interpolation, Material, MaterialOptions, Model};
 use gp_train::fit::{fit_to_file, FitOptions};
 use gp_train::merl::MerlFile;
 use gp_train::progress::Progress;
@@ -232,14 +232,9 @@ fn bake_concurrency_and_bad_input() {
         .unwrap();
         let mut buf = vec![0.0f32; m.baked_len()];
         let baked: BakedMaterial<'_> = m.bake(&mut buf).unwrap();
-        let dirs: Vec<([f32; 3], [f32; 3])> = (0..4000)
-            .map(|k| {
-                let hd = HalfDiff {
-                    theta_h: (k as f64 * 0.618).fract() * 1.4,
-                    phi_h: (k as f64 * 0.414).fract() * 6.0,
-                    theta_d: (k as f64 * 0.732).fract() * 1.4,
-                    phi_d: (k as f64 * 0.236).fract() * 6.0 - 3.0,
-                };
+        let dirs: Vec<([f32; 3], [f32; 3])> = gpbrdf_tests::spread_half_diffs(4000, 1.4)
+            .into_iter()
+            .map(|hd| {
                 let (wi, wo) = hd.to_directions();
                 (wi.map(|v| v as f32), wo.map(|v| v as f32))
             })

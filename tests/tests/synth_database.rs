@@ -3,7 +3,7 @@
 //! a coarser quadrature of the analytic BRDF; here the written tables are integrated), and the
 //! files are deterministic for a seed.
 
-use gp_core::{HalfDiff, Interpolation, TableShape};
+use gp_core::{Interpolation, TableShape};
 use gp_train::albedo::{directional_albedo, Quadrature};
 use gp_train::merl::MerlFile;
 use gp_train::progress::Progress;
@@ -84,13 +84,7 @@ fn tables_are_energy_conserving_non_negative_and_reciprocal() {
         assert!(albedo > 0.01, "{}: reflects nothing", m.name);
         // Reciprocity of the tabulated table through lookups.
         let t = m.table.table();
-        for k in 0..200 {
-            let hd = HalfDiff {
-                theta_h: (k as f64 * 0.618).fract() * 1.2,
-                phi_h: (k as f64 * 0.414).fract() * 6.0,
-                theta_d: (k as f64 * 0.732).fract() * 1.2,
-                phi_d: (k as f64 * 0.236).fract() * 6.0 - 3.0,
-            };
+        for hd in gpbrdf_tests::spread_half_diffs(200, 1.2) {
             let (wi, wo) = hd.to_directions();
             let a = t.eval(wi, wo, Interpolation::Trilinear);
             let b = t.eval(wo, wi, Interpolation::Trilinear);
