@@ -3,7 +3,7 @@
 //!
 //! One module per C object: [`model`] (`GpbModel`), [`material`] (`GpbMaterial`,
 //! `GpbMaterialOptions`); [`error`] has the status codes and the thread-local error message;
-//! [`panic`] is the one boundary every entry point goes through, so no panic ever crosses into C.
+//! [`panic_boundary`] is the one boundary every entry point goes through, so no panic ever crosses into C.
 //!
 //! Conventions: every function checks its pointers (NULL gives `GPB_NULL_POINTER` or a neutral
 //! value), returns a status, and on failure leaves a message for
@@ -14,7 +14,7 @@
 pub mod error;
 pub mod material;
 pub mod model;
-pub mod panic;
+pub mod panic_boundary;
 
 /// The library version, e.g. "gpbrdf 0.1.0" (static, NUL-terminated).
 #[no_mangle]

@@ -11,7 +11,7 @@ use crate::error::{
     GPB_NULL_POINTER, GPB_NUMERIC, GPB_OK,
 };
 use crate::model::{model_arc, GpbModel};
-use crate::panic::{ffi_boundary, ffi_status};
+use crate::panic_boundary::{ffi_boundary, ffi_status};
 
 /// Most rows a material can keep.
 pub const GPB_MAX_CAPACITY: u32 = 64;

@@ -9,7 +9,7 @@ use gp_core::Model;
 use crate::error::{
     fail, fail_core, GpbStatus, GPB_INVALID_ARGUMENT, GPB_IO, GPB_NULL_POINTER, GPB_OK,
 };
-use crate::panic::{ffi_boundary, ffi_status};
+use crate::panic_boundary::{ffi_boundary, ffi_status};
 
 /// What holds a model's bytes.
 enum Storage {

@@ -26,19 +26,21 @@ fn write_vectors(model_path: &std::path::Path, tables: &[PathBuf], out: &std::pa
                 continue;
             }
             let bin = shape.bin_at(b);
-            let hd = HalfDiff {
-                theta_h: ((bin.theta_h as f64 + 0.5) / shape.theta_h as f64).powi(2) * FRAC_PI_2,
-                phi_h: 0.3,
-                theta_d: (bin.theta_d as f64 + 0.5) / shape.theta_d as f64 * FRAC_PI_2,
-                phi_d: (bin.phi_d as f64 + 0.5) / shape.phi_d as f64 * PI,
-            };
-            let (wi, wo) = hd.to_directions();
-            let (wi, wo) = (wi.map(|v| v as f32), wo.map(|v| v as f32));
-            // Keep only centres that land in their own bin after rounding to f32.
-            let back = HalfDiff::from_directions(wi.map(|v| v as f64), wo.map(|v| v as f64));
-            if back.map(|h| shape.bin_of(&h)) != Ok(bin) {
-                continue;
-            }
+            // The bin's centre; for bins at the horizon (whose centre lies below it) a point
+            // just above the lower edge. It must land in its own bin after rounding to f32.
+            let pair = [0.5, 0.1, 0.02].into_iter().find_map(|f| {
+                let hd = HalfDiff {
+                    theta_h: ((bin.theta_h as f64 + f) / shape.theta_h as f64).powi(2) * FRAC_PI_2,
+                    phi_h: 0.3,
+                    theta_d: (bin.theta_d as f64 + f) / shape.theta_d as f64 * FRAC_PI_2,
+                    phi_d: (bin.phi_d as f64 + f) / shape.phi_d as f64 * PI,
+                };
+                let (wi, wo) = hd.to_directions();
+                let (wi, wo) = (wi.map(|v| v as f32), wo.map(|v| v as f32));
+                let back = HalfDiff::from_directions(wi.map(|v| v as f64), wo.map(|v| v as f64));
+                (back.map(|h| shape.bin_of(&h)) == Ok(bin)).then_some((wi, wo))
+            });
+            let Some((wi, wo)) = pair else { continue };
             let value = t.bin_value(BinIndex { ..bin });
             records.extend(
                 wi.iter()
@@ -47,7 +49,16 @@ fn write_vectors(model_path: &std::path::Path, tables: &[PathBuf], out: &std::pa
                     .chain(value.iter().map(|v| *v as f32)),
             );
         }
-        assert!(records.len() / 9 > shape.bins() / 2, "too few usable bins");
+        let valid = (0..shape.bins()).filter(|&b| model.is_valid_bin(b)).count();
+        eprintln!(
+            "{}: comparing {} of the model's {valid} bins",
+            path.display(),
+            records.len() / 9
+        );
+        assert!(
+            records.len() / 9 >= valid * 99 / 100,
+            "fewer than 99 % of the bins are usable"
+        );
         file.extend(((records.len() / 9) as u32).to_le_bytes());
         for v in records {
             file.extend(v.to_le_bytes());

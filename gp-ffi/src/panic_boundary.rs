@@ -1,4 +1,4 @@
-//! The panic boundary: every `extern "C"` function body runs inside [`ffi_boundary`], so a
+//! The panic boundary: every `extern "C"` function body runs inside `ffi_boundary`, so a
 //! panic (a bug) becomes `GPB_PANIC` and a message instead of unwinding into C or aborting the host.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
