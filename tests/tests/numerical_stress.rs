@@ -157,15 +157,10 @@ fn family(m: usize, b: usize, c: usize) -> f64 {
 #[test]
 fn duplicates_and_near_duplicates() {
     // Materials 0 and 1 identical, 2 and 3 differing by 1e-12 relative.
-    let r = fit_and_check("stress-dup", 6, 1e-4, |m, b, c| {
-        let base = family(m.min(1).max(if m == 1 { 0 } else { m }), b, c);
-        if m == 3 {
-            family(2, b, c) * (1.0 + 1e-12)
-        } else if m == 1 {
-            family(0, b, c)
-        } else {
-            base
-        }
+    let r = fit_and_check("stress-dup", 6, 1e-4, |m, b, c| match m {
+        1 => family(0, b, c),
+        3 => family(2, b, c) * (1.0 + 1e-12),
+        _ => family(m, b, c),
     });
     eprintln!(
         "duplicates: L {:e}, cond(K) {:e}, jitter {:e}",
