@@ -487,3 +487,56 @@ pub fn bake(
         ),
     )
 }
+
+/// What `gp-train render` draws: a model's material or a MERL file.
+pub enum RenderSource<'a> {
+    /// The material at `latent` of the model at the path.
+    Model(&'a Path, &'a str),
+    /// A MERL `.binary` file.
+    Merl(&'a Path),
+}
+
+/// `gp-train render`: a sphere image of a material, as PNG.
+pub fn render(
+    source: RenderSource<'_>,
+    out_path: &Path,
+    size: usize,
+    interp: Interpolation,
+    out: &mut dyn Write,
+) -> Result<()> {
+    if !(8..=4096).contains(&size) {
+        return Err(Error::InvalidArgument(format!(
+            "--size {size} is not in 8..=4096"
+        )));
+    }
+    let view = crate::render::View {
+        size,
+        ..Default::default()
+    };
+    let radiance = match source {
+        RenderSource::Merl(path) => {
+            let m = MerlFile::read(path)?;
+            let t = m.table();
+            crate::render::render(&view, &|wi, wo| t.eval(wi, wo, interp))
+        }
+        RenderSource::Model(path, latent) => {
+            let bytes = read_model(path, false)?;
+            let model = gp_core::Model::from_bytes(&bytes).map_err(|e| core_error(path, e))?;
+            let options = gp_core::MaterialOptions {
+                capacity: 64,
+                interpolation: interp,
+                ..Default::default()
+            };
+            let m = material_at(path, &model, latent, options)?;
+            crate::render::render(&view, &|wi, wo| {
+                m.eval(wi.map(|v| v as f32), wo.map(|v| v as f32))
+                    .map(|v| v as f64)
+            })
+        }
+    };
+    crate::render::write_png(out_path, size, size, &crate::render::tone_map(&radiance))?;
+    report(
+        out,
+        format_args!("rendered {size}x{size} to {}\n", out_path.display()),
+    )
+}

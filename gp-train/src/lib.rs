@@ -11,6 +11,7 @@
 //! - [`likelihood`], [`optimize`]: the GP log-likelihood, its gradient, PCA start, optimisers.
 //! - [`fit`], [`model_writer`]: the whole fit, and the `.gpb` model writer.
 //! - [`commands`]: what each CLI command does.
+//! - [`render`]: sphere images of any BRDF (PNG).
 //! - [`atomic`], [`progress`], [`error`]: file writing, progress bars, the error type.
 
 pub mod albedo;
@@ -27,6 +28,7 @@ pub mod nbrdf;
 pub mod npy;
 pub mod optimize;
 pub mod progress;
+pub mod render;
 pub mod synth;
 pub mod tabulate;
 

@@ -105,6 +105,32 @@ enum Command {
         #[arg(long, value_enum, default_value = "nearest")]
         interp: Interp,
     },
+    /// Render a sphere of a material (a model at a latent point, or a MERL file) as PNG.
+    Render {
+        /// Model file (with --latent).
+        #[arg(
+            long,
+            required_unless_present = "merl",
+            conflicts_with = "merl",
+            requires = "latent"
+        )]
+        model: Option<PathBuf>,
+        /// Latent point, comma-separated (with --model).
+        #[arg(long, allow_hyphen_values = true)]
+        latent: Option<String>,
+        /// MERL .binary file.
+        #[arg(long)]
+        merl: Option<PathBuf>,
+        /// Output PNG.
+        #[arg(long)]
+        out: PathBuf,
+        /// Image width and height.
+        #[arg(long, default_value_t = 256)]
+        size: usize,
+        /// Lookup mode.
+        #[arg(long, value_enum, default_value = "trilinear")]
+        interp: Interp,
+    },
     /// Bake the material at a latent point into a MERL .binary file.
     Bake {
         /// Model file.
@@ -225,6 +251,27 @@ fn main() -> ExitCode {
                 .map(drop),
                 (None, None) => unreachable!("clap requires MODEL or --merl"),
             }
+        }
+        Command::Render {
+            model,
+            latent,
+            merl,
+            out,
+            size,
+            interp,
+        } => {
+            let interp = match interp {
+                Interp::Nearest => Interpolation::Nearest,
+                Interp::Trilinear => Interpolation::Trilinear,
+            };
+            let source = match (&merl, &model) {
+                (Some(merl), _) => commands::RenderSource::Merl(merl),
+                (None, Some(model)) => {
+                    commands::RenderSource::Model(model, latent.as_deref().unwrap_or(""))
+                }
+                (None, None) => unreachable!("clap requires --model or --merl"),
+            };
+            commands::render(source, &out, size, interp, &mut stdout)
         }
         Command::Bake {
             model,

@@ -280,6 +280,32 @@ fn fit_inspect_eval_and_bake_through_the_binary() {
             "{x} vs {y}"
         );
     }
+    for (args, png) in [
+        (
+            vec!["render", "--model", m, "--latent", &latent],
+            dir.join("model.png"),
+        ),
+        (
+            vec!["render", "--merl", table.to_str().unwrap()],
+            dir.join("merl.png"),
+        ),
+    ] {
+        let mut args: Vec<&str> = args;
+        args.extend(["--size", "40", "--out", png.to_str().unwrap()]);
+        let out = gp_train(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let bytes = std::fs::read(&png).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+        assert_eq!(
+            u32::from_be_bytes(bytes[16..20].try_into().unwrap()),
+            40,
+            "width"
+        );
+    }
     let out = gp_train(&["eval", m, "--latent", "0", "--wi", wi, "--wo", wo]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("latent dimension is 2"));
     let out = gp_train(&[
