@@ -402,17 +402,21 @@ fn core_error(context: &Path, source: gp_core::Error) -> Error {
     }
 }
 
-/// The material at `latent` of the model in `bytes`.
-fn material_at<'a>(
+/// Reads the model at `path`, makes the material at `latent` (comma-separated), and runs `use_it`
+/// on it (the material borrows the model's bytes, so it is lent rather than returned).
+fn with_material<T>(
     path: &Path,
-    model: &gp_core::Model<'a>,
     latent: &str,
     options: gp_core::MaterialOptions,
-) -> Result<gp_core::Material<'a, 64>> {
+    use_it: impl FnOnce(&gp_core::Material<'_, 64>) -> Result<T>,
+) -> Result<T> {
     let latent = parse_latent(latent)?;
+    let bytes = read_model(path, false)?;
+    let model = gp_core::Model::from_bytes(&bytes).map_err(|e| core_error(path, e))?;
     let mut scratch = vec![0.0; model.material_count()];
-    gp_core::Material::new_with_scratch(model, &latent, options, &mut scratch)
-        .map_err(|e| core_error(path, e))
+    let m = gp_core::Material::new_with_scratch(&model, &latent, options, &mut scratch)
+        .map_err(|e| core_error(path, e))?;
+    use_it(&m)
 }
 
 /// `gp-train eval MODEL --latent`: the BRDF of the material at a latent point.
@@ -424,15 +428,14 @@ pub fn eval_model(
     interp: Interpolation,
     out: &mut dyn Write,
 ) -> Result<[f32; 3]> {
-    let bytes = read_model(path, false)?;
-    let model = gp_core::Model::from_bytes(&bytes).map_err(|e| core_error(path, e))?;
     let options = gp_core::MaterialOptions {
         capacity: 64,
         interpolation: interp,
         ..Default::default()
     };
-    let m = material_at(path, &model, latent, options)?;
-    let rgb = m.eval(wi.map(|v| v as f32), wo.map(|v| v as f32));
+    let rgb = with_material(path, latent, options, |m| {
+        Ok(m.eval(wi.map(|v| v as f32), wo.map(|v| v as f32)))
+    })?;
     report(
         out,
         format_args!("{:.9e} {:.9e} {:.9e}\n", rgb[0], rgb[1], rgb[2]),
@@ -448,8 +451,6 @@ pub fn bake(
     capacity: usize,
     out: &mut dyn Write,
 ) -> Result<()> {
-    let bytes = read_model(path, false)?;
-    let model = gp_core::Model::from_bytes(&bytes).map_err(|e| core_error(path, e))?;
     if !(1..=64).contains(&capacity) {
         return Err(Error::InvalidArgument(format!(
             "--capacity {capacity} is not in 1..=64"
@@ -459,33 +460,34 @@ pub fn bake(
         capacity,
         ..Default::default()
     };
-    let m = material_at(path, &model, latent, options)?;
-    let mut values = vec![0.0f32; m.baked_len()];
-    m.bake(&mut values).map_err(|e| core_error(path, e))?;
-    let shape = model.shape();
-    let bins = shape.bins();
-    let stored = values
-        .iter()
-        .enumerate()
-        .map(|(k, v)| {
-            if *v < 0.0 {
-                crate::tabulate::MISSING
-            } else {
-                *v as f64 / gp_core::MERL_SCALES[k / bins]
-            }
-        })
-        .collect();
-    MerlFile::new(shape, stored)?.write(out_path)?;
-    report(
-        out,
-        format_args!(
-            "baked {} rows (dropped weight {:.3e}, error bound {:.3e} sr^-1) to {}\n",
-            m.rows().len(),
-            m.dropped_mass(),
-            m.error_bound_max(),
-            out_path.display()
-        ),
-    )
+    with_material(path, latent, options, |m| {
+        let mut values = vec![0.0f32; m.baked_len()];
+        m.bake(&mut values).map_err(|e| core_error(path, e))?;
+        let shape = m.model().shape();
+        let bins = shape.bins();
+        let stored = values
+            .iter()
+            .enumerate()
+            .map(|(k, v)| {
+                if *v < 0.0 {
+                    crate::tabulate::MISSING
+                } else {
+                    *v as f64 / gp_core::MERL_SCALES[k / bins]
+                }
+            })
+            .collect();
+        MerlFile::new(shape, stored)?.write(out_path)?;
+        report(
+            out,
+            format_args!(
+                "baked {} rows (dropped weight {:.3e}, error bound {:.3e} sr^-1) to {}\n",
+                m.rows().len(),
+                m.dropped_mass(),
+                m.error_bound_max(),
+                out_path.display()
+            ),
+        )
+    })
 }
 
 /// What `gp-train render` draws: a model's material or a MERL file.
@@ -520,18 +522,17 @@ pub fn render(
             crate::render::render(&view, &|wi, wo| t.eval(wi, wo, interp))
         }
         RenderSource::Model(path, latent) => {
-            let bytes = read_model(path, false)?;
-            let model = gp_core::Model::from_bytes(&bytes).map_err(|e| core_error(path, e))?;
             let options = gp_core::MaterialOptions {
                 capacity: 64,
                 interpolation: interp,
                 ..Default::default()
             };
-            let m = material_at(path, &model, latent, options)?;
-            crate::render::render(&view, &|wi, wo| {
-                m.eval(wi.map(|v| v as f32), wo.map(|v| v as f32))
-                    .map(|v| v as f64)
-            })
+            with_material(path, latent, options, |m| {
+                Ok(crate::render::render(&view, &|wi, wo| {
+                    m.eval(wi.map(|v| v as f32), wo.map(|v| v as f32))
+                        .map(|v| v as f64)
+                }))
+            })?
         }
     };
     crate::render::write_png(out_path, size, size, &crate::render::tone_map(&radiance))?;
