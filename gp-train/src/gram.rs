@@ -75,23 +75,6 @@ struct Chunk {
     value_max: Vec<f64>,
 }
 
-/// Dot product with 8 independent accumulators (vectorises without reassociation).
-pub fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0f64; 8];
-    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for k in 0..8 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    let mut tail = 0.0;
-    for (x, y) in ra.iter().zip(rb) {
-        tail += x * y;
-    }
-    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
-}
-
 /// Columns per cache block: N rows × 512 f64 = 400 KB for N = 100, resident in L2 while every
 /// pair of rows is multiplied.
 const COLUMN_BLOCK: usize = 512;
