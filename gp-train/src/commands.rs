@@ -541,3 +541,112 @@ pub fn render(
         format_args!("rendered {size}x{size} to {}\n", out_path.display()),
     )
 }
+
+/// What `gp-train path` measured: the RMS radiance difference between neighbouring renders.
+#[derive(Clone, Debug)]
+pub struct PathReport {
+    /// RMS difference (sr⁻¹ × irradiance units) between render k and k + 1, K − 1 values.
+    pub neighbour_distances: Vec<f64>,
+    /// Linear radiance of each render (row-major, `size × size`).
+    pub renders: Vec<Vec<[f64; 3]>>,
+}
+
+/// `gp-train path`: renders `steps` spheres along the straight latent path between materials
+/// `from` and `to` (by name) as one PNG strip, and reports how far apart neighbours look.
+pub fn path(
+    model_path: &Path,
+    from: &str,
+    to: &str,
+    steps: usize,
+    size: usize,
+    out_path: &Path,
+    out: &mut dyn Write,
+) -> Result<PathReport> {
+    if !(2..=64).contains(&steps) || !(8..=1024).contains(&size) {
+        return Err(Error::InvalidArgument(format!(
+            "--steps {steps} must be in 2..=64 and --size {size} in 8..=1024"
+        )));
+    }
+    let bytes = read_model(model_path, false)?;
+    let model = gp_core::Model::from_bytes(&bytes).map_err(|e| core_error(model_path, e))?;
+    let find = |name: &str| {
+        (0..model.material_count())
+            .find(|&i| model.material_name(i) == Some(name))
+            .map(|i| {
+                (0..model.latent_dim())
+                    .map(|k| model.latent(i, k))
+                    .collect::<Vec<f64>>()
+            })
+            .ok_or_else(|| {
+                let names: Vec<&str> = (0..model.material_count())
+                    .filter_map(|i| model.material_name(i))
+                    .collect();
+                Error::InvalidArgument(format!(
+                    "no material {name:?} in {}; it has: {}",
+                    model_path.display(),
+                    names.join(", ")
+                ))
+            })
+    };
+    let (a, b) = (find(from)?, find(to)?);
+    let view = crate::render::View {
+        size,
+        ..Default::default()
+    };
+    let options = gp_core::MaterialOptions {
+        capacity: 64,
+        interpolation: Interpolation::Trilinear,
+        ..Default::default()
+    };
+    let mut scratch = vec![0.0; model.material_count()];
+    let mut renders = Vec::with_capacity(steps);
+    for k in 0..steps {
+        let t = k as f64 / (steps - 1) as f64;
+        let latent: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x + t * (y - x)).collect();
+        let m: gp_core::Material<'_, 64> =
+            gp_core::Material::new_with_scratch(&model, &latent, options, &mut scratch)
+                .map_err(|e| core_error(model_path, e))?;
+        renders.push(crate::render::render(&view, &|wi, wo| {
+            m.eval(wi.map(|v| v as f32), wo.map(|v| v as f32))
+                .map(|v| v as f64)
+        }));
+    }
+    let neighbour_distances: Vec<f64> = renders
+        .windows(2)
+        .map(|w| {
+            let sq: f64 = w[0]
+                .iter()
+                .zip(&w[1])
+                .flat_map(|(p, q)| (0..3).map(move |c| (p[c] - q[c]).powi(2)))
+                .sum();
+            (sq / (3 * w[0].len()) as f64).sqrt()
+        })
+        .collect();
+    // One strip: render k occupies columns k·size .. (k+1)·size.
+    let width = steps * size;
+    let mut strip = vec![0u8; width * size * 3];
+    for (k, r) in renders.iter().enumerate() {
+        let rgb = crate::render::tone_map(r);
+        for y in 0..size {
+            let dst = (y * width + k * size) * 3;
+            strip[dst..dst + size * 3].copy_from_slice(&rgb[y * size * 3..(y + 1) * size * 3]);
+        }
+    }
+    crate::render::write_png(out_path, width, size, &strip)?;
+    let distances: Vec<String> = neighbour_distances
+        .iter()
+        .map(|d| format!("{d:.4e}"))
+        .collect();
+    report(
+        out,
+        format_args!(
+            "rendered {steps} steps from {from} to {to} into {}\nRMS radiance difference between neighbours: {}\n",
+            out_path.display(),
+            distances.join(" ")
+        ),
+    )?;
+    Ok(PathReport {
+        neighbour_distances,
+        renders,
+    })
+}

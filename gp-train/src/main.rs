@@ -131,6 +131,26 @@ enum Command {
         #[arg(long, value_enum, default_value = "trilinear")]
         interp: Interp,
     },
+    /// Render spheres along the straight latent path between two materials, as one PNG strip.
+    Path {
+        /// Model file.
+        model: PathBuf,
+        /// Name of the first material.
+        #[arg(long)]
+        from: String,
+        /// Name of the last material.
+        #[arg(long)]
+        to: String,
+        /// Number of spheres (2..=64).
+        #[arg(long, default_value_t = 8)]
+        steps: usize,
+        /// Size of each sphere image.
+        #[arg(long, default_value_t = 96)]
+        size: usize,
+        /// Output PNG.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Bake the material at a latent point into a MERL .binary file.
     Bake {
         /// Model file.
@@ -273,6 +293,14 @@ fn main() -> ExitCode {
             };
             commands::render(source, &out, size, interp, &mut stdout)
         }
+        Command::Path {
+            model,
+            from,
+            to,
+            steps,
+            size,
+            out,
+        } => commands::path(&model, &from, &to, steps, size, &out, &mut stdout).map(drop),
         Command::Bake {
             model,
             latent,

@@ -150,3 +150,73 @@ fn a_near_mirror_highlight_sits_where_the_reflection_law_puts_it() {
     let mean = image.iter().map(|p| p[0]).sum::<f64>() / image.len() as f64;
     assert!(image[best][0] > 50.0 * mean);
 }
+
+#[test]
+fn a_path_strip_starts_and_ends_at_its_materials() {
+    let (dir, paths) = database("render-path", 5, "16x16x32");
+    let model_path = dir.join("m.gpb");
+    fit_to_file(
+        &[dir.join("db")],
+        &model_path,
+        &FitOptions {
+            max_evals: 300,
+            ..FitOptions::default()
+        },
+        &Progress::hidden(),
+    )
+    .unwrap();
+    let name = |i: usize| paths[i].file_stem().unwrap().to_str().unwrap().to_string();
+    let png = dir.join("path.png");
+    let mut text = Vec::new();
+    let report =
+        gp_train::commands::path(&model_path, &name(0), &name(2), 5, 24, &png, &mut text).unwrap();
+    assert_eq!(report.neighbour_distances.len(), 4);
+    assert!(report
+        .neighbour_distances
+        .iter()
+        .all(|d| d.is_finite() && *d > 0.0));
+    assert!(String::from_utf8(text)
+        .unwrap()
+        .contains("between neighbours"));
+    // The ends are the training materials, rendered straight from their files (trilinear).
+    let view = View {
+        size: 24,
+        ..View::default()
+    };
+    for (k, i) in [(0, 0), (4, 2)] {
+        let file = MerlFile::read(&paths[i]).unwrap();
+        let t = file.table();
+        let want = render(&view, &|wi, wo| {
+            t.eval(
+                wi.map(|v| v as f32 as f64),
+                wo.map(|v| v as f32 as f64),
+                Interpolation::Trilinear,
+            )
+        });
+        let worst = report.renders[k]
+            .iter()
+            .zip(&want)
+            .flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs()))
+            .fold(0.0f64, f64::max);
+        assert!(worst < 1e-5, "end {k} differs by {worst:e}");
+    }
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(
+        u32::from_be_bytes(bytes[16..20].try_into().unwrap()),
+        5 * 24,
+        "strip width"
+    );
+    assert!(gp_train::commands::path(
+        &model_path,
+        "no-such",
+        &name(0),
+        5,
+        24,
+        &png,
+        &mut Vec::new()
+    )
+    .unwrap_err()
+    .to_string()
+    .contains("it has:"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
