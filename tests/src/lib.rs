@@ -2,7 +2,8 @@
 
 use std::path::{Path, PathBuf};
 
-use gp_core::HalfDiff;
+use gp_core::{HalfDiff, Model};
+use gp_train::fit::{fit_to_file, FitOptions};
 use gp_train::progress::Progress;
 
 /// A fresh scratch folder for one test (removed and recreated), unique per process and tag.
@@ -169,5 +170,27 @@ pub fn spread_half_diffs(count: usize, max_theta: f64) -> Vec<HalfDiff> {
                 phi_d: (k * 0.236).fract() * 6.0 - 3.0,
             }
         })
+        .collect()
+}
+
+/// A synthetic database (as [`database`]) fitted with `opts` into `<folder>/m.gpb`:
+/// (folder, tables, model bytes).
+pub fn fitted(
+    tag: &str,
+    count: usize,
+    resolution: &str,
+    opts: FitOptions,
+) -> (PathBuf, Vec<PathBuf>, Vec<u8>) {
+    let (dir, paths) = database(tag, count, resolution);
+    let model = dir.join("m.gpb");
+    fit_to_file(&[dir.join("db")], &model, &opts, &Progress::hidden()).expect("fit succeeds");
+    let bytes = std::fs::read(&model).expect("model was written");
+    (dir, paths, bytes)
+}
+
+/// Material `i`'s latent point.
+pub fn latent_of(model: &Model<'_>, i: usize) -> Vec<f64> {
+    (0..model.latent_dim())
+        .map(|k| model.latent(i, k))
         .collect()
 }

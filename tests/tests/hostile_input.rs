@@ -4,10 +4,9 @@
 //! lookups. The full run (`--ignored`) does 20× more mutations.
 
 use gp_core::{Material, MaterialOptions, Model};
-use gp_train::fit::{fit_to_file, FitOptions};
+use gp_train::fit::FitOptions;
 use gp_train::merl::MerlFile;
-use gp_train::progress::Progress;
-use gpbrdf_tests::database;
+use gpbrdf_tests::fitted;
 
 struct Mutator(u64);
 
@@ -69,19 +68,11 @@ impl Mutator {
 }
 
 fn run(mutations: usize) {
-    let (dir, paths) = database("hostile", 5, "8x8x16");
-    let model_path = dir.join("m.gpb");
-    fit_to_file(
-        &[dir.join("db")],
-        &model_path,
-        &FitOptions {
-            max_evals: 100,
-            ..FitOptions::default()
-        },
-        &Progress::hidden(),
-    )
-    .unwrap();
-    let good_model = std::fs::read(&model_path).unwrap();
+    let opts = FitOptions {
+        max_evals: 100,
+        ..FitOptions::default()
+    };
+    let (dir, paths, good_model) = fitted("hostile", 5, "8x8x16", opts);
     let good_merl = std::fs::read(&paths[0]).unwrap();
     let hot = Model::from_bytes(&good_model)
         .unwrap()

@@ -6,32 +6,8 @@ use gp_core::{BakedMaterial, Error, Interpolation, Material, MaterialOptions, Mo
 use gp_train::fit::{fit_to_file, FitOptions};
 use gp_train::merl::MerlFile;
 use gp_train::progress::Progress;
-use gpbrdf_tests::database;
 use gpbrdf_tests::dense::lu_logdet_solve;
-
-fn fitted(
-    tag: &str,
-    count: usize,
-    resolution: &str,
-    dim: usize,
-) -> (std::path::PathBuf, Vec<std::path::PathBuf>, Vec<u8>) {
-    let (dir, paths) = database(tag, count, resolution);
-    let model = dir.join("m.gpb");
-    let opts = FitOptions {
-        dim,
-        max_evals: 2000,
-        ..FitOptions::default()
-    };
-    fit_to_file(&[dir.join("db")], &model, &opts, &Progress::hidden()).unwrap();
-    let bytes = std::fs::read(&model).unwrap();
-    (dir, paths, bytes)
-}
-
-fn latent_of(model: &Model<'_>, i: usize) -> Vec<f64> {
-    (0..model.latent_dim())
-        .map(|k| model.latent(i, k))
-        .collect()
-}
+use gpbrdf_tests::{fitted, latent_of};
 
 /// A deterministic spread of query points around the training points.
 fn queries(model: &Model<'_>, count: usize) -> Vec<Vec<f64>> {
@@ -51,7 +27,16 @@ fn queries(model: &Model<'_>, count: usize) -> Vec<Vec<f64>> {
 
 #[test]
 fn weights_match_a_dense_solve() {
-    let (dir, _, bytes) = fitted("mat-weights", 16, "6x6x12", 3);
+    let (dir, _, bytes) = fitted(
+        "mat-weights",
+        16,
+        "6x6x12",
+        FitOptions {
+            dim: 3,
+            max_evals: 2000,
+            ..FitOptions::default()
+        },
+    );
     let model = Model::from_bytes(&bytes).unwrap();
     let n = model.material_count();
     let h = model.header();
@@ -88,7 +73,16 @@ fn weights_match_a_dense_solve() {
 #[test]
 fn every_training_point_reproduces_its_table() {
     // 24×24×48 = 27,648 bins: more than one streaming chunk (16,384 bins).
-    let (dir, paths, bytes) = fitted("mat-exact", 12, "24x24x48", 2);
+    let (dir, paths, bytes) = fitted(
+        "mat-exact",
+        12,
+        "24x24x48",
+        FitOptions {
+            dim: 2,
+            max_evals: 2000,
+            ..FitOptions::default()
+        },
+    );
     let model = Model::from_bytes(&bytes).unwrap();
     for (i, path) in paths.iter().enumerate() {
         let table = MerlFile::read(path).unwrap();
@@ -134,7 +128,16 @@ fn every_training_point_reproduces_its_table() {
 
 #[test]
 fn truncation_bounds_hold_at_random_latent_points() {
-    let (dir, _, bytes) = fitted("mat-bounds", 24, "8x8x16", 2);
+    let (dir, _, bytes) = fitted(
+        "mat-bounds",
+        24,
+        "8x8x16",
+        FitOptions {
+            dim: 2,
+            max_evals: 2000,
+            ..FitOptions::default()
+        },
+    );
     let model = Model::from_bytes(&bytes).unwrap();
     let bins = model.shape().bins();
     let n = model.material_count();
@@ -217,7 +220,16 @@ fn truncation_bounds_hold_at_random_latent_points() {
 
 #[test]
 fn bake_concurrency_and_bad_input() {
-    let (dir, _, bytes) = fitted("mat-misc", 10, "10x10x20", 2);
+    let (dir, _, bytes) = fitted(
+        "mat-misc",
+        10,
+        "10x10x20",
+        FitOptions {
+            dim: 2,
+            max_evals: 2000,
+            ..FitOptions::default()
+        },
+    );
     let model = Model::from_bytes(&bytes).unwrap();
     let q = queries(&model, 1).remove(0);
     for interpolation in [Interpolation::Nearest, Interpolation::Trilinear] {

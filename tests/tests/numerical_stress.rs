@@ -11,7 +11,7 @@ use gp_train::likelihood::{condition_number, Likelihood};
 use gp_train::merl::MerlFile;
 use gp_train::progress::Progress;
 use gpbrdf_tests::dense::lu_logdet_solve;
-use gpbrdf_tests::scratch_dir;
+use gpbrdf_tests::{latent_of, scratch_dir};
 
 const SHAPE: (u32, u32, u32) = (6, 6, 12);
 
@@ -28,12 +28,6 @@ fn write_tables(dir: &std::path::Path, n: usize, value: impl Fn(usize, usize, us
             .write(&dir.join(format!("m{m:04}.binary")))
             .unwrap();
     }
-}
-
-fn latent_of(model: &Model<'_>, i: usize) -> Vec<f64> {
-    (0..model.latent_dim())
-        .map(|k| model.latent(i, k))
-        .collect()
 }
 
 /// Fits, then checks: finite L, exact reproduction of every material, weights vs dense LU.

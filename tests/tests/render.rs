@@ -3,30 +3,21 @@
 //! highlight where the reflection law puts it.
 
 use gp_core::{Interpolation, Material, MaterialOptions, Model, MERL_SHAPE};
-use gp_train::fit::{fit_to_file, FitOptions};
+use gp_train::fit::FitOptions;
 use gp_train::merl::MerlFile;
-use gp_train::progress::Progress;
 use gp_train::render::{render, sphere_normal, Light, View};
 use gp_train::synth::lobes::Distribution;
 use gp_train::synth::material::{Diffuse, Fresnel, MaterialParams, SpecularLobe};
 use gp_train::tabulate::tabulate;
-use gpbrdf_tests::database;
+use gpbrdf_tests::{fitted, latent_of};
 
 #[test]
 fn a_training_material_renders_the_same_through_the_model_and_its_file() {
-    let (dir, paths) = database("render-same", 6, "24x24x48");
-    let model_path = dir.join("m.gpb");
-    fit_to_file(
-        &[dir.join("db")],
-        &model_path,
-        &FitOptions {
-            max_evals: 300,
-            ..FitOptions::default()
-        },
-        &Progress::hidden(),
-    )
-    .unwrap();
-    let bytes = std::fs::read(&model_path).unwrap();
+    let opts = FitOptions {
+        max_evals: 300,
+        ..FitOptions::default()
+    };
+    let (dir, paths, bytes) = fitted("render-same", 6, "24x24x48", opts);
     let model = Model::from_bytes(&bytes).unwrap();
     let view = View {
         size: 48,
@@ -34,11 +25,8 @@ fn a_training_material_renders_the_same_through_the_model_and_its_file() {
         ..View::default()
     };
     for i in [0, 3] {
-        let latent: Vec<f64> = (0..model.latent_dim())
-            .map(|k| model.latent(i, k))
-            .collect();
         let m: Material<'_, 8> =
-            Material::new(&model, &latent, MaterialOptions::default()).unwrap();
+            Material::new(&model, &latent_of(&model, i), MaterialOptions::default()).unwrap();
         let file = MerlFile::read(&paths[i]).unwrap();
         let t = file.table();
         let via_model = render(&view, &|wi, wo| {
@@ -153,18 +141,12 @@ fn a_near_mirror_highlight_sits_where_the_reflection_law_puts_it() {
 
 #[test]
 fn a_path_strip_starts_and_ends_at_its_materials() {
-    let (dir, paths) = database("render-path", 5, "16x16x32");
+    let opts = FitOptions {
+        max_evals: 300,
+        ..FitOptions::default()
+    };
+    let (dir, paths, _) = fitted("render-path", 5, "16x16x32", opts);
     let model_path = dir.join("m.gpb");
-    fit_to_file(
-        &[dir.join("db")],
-        &model_path,
-        &FitOptions {
-            max_evals: 300,
-            ..FitOptions::default()
-        },
-        &Progress::hidden(),
-    )
-    .unwrap();
     let name = |i: usize| paths[i].file_stem().unwrap().to_str().unwrap().to_string();
     let png = dir.join("path.png");
     let mut text = Vec::new();
