@@ -43,7 +43,6 @@ pub fn same_point(point: &[f64], query: &[f64]) -> bool {
 pub fn kriging_weights(model: &Model<'_>, latent: &[f64], out: &mut [f64]) -> Result<(), Error> {
     check_latent(model, latent)?;
     let n = model.material_count();
-    let d = model.latent_dim();
     if out.len() < n {
         return Err(Error::BufferTooSmall {
             needed: n,
@@ -51,17 +50,14 @@ pub fn kriging_weights(model: &Model<'_>, latent: &[f64], out: &mut [f64]) -> Re
         });
     }
     let out = &mut out[..n];
-    let mut point = [0.0f64; crate::format::MAX_LATENT_DIM as usize];
     for i in 0..n {
-        for (k, p) in point.iter_mut().enumerate().take(d) {
-            *p = model.latent(i, k);
-        }
-        if same_point(&point[..d], latent) {
+        let point = model.latent_point(i).unwrap_or_default();
+        if same_point(&point, latent) {
             out.fill(0.0);
             out[i] = 1.0;
             return Ok(());
         }
-        out[i] = covariance(&point[..d], latent);
+        out[i] = covariance(&point, latent);
     }
     // Forward: L y = k.
     for i in 0..n {

@@ -41,5 +41,5 @@ pub mod table;
 pub use error::Error;
 pub use geometry::{HalfDiff, Vec3};
 pub use material::{BakedMaterial, Material, MaterialOptions};
-pub use model::Model;
+pub use model::{LatentPoint, Model};
 pub use table::{BinIndex, Interpolation, MerlTable, Sample, TableShape, MERL_SCALES, MERL_SHAPE};

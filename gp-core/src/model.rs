@@ -25,6 +25,9 @@ use crate::format::{
 };
 use crate::table::TableShape;
 
+/// A latent point held by value, without allocation (at most `MAX_LATENT_DIM` coordinates).
+pub type LatentPoint = heapless::Vec<f64, { MAX_LATENT_DIM as usize }>;
+
 /// A validated model over borrowed bytes. Cheap to copy; `Sync`.
 #[derive(Clone, Copy, Debug)]
 pub struct Model<'a> {
@@ -364,6 +367,28 @@ impl<'a> Model<'a> {
             self.bytes,
             self.header.latent.offset as usize + 8 * (i * self.latent_dim() + k),
         )
+    }
+
+    /// Material `i`'s whole latent point (None when out of range): the point a training material
+    /// sits at, to build a [`crate::Material`] there or to interpolate between materials.
+    ///
+    /// ```
+    /// # fn demo(model: &gp_core::Model<'_>) {
+    /// if let Some(x) = model.latent_point(0) {
+    ///     assert_eq!(x.len(), model.latent_dim());
+    /// }
+    /// # }
+    /// ```
+    pub fn latent_point(&self, i: usize) -> Option<LatentPoint> {
+        if i >= self.material_count() {
+            return None;
+        }
+        let mut point = LatentPoint::new();
+        for k in 0..self.latent_dim() {
+            // Cannot fail: latent_dim ≤ MAX_LATENT_DIM was validated on open.
+            point.push(self.latent(i, k)).ok()?;
+        }
+        Some(point)
     }
 
     /// Element (i, j) of the lower Cholesky factor L of K (L Lᵀ = K + (δ + jitter) I).

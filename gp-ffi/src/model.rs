@@ -245,8 +245,9 @@ pub unsafe extern "C" fn gpb_model_latent_point(
         }
         // SAFETY: non-null and writable for `dim` floats by the contract.
         let out = unsafe { std::slice::from_raw_parts_mut(out, dim as usize) };
-        for (k, o) in out.iter_mut().enumerate() {
-            *o = m.latent(index as usize, k) as f32;
+        let point = m.latent_point(index as usize).unwrap_or_default();
+        for (o, x) in out.iter_mut().zip(&point) {
+            *o = *x as f32;
         }
         GPB_OK
     })

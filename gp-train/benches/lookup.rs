@@ -96,9 +96,9 @@ fn directions(count: usize) -> Vec<([f32; 3], [f32; 3])> {
 }
 
 fn latent_between(model: &Model<'_>) -> Vec<f64> {
-    (0..model.latent_dim())
-        .map(|k| 0.5 * (model.latent(0, k) + model.latent(1, k)) + 0.1)
-        .collect()
+    let (a, b) = (model.latent_point(0), model.latent_point(1));
+    let (a, b) = (a.unwrap_or_default(), b.unwrap_or_default());
+    a.iter().zip(&b).map(|(x, y)| 0.5 * (x + y) + 0.1).collect()
 }
 
 fn lookups(c: &mut Criterion) {

@@ -190,7 +190,7 @@ pub fn demo(out_dir: &Path, progress: &Progress, out: &mut dyn Write) -> Result<
     fit(&[tables], &model_path, &opts, progress, out)?;
     let bytes = read_model(&model_path, true)?;
     let model = gp_core::Model::from_bytes(&bytes).map_err(|e| core_error(&model_path, e))?;
-    let point = |i: usize| (0..2).map(|k| model.latent(i, k)).collect::<Vec<_>>();
+    let point = |i: usize| model.latent_point(i).unwrap_or_default().to_vec();
     let (a, b) = (point(0), point(1));
     let mid: Vec<f64> = a.iter().zip(&b).map(|(x, y)| 0.5 * (x + y)).collect();
     let (wi32, wo32) = (wi.map(|v| v as f32), wo.map(|v| v as f32));
@@ -218,10 +218,35 @@ pub fn demo(out_dir: &Path, progress: &Progress, out: &mut dyn Write) -> Result<
     let baked = out_dir.join("halfway.binary");
     let mid_text = format!("{},{}", mid[0], mid[1]);
     bake(&model_path, &mid_text, &baked, 32, out)?;
+
+    // Pictures: the latent map, and a path from the first material to the one farthest from it.
+    map(
+        &model_path,
+        crate::latent_map::MapOptions::default(),
+        &out_dir.join("map.png"),
+        out,
+    )?;
+    let distance = |i: usize| {
+        let p = point(i);
+        p.iter().zip(&a).map(|(x, y)| (x - y).powi(2)).sum::<f64>()
+    };
+    let far = (1..model.material_count())
+        .max_by(|&i, &j| distance(i).total_cmp(&distance(j)))
+        .unwrap_or(0);
+    let name = |i: usize| model.material_name(i).unwrap_or("?").to_string();
+    path(
+        &model_path,
+        &name(0),
+        &name(far),
+        8,
+        80,
+        &out_dir.join("path.png"),
+        out,
+    )?;
     report(
         out,
         format_args!(
-            "everything is in {}: tables/ (with materials.json), demo.gpb, halfway.binary\n",
+            "everything is in {}: tables/ (with materials.json), demo.gpb, halfway.binary, map.png, path.png\n",
             out_dir.display()
         ),
     )?;
@@ -298,7 +323,7 @@ pub fn inspect(path: &Path, json: bool, verify: bool, out: &mut dyn Write) -> Re
         .map(|i| {
             serde_json::json!({
                 "name": model.material_name(i).unwrap_or(""),
-                "latent": (0..model.latent_dim()).map(|k| model.latent(i, k)).collect::<Vec<_>>(),
+                "latent": model.latent_point(i).unwrap_or_default().to_vec(),
             })
         })
         .collect();
@@ -366,8 +391,11 @@ pub fn inspect(path: &Path, json: bool, verify: bool, out: &mut dyn Write) -> Re
         ),
     )?;
     for i in 0..model.material_count() {
-        let latent: Vec<String> = (0..model.latent_dim())
-            .map(|k| format!("{:+.6}", model.latent(i, k)))
+        let latent: Vec<String> = model
+            .latent_point(i)
+            .unwrap_or_default()
+            .iter()
+            .map(|x| format!("{x:+.6}"))
             .collect();
         report(
             out,
@@ -498,12 +526,24 @@ pub enum RenderSource<'a> {
     Merl(&'a Path),
 }
 
+/// Image-based light for `gp-train render`.
+#[derive(Clone, Debug)]
+pub struct EnvironmentLight {
+    /// A latitude–longitude PNG.
+    pub path: PathBuf,
+    /// Radiance multiplier for its decoded [0, 1] texels.
+    pub scale: f64,
+    /// Directions per axis per sub-pixel.
+    pub samples: usize,
+}
+
 /// `gp-train render`: a sphere image of a material, as PNG.
 pub fn render(
     source: RenderSource<'_>,
     out_path: &Path,
     size: usize,
     interp: Interpolation,
+    environment: Option<&EnvironmentLight>,
     out: &mut dyn Write,
 ) -> Result<()> {
     if !(8..=4096).contains(&size) {
@@ -511,10 +551,22 @@ pub fn render(
             "--size {size} is not in 8..=4096"
         )));
     }
-    let view = crate::render::View {
+    let mut view = crate::render::View {
         size,
         ..Default::default()
     };
+    if let Some(env) = environment {
+        if !(1..=64).contains(&env.samples) {
+            return Err(Error::InvalidArgument(format!(
+                "--environment-samples {} is not in 1..=64",
+                env.samples
+            )));
+        }
+        view.environment = Some(std::sync::Arc::new(crate::render::Environment::read_png(
+            &env.path, env.scale,
+        )?));
+        view.environment_samples = env.samples;
+    }
     let radiance = match source {
         RenderSource::Merl(path) => {
             let m = MerlFile::read(path)?;
@@ -540,6 +592,38 @@ pub fn render(
         out,
         format_args!("rendered {size}x{size} to {}\n", out_path.display()),
     )
+}
+
+/// `gp-train map`: the latent map of a model as PNG.
+pub fn map(
+    model_path: &Path,
+    options: crate::latent_map::MapOptions,
+    out_path: &Path,
+    out: &mut dyn Write,
+) -> Result<crate::latent_map::LatentMap> {
+    if !(1..=32).contains(&options.grid) || !(16..=512).contains(&options.cell) {
+        return Err(Error::InvalidArgument(format!(
+            "--grid {} must be in 1..=32 and --cell {} in 16..=512",
+            options.grid, options.cell
+        )));
+    }
+    let bytes = read_model(model_path, false)?;
+    let model = gp_core::Model::from_bytes(&bytes).map_err(|e| core_error(model_path, e))?;
+    let map = crate::latent_map::draw(&model, options).map_err(|e| core_error(model_path, e))?;
+    map.canvas.write_png(out_path)?;
+    report(
+        out,
+        format_args!(
+            "drew the latent map ({} materials, {}x{} grid, {}x{} px) to {}\n",
+            model.material_count(),
+            options.grid,
+            options.grid,
+            map.canvas.width,
+            map.canvas.height,
+            out_path.display()
+        ),
+    )?;
+    Ok(map)
 }
 
 /// What `gp-train path` measured: the RMS radiance difference between neighbouring renders.
@@ -572,11 +656,7 @@ pub fn path(
     let find = |name: &str| {
         (0..model.material_count())
             .find(|&i| model.material_name(i) == Some(name))
-            .map(|i| {
-                (0..model.latent_dim())
-                    .map(|k| model.latent(i, k))
-                    .collect::<Vec<f64>>()
-            })
+            .map(|i| model.latent_point(i).unwrap_or_default().to_vec())
             .ok_or_else(|| {
                 let names: Vec<&str> = (0..model.material_count())
                     .filter_map(|i| model.material_name(i))
@@ -593,23 +673,15 @@ pub fn path(
         size,
         ..Default::default()
     };
-    let options = gp_core::MaterialOptions {
-        capacity: 64,
-        interpolation: Interpolation::Trilinear,
-        ..Default::default()
-    };
     let mut scratch = vec![0.0; model.material_count()];
     let mut renders = Vec::with_capacity(steps);
     for k in 0..steps {
         let t = k as f64 / (steps - 1) as f64;
         let latent: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x + t * (y - x)).collect();
-        let m: gp_core::Material<'_, 64> =
-            gp_core::Material::new_with_scratch(&model, &latent, options, &mut scratch)
-                .map_err(|e| core_error(model_path, e))?;
-        renders.push(crate::render::render(&view, &|wi, wo| {
-            m.eval(wi.map(|v| v as f32), wo.map(|v| v as f32))
-                .map(|v| v as f64)
-        }));
+        renders.push(
+            crate::render::render_latent(&view, &model, &latent, &mut scratch)
+                .map_err(|e| core_error(model_path, e))?,
+        );
     }
     let neighbour_distances: Vec<f64> = renders
         .windows(2)
@@ -623,16 +695,12 @@ pub fn path(
         })
         .collect();
     // One strip: render k occupies columns k·size .. (k+1)·size.
-    let width = steps * size;
-    let mut strip = vec![0u8; width * size * 3];
+    let mut strip = crate::canvas::Canvas::new(steps * size, size, [0; 3]);
     for (k, r) in renders.iter().enumerate() {
         let rgb = crate::render::tone_map(r);
-        for y in 0..size {
-            let dst = (y * width + k * size) * 3;
-            strip[dst..dst + size * 3].copy_from_slice(&rgb[y * size * 3..(y + 1) * size * 3]);
-        }
+        strip.blit((k * size) as i64, 0, size, size, &rgb);
     }
-    crate::render::write_png(out_path, width, size, &strip)?;
+    strip.write_png(out_path)?;
     let distances: Vec<String> = neighbour_distances
         .iter()
         .map(|d| format!("{d:.4e}"))

@@ -11,16 +11,19 @@
 //! - [`likelihood`], [`optimize`]: the GP log-likelihood, its gradient, PCA start, optimisers.
 //! - [`fit`], [`model_writer`]: the whole fit, and the `.gpb` model writer.
 //! - [`commands`]: what each CLI command does.
-//! - [`render`]: sphere images of any BRDF (PNG).
+//! - [`render`]: sphere images of any BRDF; [`latent_map`]: the map of a model's latent space;
+//!   [`canvas`]: composing images and labels (PNG).
 //! - [`atomic`], [`progress`], [`error`]: file writing, progress bars, the error type.
 
 pub mod albedo;
 pub mod atomic;
+pub mod canvas;
 pub mod commands;
 pub mod error;
 pub mod fit;
 pub mod gram;
 pub mod inputs;
+pub mod latent_map;
 pub mod likelihood;
 pub mod merl;
 pub mod model_writer;

@@ -130,6 +130,15 @@ enum Command {
         /// Lookup mode.
         #[arg(long, value_enum, default_value = "trilinear")]
         interp: Interp,
+        /// Environment light: a latitude-longitude PNG (top row = up), added to the studio lights.
+        #[arg(long)]
+        environment: Option<PathBuf>,
+        /// Radiance of a white environment texel.
+        #[arg(long, default_value_t = 1.0)]
+        environment_scale: f64,
+        /// Environment directions per axis per sub-pixel (n x n cosine-weighted strata).
+        #[arg(long, default_value_t = 4)]
+        environment_samples: usize,
     },
     /// Render spheres along the straight latent path between two materials, as one PNG strip.
     Path {
@@ -150,6 +159,21 @@ enum Command {
         /// Output PNG.
         #[arg(long)]
         out: PathBuf,
+    },
+    /// Draw the latent map: training materials at their latent positions over a grid of
+    /// interpolated spheres, as PNG.
+    Map {
+        /// Model file.
+        model: PathBuf,
+        /// Output PNG.
+        #[arg(long)]
+        out: PathBuf,
+        /// Grid spheres per axis (1..=32).
+        #[arg(long, default_value_t = 7)]
+        grid: usize,
+        /// Pixel size of a grid cell (16..=512).
+        #[arg(long, default_value_t = 56)]
+        cell: usize,
     },
     /// Bake the material at a latent point into a MERL .binary file.
     Bake {
@@ -279,6 +303,9 @@ fn main() -> ExitCode {
             out,
             size,
             interp,
+            environment,
+            environment_scale,
+            environment_samples,
         } => {
             let interp = match interp {
                 Interp::Nearest => Interpolation::Nearest,
@@ -291,7 +318,19 @@ fn main() -> ExitCode {
                 }
                 (None, None) => unreachable!("clap requires --model or --merl"),
             };
-            commands::render(source, &out, size, interp, &mut stdout)
+            let environment = environment.map(|path| commands::EnvironmentLight {
+                path,
+                scale: environment_scale,
+                samples: environment_samples,
+            });
+            commands::render(
+                source,
+                &out,
+                size,
+                interp,
+                environment.as_ref(),
+                &mut stdout,
+            )
         }
         Command::Path {
             model,
@@ -301,6 +340,18 @@ fn main() -> ExitCode {
             size,
             out,
         } => commands::path(&model, &from, &to, steps, size, &out, &mut stdout).map(drop),
+        Command::Map {
+            model,
+            out,
+            grid,
+            cell,
+        } => commands::map(
+            &model,
+            gp_train::latent_map::MapOptions { grid, cell },
+            &out,
+            &mut stdout,
+        )
+        .map(drop),
         Command::Bake {
             model,
             latent,

@@ -6,9 +6,15 @@
 //! is parallel over rows and returns linear radiance; [`tone_map`] (Reinhard, then sRGB-like
 //! gamma) and [`write_png`] turn it into an image. Anything with a BRDF can be rendered: a MERL
 //! table, a model's material, an analytic material.
+//!
+//! An optional [`Environment`] (a latitude–longitude PNG) adds image-based light: each sub-pixel
+//! integrates it over the hemisphere with stratified cosine-weighted directions, the strata
+//! shifted per sub-pixel by a fixed hash so images stay deterministic while sub-pixels
+//! cover different directions.
 
-use std::io::BufWriter;
+use std::io::{BufReader, BufWriter};
 use std::path::Path;
+use std::sync::Arc;
 
 use gp_core::Vec3;
 use rayon::prelude::*;
@@ -52,6 +58,109 @@ pub struct View {
     pub samples: usize,
     /// The lights.
     pub lights: Vec<Light>,
+    /// Image-based light, if any.
+    pub environment: Option<Arc<Environment>>,
+    /// Environment directions per axis per sub-pixel (`n × n` cosine-weighted strata).
+    pub environment_samples: usize,
+}
+
+/// Light arriving from every direction, from a latitude–longitude image: row 0 is straight up
+/// (+y), the middle column looks away from the camera (−z). 8-bit sRGB pixels are decoded to
+/// linear radiance in [0, 1] and multiplied by `scale`.
+#[derive(Clone, Debug)]
+pub struct Environment {
+    width: usize,
+    height: usize,
+    texels: Vec<[f64; 3]>,
+}
+
+/// The largest environment image accepted: 8192 × 4096 pixels.
+const MAX_ENVIRONMENT_PIXELS: usize = 8192 * 4096;
+
+impl Environment {
+    /// The same radiance from every direction (closed-form tests, soft studio light).
+    pub fn uniform(radiance: [f64; 3]) -> Self {
+        Environment {
+            width: 1,
+            height: 1,
+            texels: vec![radiance],
+        }
+    }
+
+    /// An environment from linear texels, row-major, top row first.
+    pub fn from_texels(width: usize, height: usize, texels: Vec<[f64; 3]>) -> Result<Self> {
+        if width == 0 || height == 0 || texels.len() != width * height {
+            return Err(Error::InvalidArgument(format!(
+                "environment of {width}x{height} pixels needs {} texels, got {}",
+                width * height,
+                texels.len()
+            )));
+        }
+        Ok(Environment {
+            width,
+            height,
+            texels,
+        })
+    }
+
+    /// Reads a PNG (any colour type and bit depth), scaled by `scale`.
+    pub fn read_png(path: &Path, scale: f64) -> Result<Self> {
+        let bad = |what: String| Error::format(path, 0, what);
+        if !scale.is_finite() || scale < 0.0 {
+            return Err(Error::InvalidArgument(format!(
+                "--environment-scale {scale} must be finite and non-negative"
+            )));
+        }
+        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        // The limit bounds what the decoder allocates, whatever the header claims.
+        let limits = png::Limits {
+            bytes: 4 * MAX_ENVIRONMENT_PIXELS,
+        };
+        let mut decoder = png::Decoder::new_with_limits(BufReader::new(file), limits);
+        decoder.set_transformations(png::Transformations::normalize_to_color8());
+        let mut reader = decoder
+            .read_info()
+            .map_err(|e| bad(format!("not a readable PNG: {e}")))?;
+        let (width, height) = reader.info().size();
+        let (width, height) = (width as usize, height as usize);
+        if width * height > MAX_ENVIRONMENT_PIXELS {
+            return Err(bad(format!(
+                "environment is {width}x{height}, more than {MAX_ENVIRONMENT_PIXELS} pixels"
+            )));
+        }
+        let size = reader
+            .output_buffer_size()
+            .ok_or_else(|| bad("image size overflows".into()))?;
+        let mut buf = vec![0u8; size];
+        let frame = reader
+            .next_frame(&mut buf)
+            .map_err(|e| bad(format!("PNG data is corrupt: {e}")))?;
+        let channels = frame.color_type.samples();
+        let decode = |v: u8| (f64::from(v) / 255.0).powf(2.2) * scale;
+        let texels = buf[..frame.buffer_size()]
+            .chunks_exact(frame.line_size)
+            .flat_map(|line| {
+                line[..width * channels]
+                    .chunks_exact(channels)
+                    .map(|p| match channels {
+                        1 | 2 => [decode(p[0]); 3],
+                        _ => [decode(p[0]), decode(p[1]), decode(p[2])],
+                    })
+            })
+            .collect();
+        Environment::from_texels(width, height, texels)
+    }
+
+    /// Radiance arriving from world direction `w` (unit), nearest texel.
+    pub fn radiance(&self, w: Vec3) -> [f64; 3] {
+        let theta = w[1].clamp(-1.0, 1.0).acos();
+        let phi = w[0].atan2(-w[2]);
+        let u = (phi / std::f64::consts::TAU + 0.5) * self.width as f64;
+        let v = theta / std::f64::consts::PI * self.height as f64;
+        let x = (u.max(0.0) as usize).min(self.width - 1);
+        let y = (v.max(0.0) as usize).min(self.height - 1);
+        self.texels[y * self.width + x]
+    }
 }
 
 impl Default for View {
@@ -60,6 +169,8 @@ impl Default for View {
             size: 256,
             samples: 3,
             lights: studio_lights(),
+            environment: None,
+            environment_samples: 4,
         }
     }
 }
@@ -116,6 +227,19 @@ pub fn render(view: &View, brdf: &(dyn Fn(Vec3, Vec3) -> [f64; 3] + Sync)) -> Ve
                             let b = cross(n, t);
                             let local = |w: Vec3| [dot(w, t), dot(w, b), dot(w, n)];
                             let wo = local(camera);
+                            if let Some(env) = &view.environment {
+                                let e = integrate_environment(
+                                    env,
+                                    view.environment_samples,
+                                    [t, b, n],
+                                    wo,
+                                    stratum_shift(x, y, sx, sy),
+                                    brdf,
+                                );
+                                for c in 0..3 {
+                                    sum[c] += e[c];
+                                }
+                            }
                             for light in &view.lights {
                                 let wi = local(light.direction);
                                 if wi[2] <= 0.0 {
@@ -135,6 +259,52 @@ pub fn render(view: &View, brdf: &(dyn Fn(Vec3, Vec3) -> [f64; 3] + Sync)) -> Ve
         })
         .collect();
     rows.into_iter().flatten().collect()
+}
+
+/// A fixed pseudo-random shift in [0, 1)² per sub-pixel (SplitMix64 of its coordinates).
+fn stratum_shift(x: usize, y: usize, sx: usize, sy: usize) -> (f64, f64) {
+    let mut r = crate::synth::random::SplitMix64::new(
+        ((x as u64) << 32) ^ y as u64,
+        ((sx as u64) << 16) ^ sy as u64,
+    );
+    (r.unit(), r.unit())
+}
+
+/// `∫ f(ωi, ωo) L(ωi) cos θi dωi` by `n × n` stratified cosine-weighted directions: with the
+/// pdf cos θi / π, each direction contributes `π f L / n²`.
+fn integrate_environment(
+    env: &Environment,
+    n: usize,
+    frame: [Vec3; 3],
+    wo: Vec3,
+    shift: (f64, f64),
+    brdf: &(dyn Fn(Vec3, Vec3) -> [f64; 3] + Sync),
+) -> [f64; 3] {
+    let n = n.max(1);
+    let mut sum = [0.0; 3];
+    for i in 0..n {
+        for j in 0..n {
+            let r = ((i as f64 + shift.0) / n as f64).fract();
+            let phi = ((j as f64 + shift.1) / n as f64).fract() * std::f64::consts::TAU;
+            let (s, c) = phi.sin_cos();
+            let wi = [r.sqrt() * c, r.sqrt() * s, (1.0 - r).max(0.0).sqrt()];
+            if wi[2] <= 0.0 {
+                continue;
+            }
+            let world = [
+                frame[0][0] * wi[0] + frame[1][0] * wi[1] + frame[2][0] * wi[2],
+                frame[0][1] * wi[0] + frame[1][1] * wi[1] + frame[2][1] * wi[2],
+                frame[0][2] * wi[0] + frame[1][2] * wi[1] + frame[2][2] * wi[2],
+            ];
+            let l = env.radiance(world);
+            let f = brdf(wi, wo);
+            for ch in 0..3 {
+                sum[ch] += f[ch] * l[ch];
+            }
+        }
+    }
+    let k = std::f64::consts::PI / (n * n) as f64;
+    sum.map(|v| v * k)
 }
 
 /// Reinhard tone mapping `x / (1 + x)`, then gamma 1/2.2, to 8-bit RGB.
@@ -172,4 +342,26 @@ pub fn write_png(path: &Path, width: usize, height: usize, rgb: &[u8]) -> Result
             .map_err(std::io::Error::other)?;
         writer.finish().map_err(std::io::Error::other)
     })
+}
+
+/// Renders the model's material at `latent` (64 rows, trilinear lookups: what the map, the path
+/// and `render --model` show). `scratch` holds N f64 (one per material) so no allocation
+/// depends on N inside the material.
+pub fn render_latent(
+    view: &View,
+    model: &gp_core::Model<'_>,
+    latent: &[f64],
+    scratch: &mut [f64],
+) -> core::result::Result<Vec<[f64; 3]>, gp_core::Error> {
+    let options = gp_core::MaterialOptions {
+        capacity: 64,
+        interpolation: gp_core::Interpolation::Trilinear,
+        ..Default::default()
+    };
+    let m: gp_core::Material<'_, 64> =
+        gp_core::Material::new_with_scratch(model, latent, options, scratch)?;
+    Ok(render(view, &|wi, wo| {
+        m.eval(wi.map(|v| v as f32), wo.map(|v| v as f32))
+            .map(|v| v as f64)
+    }))
 }

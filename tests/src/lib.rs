@@ -190,7 +190,5 @@ pub fn fitted(
 
 /// Material `i`'s latent point.
 pub fn latent_of(model: &Model<'_>, i: usize) -> Vec<f64> {
-    (0..model.latent_dim())
-        .map(|k| model.latent(i, k))
-        .collect()
+    model.latent_point(i).expect("index in range").to_vec()
 }

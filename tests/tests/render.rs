@@ -5,7 +5,7 @@
 use gp_core::{Interpolation, Material, MaterialOptions, Model, MERL_SHAPE};
 use gp_train::fit::FitOptions;
 use gp_train::merl::MerlFile;
-use gp_train::render::{render, sphere_normal, Light, View};
+use gp_train::render::{render, sphere_normal, Environment, Light, View};
 use gp_train::synth::lobes::Distribution;
 use gp_train::synth::material::{Diffuse, Fresnel, MaterialParams, SpecularLobe};
 use gp_train::tabulate::tabulate;
@@ -65,6 +65,7 @@ fn a_white_diffuse_sphere_follows_the_cosine_law() {
             direction: [0.0, 0.0, 1.0],
             irradiance: 2.0,
         }],
+        ..View::default()
     };
     let image = render(&view, &|wi, wo| t.eval(wi, wo, Interpolation::Nearest));
     let mut checked = 0;
@@ -116,6 +117,7 @@ fn a_near_mirror_highlight_sits_where_the_reflection_law_puts_it() {
             direction: light,
             irradiance: 1.0,
         }],
+        ..View::default()
     };
     let image = render(&view, &|wi, wo| t.eval(wi, wo, Interpolation::Trilinear));
     let (best, _) =
@@ -200,5 +202,218 @@ fn a_path_strip_starts_and_ends_at_its_materials() {
     .unwrap_err()
     .to_string()
     .contains("it has:"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_uniform_environment_lights_a_white_diffuse_sphere_to_its_albedo() {
+    // ∫ (ρ/π) L cos θ dω = ρ L for any stratification of the cosine-weighted directions.
+    let (rho, l) = (0.7, [0.5, 1.0, 2.0]);
+    let view = View {
+        size: 32,
+        samples: 2,
+        lights: Vec::new(),
+        environment: Some(std::sync::Arc::new(Environment::uniform(l))),
+        environment_samples: 3,
+    };
+    let image = render(&view, &|_, _| [rho / std::f64::consts::PI; 3]);
+    let mut inside = 0;
+    for (k, p) in image.iter().enumerate() {
+        let (x, y) = (k % 32, k / 32);
+        // Only pixels whose every sub-sample is on the sphere carry the full value.
+        let corners = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)];
+        let on = corners.iter().all(|(dx, dy)| {
+            let u = (x as f64 + dx) / 16.0 - 1.0;
+            let v = 1.0 - (y as f64 + dy) / 16.0;
+            u * u + v * v < 1.0
+        });
+        if on {
+            inside += 1;
+            for c in 0..3 {
+                assert!((p[c] - rho * l[c]).abs() < 1e-12, "pixel ({x},{y}): {p:?}");
+            }
+        }
+    }
+    assert!(inside > 500);
+}
+
+#[test]
+fn sky_light_from_above_brightens_the_top_of_the_sphere() {
+    // Top half of the latitude-longitude image white, bottom black.
+    let (w, h) = (16, 8);
+    let texels = (0..w * h)
+        .map(|k| if k / w < h / 2 { [1.0; 3] } else { [0.0; 3] })
+        .collect();
+    let view = View {
+        size: 32,
+        samples: 1,
+        lights: Vec::new(),
+        environment: Some(std::sync::Arc::new(
+            Environment::from_texels(w, h, texels).unwrap(),
+        )),
+        environment_samples: 8,
+    };
+    let image = render(&view, &|_, _| [1.0 / std::f64::consts::PI; 3]);
+    let at = |x: usize, y: usize| image[y * 32 + x][0];
+    // Normal straight up sees the whole sky; straight down sees none of it.
+    assert!(at(16, 1) > 0.9, "top {}", at(16, 1));
+    assert!(at(16, 30) < 0.1, "bottom {}", at(16, 30));
+    // Facing the camera, half the hemisphere is sky: about one half.
+    assert!((at(16, 16) - 0.5).abs() < 0.1, "centre {}", at(16, 16));
+}
+
+#[test]
+fn an_environment_png_decodes_to_linear_radiance_and_bad_files_are_errors() {
+    let dir = gpbrdf_tests::scratch_dir("env-png");
+    let png = dir.join("grey.png");
+    gp_train::render::write_png(&png, 4, 2, &[128; 24]).unwrap();
+    let env = Environment::read_png(&png, 2.0).unwrap();
+    let want = 2.0 * (128.0f64 / 255.0).powf(2.2);
+    let got = env.radiance([0.0, 0.0, -1.0]);
+    assert!(
+        (got[0] - want).abs() < 1e-12 && got == [got[0]; 3],
+        "{got:?}"
+    );
+    // Truncated, not a PNG, missing, bad scale: errors naming the file.
+    let bytes = std::fs::read(&png).unwrap();
+    let cut = dir.join("cut.png");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let text = dir.join("text.png");
+    std::fs::write(&text, b"not an image").unwrap();
+    for (path, scale) in [(&cut, 1.0), (&text, 1.0), (&dir.join("none.png"), 1.0)] {
+        let e = Environment::read_png(path, scale).unwrap_err().to_string();
+        assert!(
+            e.contains(path.file_name().unwrap().to_str().unwrap()),
+            "{e}"
+        );
+    }
+    assert!(Environment::read_png(&png, f64::NAN).is_err());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_latent_map_shows_each_training_material_at_its_latent_position() {
+    let opts = FitOptions {
+        max_evals: 300,
+        ..FitOptions::default()
+    };
+    let (dir, paths, _) = fitted("render-map", 5, "16x16x32", opts);
+    let model_path = dir.join("m.gpb");
+    let png = dir.join("map.png");
+    let options = gp_train::latent_map::MapOptions { grid: 4, cell: 32 };
+    let map = gp_train::commands::map(&model_path, options, &png, &mut Vec::new()).unwrap();
+    assert_eq!(map.grid_latents.len(), 16);
+    assert!(!map.plane.principal);
+    let bytes = std::fs::read(&model_path).unwrap();
+    let model = Model::from_bytes(&bytes).unwrap();
+    let s = map.sphere;
+    let view = View {
+        size: s,
+        ..View::default()
+    };
+    let mut checked = 0;
+    for (i, c) in map.centres.iter().enumerate() {
+        // The training sphere's pixels are its file's render, where no later sphere covers it.
+        let covered = map.centres[i + 1..]
+            .iter()
+            .any(|d| (d[0] - c[0]).hypot(d[1] - c[1]) < s as f64 + 2.0);
+        if covered {
+            continue;
+        }
+        let t = MerlFile::read(&paths[i]).unwrap();
+        let t = t.table();
+        let want = gp_train::render::tone_map(&render(&view, &|wi, wo| {
+            t.eval(
+                wi.map(|v| v as f32 as f64),
+                wo.map(|v| v as f32 as f64),
+                Interpolation::Trilinear,
+            )
+        }));
+        let corner = |x: f64| (x - s as f64 / 2.0).round() as usize;
+        let (x0, y0) = (corner(c[0]), corner(c[1]));
+        let mut worst = 0u8;
+        for (y, x) in [
+            (s / 2, s / 2),
+            (s / 3, s / 2),
+            (s / 2, s / 3),
+            (2 * s / 3, s / 2),
+        ] {
+            let want = &want[(y * s + x) * 3..][..3];
+            let at = ((y0 + y) * map.canvas.width + x0 + x) * 3;
+            let got = &map.canvas.rgb[at..at + 3];
+            for k in 0..3 {
+                worst = worst.max(want[k].abs_diff(got[k]));
+            }
+        }
+        assert!(
+            worst <= 1,
+            "material {i}: sphere pixels differ by {worst} levels at {c:?} of {:?}",
+            map.centres
+        );
+        // And its latent point projects to where it was drawn.
+        let p = map.plane.coordinates(&latent_of(&model, i));
+        assert_eq!(p, map.coordinates[i]);
+        checked += 1;
+    }
+    assert!(checked >= 2, "only {checked} uncovered spheres");
+    assert!(gp_train::commands::map(
+        &model_path,
+        gp_train::latent_map::MapOptions { grid: 0, cell: 32 },
+        &png,
+        &mut Vec::new()
+    )
+    .unwrap_err()
+    .to_string()
+    .contains("--grid"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn decode_png(path: &std::path::Path) -> (u32, u32, Vec<u8>) {
+    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+/// The README's pictures are what `gp-train demo` draws now. `GPBRDF_BLESS=1` rewrites them.
+#[test]
+fn the_readme_images_are_what_demo_draws() {
+    let dir = gpbrdf_tests::scratch_dir("demo-images");
+    gp_train::commands::demo(
+        &dir,
+        &gp_train::progress::Progress::hidden(),
+        &mut Vec::new(),
+    )
+    .unwrap();
+    let docs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/images");
+    for name in ["map.png", "path.png"] {
+        let (made, committed) = (dir.join(name), docs.join(name));
+        if std::env::var_os("GPBRDF_BLESS").is_some() {
+            std::fs::create_dir_all(&docs).unwrap();
+            std::fs::copy(&made, &committed).unwrap();
+        }
+        let (w, h, a) = decode_png(&made);
+        let (cw, ch, b) = decode_png(&committed);
+        assert_eq!(
+            (w, h),
+            (cw, ch),
+            "{name}: size changed; rerun with GPBRDF_BLESS=1"
+        );
+        // Allow last-bit differences from another libm; anything more is a changed picture.
+        let off = a
+            .iter()
+            .zip(&b)
+            .filter(|(x, y)| x.abs_diff(**y) > 2)
+            .count();
+        assert!(
+            off * 1000 <= a.len(),
+            "{name}: {off} of {} bytes differ; rerun with GPBRDF_BLESS=1",
+            a.len()
+        );
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
