@@ -60,7 +60,9 @@ pub struct BinIndex {
 }
 
 /// How a lookup turns angles into a value.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
+)]
 pub enum Interpolation {
     /// The bin the angles fall in, as the MERL reference does.
     #[default]

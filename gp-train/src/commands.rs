@@ -718,3 +718,199 @@ pub fn path(
         renders,
     })
 }
+
+/// `gp-train convert`: the same model in another precision and/or layout.
+pub fn convert(
+    model_path: &Path,
+    out_path: &Path,
+    precision: gp_core::format::Precision,
+    layout: gp_core::format::Layout,
+    out: &mut dyn Write,
+) -> Result<u64> {
+    let bytes = read_model(model_path, true)?;
+    let model = gp_core::Model::from_bytes(&bytes).map_err(|e| core_error(model_path, e))?;
+    let size = crate::model_writer::write_converted(out_path, &model, precision, layout)?;
+    report(
+        out,
+        format_args!(
+            "wrote {} ({precision:?}, {layout:?}, {size} bytes)\n",
+            out_path.display()
+        ),
+    )?;
+    Ok(size)
+}
+
+/// Where `gp-train bench` writes besides its table.
+#[derive(Clone, Debug, Default)]
+pub struct BenchOutputs {
+    /// JSON report.
+    pub json: Option<PathBuf>,
+    /// PNG plot of time against error.
+    pub png: Option<PathBuf>,
+}
+
+/// `gp-train bench`: lookup time against error for every setting (see [`crate::pareto`]).
+pub fn bench(
+    model_path: &Path,
+    options: crate::pareto::BenchOptions,
+    outputs: &BenchOutputs,
+    progress: &Progress,
+    out: &mut dyn Write,
+) -> Result<crate::pareto::ParetoReport> {
+    use gp_core::format::Precision;
+    if !(1..=1 << 20).contains(&options.pairs)
+        || !(1..=256).contains(&options.latents)
+        || !(1..=101).contains(&options.rounds)
+    {
+        return Err(Error::InvalidArgument(format!(
+            "--pairs {} must be in 1..=1048576, --latents {} in 1..=256, --rounds {} in 1..=101",
+            options.pairs, options.latents, options.rounds
+        )));
+    }
+    let bytes = read_model(model_path, true)?;
+    let model = gp_core::Model::from_bytes(&bytes).map_err(|e| core_error(model_path, e))?;
+    // An f32 model is also measured as f16: its twin is written next to the temporary files
+    // and removed afterwards.
+    let twin_path = std::env::temp_dir().join(format!("gpbrdf-bench-{}.gpb", std::process::id()));
+    let twin_bytes = if model.precision() == Precision::F32 {
+        crate::model_writer::write_converted(&twin_path, &model, Precision::F16, model.layout())?;
+        let b = std::fs::read(&twin_path).map_err(|e| Error::io(&twin_path, e));
+        let _ = std::fs::remove_file(&twin_path);
+        Some(b?)
+    } else {
+        None
+    };
+    let twin = twin_bytes
+        .as_deref()
+        .map(gp_core::Model::from_bytes)
+        .transpose()
+        .map_err(|e| core_error(&twin_path, e))?;
+    let mut models = vec![&model];
+    models.extend(twin.as_ref());
+    let bar = progress.spinner("bench");
+    let r = crate::pareto::measure(&models, options, &mut |what| {
+        bar.set_message(what.to_string())
+    })
+    .map_err(|e| core_error(model_path, e))?;
+    bar.finish_and_clear();
+
+    report(
+        out,
+        format_args!(
+            "{} materials, d = {}, table {}x{}x{}, {} pairs x {} latent points, median of {} rounds\n\
+             baseline (nearest lookup in an f64 MERL table): {:.1} ns\n\
+             open {:.3} ms, material (M = 32) {:.1} us, bake {:.1} ms\n\n\
+             {:<28} {:>6} {:>9} {:>7} {:>11} {:>11}\n",
+            r.materials,
+            r.latent_dim,
+            r.table[0],
+            r.table[1],
+            r.table[2],
+            r.pairs,
+            r.latents.len(),
+            r.rounds,
+            r.baseline_ns,
+            r.open_ms,
+            r.material_new_us,
+            r.bake_ms,
+            "setting",
+            "rows",
+            "ns",
+            "x MERL",
+            "error mean",
+            "error max"
+        ),
+    )?;
+    let front = crate::pareto::pareto_front(&r.settings);
+    let live =
+        crate::pareto::pareto_front(r.settings.iter().filter(|s| s.setting.capacity.is_some()));
+    for s in &r.settings {
+        let on = |f: &[&crate::pareto::SettingResult]| f.iter().any(|f| std::ptr::eq(*f, s));
+        let mark = match (on(&front), on(&live)) {
+            (true, _) => " *",
+            (false, true) => " +",
+            _ => "",
+        };
+        report(
+            out,
+            format_args!(
+                "{:<28} {:>6.1} {:>9.1} {:>7.2} {:>11.3e} {:>11.3e}{mark}\n",
+                s.label, s.rows_mean, s.median_ns, s.ratio, s.error_mean, s.error_max
+            ),
+        )?;
+    }
+    report(
+        out,
+        format_args!(
+            "* on the Pareto front (no setting is both faster and more accurate)\n\
+             + on the front of the unbaked materials (no bake, no table per material)\n"
+        ),
+    )?;
+    if let Some(path) = &outputs.json {
+        let text = serde_json::to_string_pretty(&r)
+            .map_err(|e| Error::InvalidArgument(format!("report: {e}")))?;
+        crate::atomic::write_bytes_atomically(path, text.as_bytes())?;
+        report(out, format_args!("wrote {}\n", path.display()))?;
+    }
+    if let Some(path) = &outputs.png {
+        pareto_chart(&r).draw(720, 480).write_png(path)?;
+        report(out, format_args!("wrote {}\n", path.display()))?;
+    }
+    Ok(r)
+}
+
+/// Time against error: one line per (precision, interpolation) through the capacities, and the
+/// baked tables as single points.
+fn pareto_chart(r: &crate::pareto::ParetoReport) -> crate::plot::Chart {
+    use crate::plot::{Series, PALETTE};
+    let mut series: Vec<Series> = Vec::new();
+    for s in &r.settings {
+        let (p, i) = (s.setting.precision, s.setting.interpolation);
+        let baked = s.setting.capacity.is_none();
+        let name = format!(
+            "{} {}{}",
+            match p {
+                gp_core::format::Precision::F32 => "f32",
+                gp_core::format::Precision::F16 => "f16",
+            },
+            match i {
+                Interpolation::Nearest => "nearest",
+                Interpolation::Trilinear => "trilinear",
+            },
+            if baked { " baked" } else { "" }
+        );
+        let at = match series.iter().position(|x| x.name == name) {
+            Some(k) => k,
+            None => {
+                series.push(Series {
+                    colour: PALETTE[series.len() % PALETTE.len()],
+                    name,
+                    points: Vec::new(),
+                    labels: Vec::new(),
+                    line: !baked,
+                });
+                series.len() - 1
+            }
+        };
+        // Errors at f32 rounding can be 0: floor them so they stay on a log axis.
+        series[at]
+            .points
+            .push((s.median_ns, s.error_mean.max(1e-9)));
+        series[at].labels.push(match s.setting.capacity {
+            Some(m) if m >= r.materials => "N".into(),
+            Some(m) => m.to_string(),
+            None => String::new(),
+        });
+    }
+    crate::plot::Chart {
+        title: format!(
+            "lookup time vs error: {} materials, d = {} (baseline MERL lookup {:.0} ns)",
+            r.materials, r.latent_dim, r.baseline_ns
+        ),
+        x_label: "ns per lookup (median)".into(),
+        y_label: "cosine-weighted relative RMSE".into(),
+        x_log: true,
+        y_log: true,
+        series,
+    }
+}

@@ -10,6 +10,7 @@
 //! - [`inputs`], [`gram`]: a fit's input files and the one streaming pass over them (μ, G).
 //! - [`likelihood`], [`optimize`]: the GP log-likelihood, its gradient, PCA start, optimisers.
 //! - [`fit`], [`model_writer`]: the whole fit, and the `.gpb` model writer.
+//! - [`pareto`]: `gp-train bench`, lookup time against error; [`plot`]: charts as PNG.
 //! - [`commands`]: what each CLI command does.
 //! - [`render`]: sphere images of any BRDF; [`latent_map`]: the map of a model's latent space;
 //!   [`canvas`]: composing images and labels (PNG).
@@ -30,6 +31,8 @@ pub mod model_writer;
 pub mod nbrdf;
 pub mod npy;
 pub mod optimize;
+pub mod pareto;
+pub mod plot;
 pub mod progress;
 pub mod render;
 pub mod synth;

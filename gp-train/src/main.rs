@@ -54,6 +54,24 @@ enum LayoutArg {
     BinMajor,
 }
 
+impl From<PrecisionArg> for gp_core::format::Precision {
+    fn from(p: PrecisionArg) -> Self {
+        match p {
+            PrecisionArg::F32 => Self::F32,
+            PrecisionArg::F16 => Self::F16,
+        }
+    }
+}
+
+impl From<LayoutArg> for gp_core::format::Layout {
+    fn from(l: LayoutArg) -> Self {
+        match l {
+            LayoutArg::RowMajor => Self::RowMajor,
+            LayoutArg::BinMajor => Self::BinMajor,
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Write a synthetic database of analytic materials as MERL files plus materials.json.
@@ -225,6 +243,43 @@ enum Command {
         #[arg(long)]
         low_memory: bool,
     },
+    /// Lookup time against error for every setting (precision, capacity, interpolation, baked).
+    Bench {
+        /// Model file (an f32 model is also measured as f16).
+        model: PathBuf,
+        /// Write the report as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Plot time against error as PNG.
+        #[arg(long)]
+        png: Option<PathBuf>,
+        /// Direction pairs per latent point.
+        #[arg(long, default_value_t = 4096)]
+        pairs: usize,
+        /// Random latent points inside the training points' bounding box.
+        #[arg(long, default_value_t = 8)]
+        latents: usize,
+        /// Timing rounds (medians are reported).
+        #[arg(long, default_value_t = 9)]
+        rounds: usize,
+        /// Seed of the pairs and latent points.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
+    /// Write a model again in another precision and/or layout.
+    Convert {
+        /// Model file.
+        model: PathBuf,
+        /// Output model.
+        #[arg(long)]
+        out: PathBuf,
+        /// Payload precision.
+        #[arg(long, value_enum)]
+        precision: PrecisionArg,
+        /// Payload layout.
+        #[arg(long, value_enum, default_value = "bin-major")]
+        layout: LayoutArg,
+    },
     /// Print a model's header and materials.
     Inspect {
         /// Model file.
@@ -371,7 +426,7 @@ fn main() -> ExitCode {
             layout,
             low_memory,
         } => {
-            use gp_core::format::{Layout, Optimizer, PlacementWeight, Precision};
+            use gp_core::format::{Optimizer, PlacementWeight};
             let opts = gp_train::fit::FitOptions {
                 dim,
                 nugget,
@@ -387,14 +442,8 @@ fn main() -> ExitCode {
                     PlacementArg::Cosine => PlacementWeight::Cosine,
                     PlacementArg::Log => PlacementWeight::Log,
                 },
-                precision: match precision {
-                    PrecisionArg::F32 => Precision::F32,
-                    PrecisionArg::F16 => Precision::F16,
-                },
-                layout: match layout {
-                    LayoutArg::RowMajor => Layout::RowMajor,
-                    LayoutArg::BinMajor => Layout::BinMajor,
-                },
+                precision: precision.into(),
+                layout: layout.into(),
                 low_memory,
             };
             commands::fit(&inputs, &out, &opts, &progress, &mut stdout).map(drop)
@@ -404,6 +453,35 @@ fn main() -> ExitCode {
             json,
             verify,
         } => commands::inspect(&model, json, verify, &mut stdout),
+        Command::Bench {
+            model,
+            json,
+            png,
+            pairs,
+            latents,
+            rounds,
+            seed,
+        } => commands::bench(
+            &model,
+            gp_train::pareto::BenchOptions {
+                pairs,
+                latents,
+                rounds,
+                seed,
+            },
+            &commands::BenchOutputs { json, png },
+            &progress,
+            &mut stdout,
+        )
+        .map(drop),
+        Command::Convert {
+            model,
+            out,
+            precision,
+            layout,
+        } => {
+            commands::convert(&model, &out, precision.into(), layout.into(), &mut stdout).map(drop)
+        }
         Command::Demo { out } => commands::demo(&out, &progress, &mut stdout),
     };
     match result {

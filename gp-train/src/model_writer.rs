@@ -369,3 +369,74 @@ fn write_rows<W: Write>(
     }
     Ok(())
 }
+
+/// Writes `model` again in another precision and/or layout (`gp-train convert`, and the f16 twin
+/// `gp-train bench` measures). Latent points, factor and fit report are copied; rows are the
+/// model's stored values in physical units, so converting an f32 model to f16 rounds once.
+pub fn write_converted(
+    path: &Path,
+    model: &gp_core::Model<'_>,
+    precision: Precision,
+    layout: Layout,
+) -> Result<u64> {
+    let (n, shape) = (model.material_count(), model.shape());
+    let bins = shape.bins();
+    let dim = model.latent_dim();
+    let valid: Vec<bool> = (0..bins).map(|b| model.is_valid_bin(b)).collect();
+    let physical = |i: usize, c: usize, b: usize| {
+        let stored = if i == n {
+            model.mean_value(c, b)
+        } else {
+            model.row_value(i, c, b)
+        };
+        (stored as f64 * model.row_scale(i)) as f32
+    };
+    let rows: Vec<Vec<f32>> = (0..n)
+        .map(|i| {
+            (0..3 * bins)
+                .map(|cb| physical(i, cb / bins, cb % bins))
+                .collect()
+        })
+        .collect();
+    let mean: Vec<f64> = (0..3 * bins)
+        .map(|cb| physical(n, cb / bins, cb % bins) as f64)
+        .collect();
+    let abs_max = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0f64, |m, x| m.max(x.abs()));
+    let mut value_max: Vec<f64> = rows
+        .iter()
+        .map(|r| abs_max(&mut r.iter().map(|x| *x as f64)))
+        .collect();
+    value_max.push(abs_max(&mut mean.iter().copied()));
+    let mut gram = vec![0.0; n * n];
+    for i in 0..n {
+        gram[i * n + i] = model.deviation_norm(i).powi(2);
+    }
+    let pass = GramPass {
+        n,
+        shape,
+        valid_bins: valid.iter().filter(|v| **v).count(),
+        valid,
+        mean,
+        gram,
+        placement_gram: None,
+        rows: Some(rows),
+        deviation_max: (0..n).map(|i| model.deviation_max(i)).collect(),
+        value_max,
+    };
+    let placement = Placement {
+        latent: (0..n * dim)
+            .map(|k| model.latent(k / dim, k % dim))
+            .collect(),
+        factor: (0..n * n).map(|k| model.factor(k / n, k % n)).collect(),
+        nugget: model.header().nugget,
+        report: model.header().fit,
+    };
+    let inputs = InputSet {
+        names: (0..n)
+            .map(|i| model.material_name(i).unwrap_or("").to_string())
+            .collect(),
+        paths: Vec::new(),
+        shape,
+    };
+    write_model(path, &inputs, &pass, &placement, precision, layout)
+}

@@ -33,4 +33,15 @@ impl Progress {
         bar.set_message(what.to_string());
         bar
     }
+
+    /// A spinner whose message says what is happening now.
+    pub fn spinner(&self, what: &str) -> ProgressBar {
+        if self.quiet {
+            return ProgressBar::hidden();
+        }
+        let bar = ProgressBar::new_spinner();
+        bar.enable_steady_tick(std::time::Duration::from_millis(200));
+        bar.set_message(what.to_string());
+        bar
+    }
 }

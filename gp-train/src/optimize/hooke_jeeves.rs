@@ -17,24 +17,52 @@ pub fn maximize(
     opts: OptimizeOptions,
     on_eval: &dyn Fn(usize, f64),
 ) -> Optimum {
-    let mut evals = 0usize;
     let mut max_jitter = 0.0f64;
-    let mut eval = |x: &[f64], evals: &mut usize, best: f64| {
+    let mut evals = 0usize;
+    let mut best = f64::NEG_INFINITY;
+    let (x, value, evaluations) = maximize_fn(
+        &mut |x| {
+            evals += 1;
+            let v = value_or_neg_inf(lik, x, &mut max_jitter);
+            best = best.max(v);
+            on_eval(evals, best);
+            v
+        },
+        x0,
+        START_STEP,
+        opts,
+    );
+    Optimum {
+        x,
+        value,
+        evaluations,
+        max_jitter,
+    }
+}
+
+/// Maximises any `f` from `x0` with first step `start_step`: (best point, its value,
+/// evaluations used).
+pub fn maximize_fn(
+    f: &mut dyn FnMut(&[f64]) -> f64,
+    x0: &[f64],
+    start_step: f64,
+    opts: OptimizeOptions,
+) -> (Vec<f64>, f64, usize) {
+    let mut evals = 0usize;
+    let mut eval = |x: &[f64], evals: &mut usize| {
         *evals += 1;
-        let v = value_or_neg_inf(lik, x, &mut max_jitter);
-        on_eval(*evals, v.max(best));
-        v
+        f(x)
     };
     let mut x = x0.to_vec();
-    let mut fx = eval(&x, &mut evals, f64::NEG_INFINITY);
-    let mut step = START_STEP;
+    let mut fx = eval(&x, &mut evals);
+    let mut step = start_step;
 
     // Exploratory moves around `base`: each coordinate tries +step, then −step.
     let explore = |base: &[f64],
                    fbase: f64,
                    step: f64,
                    evals: &mut usize,
-                   eval: &mut dyn FnMut(&[f64], &mut usize, f64) -> f64| {
+                   eval: &mut dyn FnMut(&[f64], &mut usize) -> f64| {
         let mut y = base.to_vec();
         let mut fy = fbase;
         for k in 0..y.len() {
@@ -43,7 +71,7 @@ pub fn maximize(
             }
             let old = y[k];
             y[k] = old + step;
-            let up = eval(&y, evals, fy);
+            let up = eval(&y, evals);
             if up > fy {
                 fy = up;
                 continue;
@@ -53,7 +81,7 @@ pub fn maximize(
                 break;
             }
             y[k] = old - step;
-            let down = eval(&y, evals, fy);
+            let down = eval(&y, evals);
             if down > fy {
                 fy = down;
             } else {
@@ -74,7 +102,7 @@ pub fn maximize(
                     break;
                 }
                 let p: Vec<f64> = x.iter().zip(&previous).map(|(a, b)| 2.0 * a - b).collect();
-                let fp = eval(&p, &mut evals, fx);
+                let fp = eval(&p, &mut evals);
                 let (z, fz) = explore(&p, fp, step, &mut evals, &mut eval);
                 if fz > fx {
                     y = z;
@@ -87,10 +115,5 @@ pub fn maximize(
             step *= 0.5;
         }
     }
-    Optimum {
-        x,
-        value: fx,
-        evaluations: evals,
-        max_jitter,
-    }
+    (x, fx, evals)
 }
