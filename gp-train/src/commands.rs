@@ -914,3 +914,114 @@ fn pareto_chart(r: &crate::pareto::ParetoReport) -> crate::plot::Chart {
         series,
     }
 }
+
+/// `gp-train evaluate`: exactness, leave-one-out against PCA, plausibility (see
+/// [`crate::evaluate`]).
+pub fn evaluate(
+    inputs: &[PathBuf],
+    options: &crate::evaluate::EvaluateOptions,
+    outputs: &BenchOutputs,
+    progress: &Progress,
+    out: &mut dyn Write,
+) -> Result<crate::evaluate::EvaluationReport> {
+    let set = crate::inputs::InputSet::open(inputs)?;
+    let r = crate::evaluate::evaluate(&set, options, progress)?;
+    report(
+        out,
+        format_args!(
+            "{} materials, table {}x{}x{}, {} valid bins; inputs' largest albedo {:.3}\n\
+             errors: cosine-weighted relative RMSE; leave-one-out refits with {} L-BFGS evaluations\n\
+             time: Gram {:.1} s, albedo {:.1} s, fits {:.1} s, evaluation pass {:.1} s, leave-one-out {:.1} s\n\n\
+             {:>2} {:>12} {:>9} {:>9} {:>9} {:>19} {:>19} {:>15} {:>7}\n",
+            set.len(),
+            r.table[0],
+            r.table[1],
+            r.table[2],
+            r.valid_bins,
+            r.input_max_albedo,
+            options.loo_evals,
+            r.seconds[0],
+            r.seconds[1],
+            r.seconds[2],
+            r.seconds[3],
+            r.seconds[4],
+            "d",
+            "L",
+            "cond K",
+            "exact",
+            "limit",
+            "GP LOO mean/median",
+            "PCA LOO mean/med.",
+            "negative mean/max",
+            "albedo"
+        ),
+    )?;
+    for d in &r.dims {
+        report(
+            out,
+            format_args!(
+                "{:>2} {:>12.4e} {:>9.2e} {:>9.1e} {:>9.2e} {:>9.3e}/{:<9.3e} {:>9.3e}/{:<9.3e} {:>7.4}/{:<7.4} {:>7.3}\n",
+                d.dim,
+                d.log_likelihood,
+                d.cond_k,
+                d.exact_max_relative,
+                d.limit.mean,
+                d.loo_summary.mean,
+                d.loo_summary.median,
+                d.pca_summary.mean,
+                d.pca_summary.median,
+                d.negative_fraction.mean,
+                d.negative_fraction.max,
+                d.max_albedo
+            ),
+        )?;
+    }
+    report(
+        out,
+        format_args!(
+            "exact: largest |m(xi) - Zi| / max(|Zi|, 1e-4) with f64-solved weights (gp-core snaps to ei: 0)\n\
+             limit: mean error of lim x->xi m(x) (the nugget leaves the kernel vector)\n"
+        ),
+    )?;
+    if let Some(path) = &outputs.json {
+        let text = serde_json::to_string_pretty(&r)
+            .map_err(|e| Error::InvalidArgument(format!("report: {e}")))?;
+        crate::atomic::write_bytes_atomically(path, text.as_bytes())?;
+        report(out, format_args!("wrote {}\n", path.display()))?;
+    }
+    if let Some(path) = &outputs.png {
+        use crate::plot::{Chart, Series, PALETTE};
+        let line =
+            |name: &str, k: usize, f: &dyn Fn(&crate::evaluate::DimensionReport) -> f64| Series {
+                name: name.into(),
+                colour: PALETTE[k],
+                points: r
+                    .dims
+                    .iter()
+                    .map(|d| (d.dim as f64, f(d).max(1e-9)))
+                    .collect(),
+                labels: Vec::new(),
+                line: true,
+            };
+        let chart = Chart {
+            title: format!(
+                "leave-one-out error vs latent dimension: {} materials",
+                set.len()
+            ),
+            x_label: "latent dimension d".into(),
+            y_label: "cosine-weighted relative RMSE".into(),
+            x_log: false,
+            y_log: true,
+            series: vec![
+                line("GP mean", 0, &|d| d.loo_summary.mean),
+                line("GP median", 6, &|d| d.loo_summary.median),
+                line("PCA mean", 1, &|d| d.pca_summary.mean),
+                line("PCA median", 4, &|d| d.pca_summary.median),
+                line("limit x -> xi (mean)", 3, &|d| d.limit.mean),
+            ],
+        };
+        chart.draw(640, 420).write_png(path)?;
+        report(out, format_args!("wrote {}\n", path.display()))?;
+    }
+    Ok(r)
+}

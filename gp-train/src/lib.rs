@@ -10,6 +10,7 @@
 //! - [`inputs`], [`gram`]: a fit's input files and the one streaming pass over them (μ, G).
 //! - [`likelihood`], [`optimize`]: the GP log-likelihood, its gradient, PCA start, optimisers.
 //! - [`fit`], [`model_writer`]: the whole fit, and the `.gpb` model writer.
+//! - [`evaluate`]: `gp-train evaluate`, exactness, leave-one-out against PCA, plausibility.
 //! - [`pareto`]: `gp-train bench`, lookup time against error; [`plot`]: charts as PNG.
 //! - [`commands`]: what each CLI command does.
 //! - [`render`]: sphere images of any BRDF; [`latent_map`]: the map of a model's latent space;
@@ -21,6 +22,7 @@ pub mod atomic;
 pub mod canvas;
 pub mod commands;
 pub mod error;
+pub mod evaluate;
 pub mod fit;
 pub mod gram;
 pub mod inputs;

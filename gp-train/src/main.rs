@@ -266,6 +266,36 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+    /// Accuracy report: exactness, leave-one-out error against PCA, plausibility, per dimension.
+    Evaluate {
+        /// MERL .binary files or folders of them.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Latent dimensions, comma-separated.
+        #[arg(long, default_value = "1,2,3,5,8", value_delimiter = ',')]
+        dims: Vec<usize>,
+        /// Likelihood evaluations of each full fit.
+        #[arg(long, default_value_t = 5000)]
+        max_evals: usize,
+        /// L-BFGS evaluations refining each leave-one-out fit.
+        #[arg(long, default_value_t = 200)]
+        loo_evals: usize,
+        /// Random latent points for the plausibility figures.
+        #[arg(long, default_value_t = 16)]
+        random_points: usize,
+        /// Nugget.
+        #[arg(long, default_value_t = 1e-4)]
+        nugget: f64,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Write the report as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Plot error against dimension as PNG.
+        #[arg(long)]
+        png: Option<PathBuf>,
+    },
     /// Write a model again in another precision and/or layout.
     Convert {
         /// Model file.
@@ -474,6 +504,35 @@ fn main() -> ExitCode {
             &mut stdout,
         )
         .map(drop),
+        Command::Evaluate {
+            inputs,
+            dims,
+            max_evals,
+            loo_evals,
+            random_points,
+            nugget,
+            seed,
+            json,
+            png,
+        } => {
+            let options = gp_train::evaluate::EvaluateOptions {
+                dims,
+                max_evals,
+                loo_evals,
+                random_points,
+                nugget,
+                seed,
+                ..Default::default()
+            };
+            commands::evaluate(
+                &inputs,
+                &options,
+                &commands::BenchOutputs { json, png },
+                &progress,
+                &mut stdout,
+            )
+            .map(drop)
+        }
         Command::Convert {
             model,
             out,

@@ -52,6 +52,12 @@ pub mod dense {
 
     /// Z (physical, valid bins × channels, in the files' order) read with nothing but from_le_bytes.
     pub fn dense_z(paths: &[PathBuf]) -> Vec<Vec<f64>> {
+        dense_z_and_bins(paths).0
+    }
+
+    /// [`dense_z`] and the valid bins its columns come from (channel c, valid bin k is column
+    /// `c · bins.len() + k`).
+    pub fn dense_z_and_bins(paths: &[PathBuf]) -> (Vec<Vec<f64>>, Vec<usize>) {
         let tables: Vec<Vec<f64>> = paths
             .iter()
             .map(|p| {
@@ -70,14 +76,15 @@ pub mod dense {
                     .all(|t| (0..3).all(|c| t[c * bins + b] >= 0.0))
             })
             .collect();
-        tables
+        let z = tables
             .iter()
             .map(|t| {
                 (0..3)
                     .flat_map(|c| valid.iter().map(move |&b| t[c * bins + b] * SCALES[c]))
                     .collect()
             })
-            .collect()
+            .collect();
+        (z, valid)
     }
 
     /// G = Zc Zcᵀ by the definition.
