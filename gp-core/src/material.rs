@@ -58,6 +58,19 @@ impl Default for MaterialOptions {
     }
 }
 
+/// `v` as f32, or 0 when that is not finite. Valid models never produce such values; a model
+/// whose payload was corrupted after it was written (which [`Model::verify_payload`] detects, and
+/// `Model::from_bytes` does not read) can, and a NaN or ∞ would poison a renderer's sums.
+#[inline]
+fn finite_or_zero(v: f64) -> f32 {
+    let f = v as f32;
+    if f.is_finite() {
+        f
+    } else {
+        0.0
+    }
+}
+
 /// One kept row: material index and its kriging weight.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WeightedRow {
@@ -229,7 +242,7 @@ impl<'a, const M: usize> Material<'a, M> {
             } else {
                 rgb[c]
             };
-            out[c] = v as f32;
+            out[c] = finite_or_zero(v);
         }
         out
     }
@@ -330,7 +343,7 @@ impl<'a, const M: usize> Material<'a, M> {
                 let valid = self.model.is_valid_bin(b);
                 for c in 0..3 {
                     // A MERL-layout table reads negative values as "missing", so a bake always clamps.
-                    let v = libm::fmax(acc[(b - start) * 3 + c], 0.0) as f32;
+                    let v = finite_or_zero(libm::fmax(acc[(b - start) * 3 + c], 0.0));
                     out[c * bins + b] = if valid { v } else { -1.0 };
                 }
             }

@@ -1,6 +1,11 @@
 //! Point-query benchmarks at full MERL resolution with 100 materials (DESIGN.md §7): a plain
 //! nearest-bin MERL lookup (the baseline, same run), then materials with M = 8, 16, 32 and all N
-//! rows, in both payload layouts, and a baked material. Also material creation, bake, open.
+//! rows, in both payload layouts, and a baked material. Also material creation, bake, open, and
+//! a likelihood-with-gradient evaluation.
+//!
+//! The `pareto` group measures every setting `gp-train bench` reports (f32 and f16 payloads,
+//! M = 4 … N, nearest and trilinear, baked) on the same direction pairs and latent point it uses
+//! (`gp_train::pareto::direction_pairs`, `latent_points`).
 //!
 //! The data (100 synthetic materials, models in both layouts, ~6 GB) is made once under
 //! `target/gpbrdf-bench/` and reused. `GPBRDF_BENCH_COUNT` changes the material count.
@@ -198,5 +203,104 @@ fn setup_costs(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, lookups, setup_costs);
+/// Times `eval` over the pairs.
+fn bench_eval(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    id: BenchmarkId,
+    pairs: &[([f32; 3], [f32; 3])],
+    eval: impl Fn([f32; 3], [f32; 3]) -> [f32; 3],
+) {
+    group.bench_function(id, |b| {
+        b.iter(|| {
+            let mut s = 0.0f32;
+            for (wi, wo) in pairs {
+                s += eval(*wi, *wo)[0];
+            }
+            s
+        })
+    });
+}
+
+fn pareto(c: &mut Criterion) {
+    let (_, models) = ensure_data();
+    let f32_path = &models
+        .iter()
+        .find(|(l, _)| *l == Layout::BinMajor)
+        .unwrap()
+        .1;
+    let f16_path = f32_path.with_file_name("BinMajor-f16.gpb");
+    if !f16_path.is_file() {
+        let bytes = std::fs::read(f32_path).unwrap();
+        let model = Model::from_bytes(&bytes).unwrap();
+        gp_train::model_writer::write_converted(
+            &f16_path,
+            &model,
+            gp_core::format::Precision::F16,
+            Layout::BinMajor,
+        )
+        .unwrap();
+    }
+    let pairs = gp_train::pareto::direction_pairs(4096, 1);
+    let mut group = c.benchmark_group("pareto");
+    group.throughput(Throughput::Elements(pairs.len() as u64));
+    group.measurement_time(Duration::from_secs(2));
+    group.sample_size(20);
+    for (precision, path) in [("f32", f32_path), ("f16", &f16_path)] {
+        let bytes = std::fs::read(path).unwrap();
+        let model = Model::from_bytes(&bytes).unwrap();
+        let q = gp_train::pareto::latent_points(&model, 1, 1).remove(0);
+        for interp in [Interpolation::Nearest, Interpolation::Trilinear] {
+            let opts = |capacity: usize| MaterialOptions {
+                capacity,
+                threshold: 0.0,
+                interpolation: interp,
+                ..Default::default()
+            };
+            let id = |what: &str| BenchmarkId::new(format!("{precision}-{interp:?}"), what);
+            macro_rules! capacity {
+                ($m:literal, $name:expr) => {{
+                    let m: Material<'_, $m> = Material::new(&model, &q, opts($m)).unwrap();
+                    bench_eval(&mut group, id($name), &pairs, |a, b| m.eval(a, b));
+                }};
+            }
+            capacity!(4, "M4");
+            capacity!(8, "M8");
+            capacity!(16, "M16");
+            capacity!(32, "M32");
+            capacity!(64, "M64");
+            capacity!(2048, "full-N");
+            let all: Material<'_, 2048> = Material::new(&model, &q, opts(2048)).unwrap();
+            let mut buf = vec![0.0f32; all.baked_len()];
+            let baked = all.bake(&mut buf).unwrap();
+            bench_eval(&mut group, id("baked"), &pairs, |a, b| baked.eval(a, b));
+        }
+    }
+    group.finish();
+}
+
+fn likelihood(c: &mut Criterion) {
+    // A Gram matrix of N = 100 with the spectrum of real data is not needed for timing: any
+    // symmetric positive semi-definite G costs the same.
+    let n = 100;
+    let z: Vec<Vec<f64>> = (0..n)
+        .map(|i| {
+            (0..64)
+                .map(|k| ((i * 7 + k * 13) % 17) as f64 - 8.0)
+                .collect()
+        })
+        .collect();
+    let g = gp_train::gram::outer_gram(&z);
+    let lik = gp_train::likelihood::Likelihood::new(&g, n, 3_334_296, 5, 1e-4);
+    let x = gp_train::optimize::pca_init(&g, n, 5, 1);
+    let mut group = c.benchmark_group("fit");
+    group.bench_function("likelihood-N100-d5", |b| {
+        b.iter(|| lik.evaluate(&x, false).unwrap().value)
+    });
+    group.bench_function("likelihood-gradient-N100-d5", |b| {
+        b.iter(|| lik.evaluate(&x, true).unwrap().value)
+    });
+    group.finish();
+}
+
+criterion_group!(benches, lookups, setup_costs, pareto, likelihood);
 criterion_main!(benches);

@@ -930,7 +930,7 @@ pub fn evaluate(
         out,
         format_args!(
             "{} materials, table {}x{}x{}, {} valid bins; inputs' largest albedo {:.3}\n\
-             errors: cosine-weighted relative RMSE; leave-one-out refits with {} L-BFGS evaluations\n\
+             placement on the {} data; errors: cosine-weighted relative RMSE; leave-one-out refits with {} L-BFGS evaluations\n\
              time: Gram {:.1} s, albedo {:.1} s, fits {:.1} s, evaluation pass {:.1} s, leave-one-out {:.1} s\n\n\
              {:>2} {:>12} {:>9} {:>9} {:>9} {:>19} {:>19} {:>15} {:>7}\n",
             set.len(),
@@ -939,6 +939,11 @@ pub fn evaluate(
             r.table[2],
             r.valid_bins,
             r.input_max_albedo,
+            match options.placement {
+                gp_core::format::PlacementWeight::None => "raw",
+                gp_core::format::PlacementWeight::Cosine => "cosine-weighted",
+                gp_core::format::PlacementWeight::Log => "log",
+            },
             options.loo_evals,
             r.seconds[0],
             r.seconds[1],
@@ -1017,11 +1022,40 @@ pub fn evaluate(
                 line("GP median", 6, &|d| d.loo_summary.median),
                 line("PCA mean", 1, &|d| d.pca_summary.mean),
                 line("PCA median", 4, &|d| d.pca_summary.median),
-                line("limit x -> xi (mean)", 3, &|d| d.limit.mean),
+                line("limit next to xi (mean)", 3, &|d| d.limit.mean),
             ],
         };
         chart.draw(640, 420).write_png(path)?;
         report(out, format_args!("wrote {}\n", path.display()))?;
     }
     Ok(r)
+}
+
+/// `gp-train gram`: the centred Gram matrix `G = Zc Zcᵀ` (N × N, f64) as `.npy`, for baselines
+/// that work from G (`bench/gpy_baseline.py`). Reports N and D.
+pub fn gram(
+    inputs: &[PathBuf],
+    out_path: &Path,
+    progress: &Progress,
+    out: &mut dyn Write,
+) -> Result<(usize, usize)> {
+    let set = crate::inputs::InputSet::open(inputs)?;
+    let pass = crate::gram::gram_pass(
+        &set,
+        gp_core::format::PlacementWeight::None,
+        false,
+        progress,
+    )?;
+    let bytes = crate::npy::encode_npy_f64(&[pass.n, pass.n], &pass.gram);
+    crate::atomic::write_bytes_atomically(out_path, &bytes)?;
+    report(
+        out,
+        format_args!(
+            "N = {} D = {} wrote {}\n",
+            pass.n,
+            pass.d(),
+            out_path.display()
+        ),
+    )?;
+    Ok((pass.n, pass.d()))
 }

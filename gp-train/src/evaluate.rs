@@ -10,6 +10,7 @@
 //!   to eᵢ, which gp-core does), against the stored input: the largest per-value relative error
 //!   `|m − Z| / max(|Z|, 1e-4 sr⁻¹)`. Also the *limit* as x → xᵢ, where the nugget leaves the
 //!   kernel vector (`w = eᵢ − (δ + jitter) K⁻¹ eᵢ`): the jump a user sees next to a material.
+//! - **Placement**: on the raw data by default, as `fit` does, or on the cosine-weighted data.
 //! - **Leave-one-out**: for each material j, the fit without j (warm-started from the full fit's
 //!   other points and refined with `loo_evals` L-BFGS evaluations; a fit from scratch per j would
 //!   cost N times the whole fit), then the latent point that best reproduces j (Hooke–Jeeves on
@@ -56,6 +57,9 @@ pub struct EvaluateOptions {
     pub nugget: f64,
     /// Seed (fits and random points).
     pub seed: u64,
+    /// What the latent points are placed on: the raw data (`None`, as `fit` by default) or the
+    /// cosine-weighted data (`Cosine`). `Log` is not offered here.
+    pub placement: PlacementWeight,
 }
 
 impl Default for EvaluateOptions {
@@ -68,6 +72,7 @@ impl Default for EvaluateOptions {
             random_points: 16,
             nugget: 1e-4,
             seed: 1,
+            placement: PlacementWeight::None,
         }
     }
 }
@@ -384,6 +389,12 @@ pub fn evaluate(
             options.dims
         )));
     }
+    if options.placement == PlacementWeight::Log {
+        return Err(Error::InvalidArgument(
+            "evaluate places on the raw or cosine-weighted data (--placement-weight none|cosine)"
+                .into(),
+        ));
+    }
     if options.random_points == 0 || options.random_points > 4096 {
         return Err(Error::InvalidArgument(format!(
             "--random-points {} is not in 1..=4096",
@@ -398,6 +409,9 @@ pub fn evaluate(
         .placement_gram
         .take()
         .unwrap_or_else(|| pass.gram.clone());
+    if options.placement == PlacementWeight::Cosine {
+        pass.placement_gram = Some(gw.clone());
+    }
     seconds[0] = start.elapsed().as_secs_f64();
     if pass.valid_bins == 0 {
         return Err(Error::InvalidArgument(
@@ -424,6 +438,7 @@ pub fn evaluate(
             seed: options.seed,
             optimizer: Optimizer::Lbfgs,
             max_evals: options.max_evals,
+            placement: options.placement,
             ..FitOptions::default()
         };
         fits.push(crate::fit::place(&pass, &opts, progress)?);
@@ -573,7 +588,8 @@ fn leave_one_out(
     options: &EvaluateOptions,
 ) -> Result<(f64, f64, Vec<f64>)> {
     let n = pass.n;
-    let (b_raw, _, _) = leave_out(&pass.gram, n, j);
+    // The leave-one-out fit optimises the same data the full fit did.
+    let (b_raw, _, _) = leave_out(pass.placement(), n, j);
     let (b, by, yy) = leave_out(gw, n, j);
     let (b, by) = (
         DMatrix::from_row_slice(n - 1, n - 1, &b),

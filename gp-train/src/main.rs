@@ -283,6 +283,9 @@ enum Command {
         /// Random latent points for the plausibility figures.
         #[arg(long, default_value_t = 16)]
         random_points: usize,
+        /// Data the latent points are placed on.
+        #[arg(long, value_enum, default_value = "none")]
+        placement_weight: PlacementArg,
         /// Nugget.
         #[arg(long, default_value_t = 1e-4)]
         nugget: f64,
@@ -295,6 +298,15 @@ enum Command {
         /// Plot error against dimension as PNG.
         #[arg(long)]
         png: Option<PathBuf>,
+    },
+    /// Write the centred Gram matrix of the inputs (N x N, f64) as .npy; prints N and D.
+    Gram {
+        /// MERL .binary files or folders of them.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Output .npy.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Write a model again in another precision and/or layout.
     Convert {
@@ -510,6 +522,7 @@ fn main() -> ExitCode {
             max_evals,
             loo_evals,
             random_points,
+            placement_weight,
             nugget,
             seed,
             json,
@@ -522,6 +535,11 @@ fn main() -> ExitCode {
                 random_points,
                 nugget,
                 seed,
+                placement: match placement_weight {
+                    PlacementArg::None => gp_core::format::PlacementWeight::None,
+                    PlacementArg::Cosine => gp_core::format::PlacementWeight::Cosine,
+                    PlacementArg::Log => gp_core::format::PlacementWeight::Log,
+                },
                 ..Default::default()
             };
             commands::evaluate(
@@ -532,6 +550,9 @@ fn main() -> ExitCode {
                 &mut stdout,
             )
             .map(drop)
+        }
+        Command::Gram { inputs, out } => {
+            commands::gram(&inputs, &out, &progress, &mut stdout).map(drop)
         }
         Command::Convert {
             model,

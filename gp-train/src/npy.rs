@@ -154,13 +154,31 @@ fn dict_value<'a>(header: &'a str, key: &str) -> Option<&'a str> {
 
 /// Encodes a little-endian float32 C-order `.npy` (version 1): for tests and tools.
 pub fn encode_npy_f32(shape: &[usize], data: &[f32]) -> Vec<u8> {
+    let mut out = npy_header(shape, "<f4");
+    for v in data {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    out
+}
+
+/// Encodes a little-endian float64 C-order `.npy` (version 1): the Gram matrix for
+/// `bench/gpy_baseline.py`.
+pub fn encode_npy_f64(shape: &[usize], data: &[f64]) -> Vec<u8> {
+    let mut out = npy_header(shape, "<f8");
+    for v in data {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    out
+}
+
+fn npy_header(shape: &[usize], descr: &str) -> Vec<u8> {
     let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
     let tuple = if dims.len() == 1 {
         format!("({},)", dims[0])
     } else {
         format!("({})", dims.join(", "))
     };
-    let mut header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': {tuple}, }}");
+    let mut header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {tuple}, }}");
     // Pad so that the data starts at a multiple of 64 bytes, ending the header with '\n'.
     while (10 + header.len() + 1) % 64 != 0 {
         header.push(' ');
@@ -169,9 +187,6 @@ pub fn encode_npy_f32(shape: &[usize], data: &[f32]) -> Vec<u8> {
     let mut out = b"\x93NUMPY\x01\x00".to_vec();
     out.extend_from_slice(&(header.len() as u16).to_le_bytes());
     out.extend_from_slice(header.as_bytes());
-    for v in data {
-        out.extend_from_slice(&v.to_le_bytes());
-    }
     out
 }
 

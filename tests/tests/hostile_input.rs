@@ -2,11 +2,67 @@
 //! truncations) of a valid model and a valid MERL file. Parsing must return errors, never panic;
 //! a mutated model that still validates (a corrupted payload value) must still give finite
 //! lookups. The full run (`--ignored`) does 20× more mutations.
+//!
+//! A counting allocator bounds what parsing allocates: `Model::from_bytes` allocates nothing,
+//! and `MerlFile::parse` never more than the input's length plus a small allowance for its
+//! error message, whatever the (mutated) header claims.
 
-use gp_core::{Material, MaterialOptions, Model};
+// The counting allocator is an `unsafe impl GlobalAlloc`; it only forwards to `System`.
+#![allow(unsafe_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use gp_core::{Interpolation, Material, MaterialOptions, Model};
 use gp_train::fit::FitOptions;
 use gp_train::merl::MerlFile;
-use gpbrdf_tests::fitted;
+use gpbrdf_tests::{fitted, latent_of};
+
+/// The system allocator, recording per thread the largest single request and the count.
+struct Counting;
+
+thread_local! {
+    static LARGEST: Cell<usize> = const { Cell::new(0) };
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+fn record(size: usize) {
+    // try_with: thread-local storage may already be gone while a thread shuts down.
+    let _ = LARGEST.try_with(|l| l.set(l.get().max(size)));
+    let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+}
+
+// SAFETY: every call forwards to `System` with the caller's layout and pointer unchanged; the
+// bookkeeping touches only const-initialised thread-locals, which never allocate.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        record(layout.size());
+        // SAFETY: forwarded with the caller's layout.
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` came from `System.alloc` with this layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        record(new_size);
+        // SAFETY: forwarded unchanged.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+/// Runs `f`, returning its result, the largest single allocation and the number of allocations.
+fn measured<T>(f: impl FnOnce() -> T) -> (T, usize, usize) {
+    LARGEST.with(|l| l.set(0));
+    COUNT.with(|c| c.set(0));
+    let out = f();
+    (out, LARGEST.with(Cell::get), COUNT.with(Cell::get))
+}
 
 struct Mutator(u64);
 
@@ -83,7 +139,9 @@ fn run(mutations: usize) {
     let (mut rejected, mut accepted) = (0usize, 0usize);
     for _ in 0..mutations {
         let bytes = m.mutate(&good_model, hot);
-        match Model::from_bytes(&bytes) {
+        let (parsed, _, allocations) = measured(|| Model::from_bytes(&bytes));
+        assert_eq!(allocations, 0, "Model::from_bytes allocated");
+        match parsed {
             Err(e) => {
                 assert!(!e.to_string().is_empty());
                 rejected += 1;
@@ -105,7 +163,14 @@ fn run(mutations: usize) {
             }
         }
         let bytes = m.mutate(&good_merl, 12);
-        if let Ok(table) = MerlFile::parse(&bytes, std::path::Path::new("mutated.binary")) {
+        let (parsed, largest, _) =
+            measured(|| MerlFile::parse(&bytes, std::path::Path::new("mutated.binary")));
+        assert!(
+            largest <= bytes.len() + 4096,
+            "MerlFile::parse allocated {largest} bytes for a {}-byte input",
+            bytes.len()
+        );
+        if let Ok(table) = parsed {
             assert_eq!(table.values.len(), table.shape.values());
         }
     }
@@ -128,4 +193,55 @@ fn mutated_files_give_errors_never_panics() {
 #[ignore = "full hostile-input run: 400,000 mutations"]
 fn mutated_files_full() {
     run(400_000);
+}
+
+/// A payload corrupted after writing (the header checksum does not cover it, so the model still
+/// opens) with NaN, ∞ and huge values: lookups and bakes stay finite and non-negative, and
+/// `verify_payload` reports the corruption. Found by the `model_from_bytes` fuzz target.
+#[test]
+fn a_corrupted_payload_never_yields_non_finite_values() {
+    let opts = FitOptions {
+        max_evals: 100,
+        ..FitOptions::default()
+    };
+    let (dir, _, good) = fitted("hostile-payload", 4, "8x8x16", opts);
+    let rows = Model::from_bytes(&good).unwrap().header().rows;
+    let start = rows.offset as usize;
+    let n = Model::from_bytes(&good).unwrap().material_count();
+    let bads = [f32::NAN, f32::INFINITY, -f32::INFINITY, f32::MAX, -f32::MAX];
+    for bad in bads {
+        let mut bytes = good.clone();
+        // Every value of material 0 (bin-major: value (b·N + 0)·3 + c), whose weight is large
+        // next to its latent point.
+        for (k, v) in bytes[start..start + 4 * rows.len as usize]
+            .chunks_exact_mut(4)
+            .enumerate()
+        {
+            if (k / 3) % n == 0 {
+                v.copy_from_slice(&bad.to_le_bytes());
+            }
+        }
+        let model = Model::from_bytes(&bytes).expect("structure is intact");
+        assert!(
+            model.verify_payload().is_err(),
+            "{bad}: corruption must be detected"
+        );
+        let latent: Vec<f64> = latent_of(&model, 0).iter().map(|x| x + 0.3).collect();
+        for interpolation in [Interpolation::Nearest, Interpolation::Trilinear] {
+            let options = MaterialOptions {
+                interpolation,
+                ..MaterialOptions::default()
+            };
+            let m = Material::<8>::new(&model, &latent, options).unwrap();
+            for hd in gpbrdf_tests::spread_half_diffs(500, 1.5) {
+                let (wi, wo) = hd.to_directions();
+                let v = m.eval(wi.map(|x| x as f32), wo.map(|x| x as f32));
+                assert!(v.iter().all(|x| x.is_finite() && *x >= 0.0), "{bad}: {v:?}");
+            }
+            let mut table = vec![0.0f32; m.baked_len()];
+            m.bake(&mut table).unwrap();
+            assert!(table.iter().all(|x| x.is_finite()), "{bad}: bake");
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }
