@@ -7,8 +7,9 @@
 #include <stdint.h>
 #include <stdbool.h>
 
-// Most rows a material can keep.
-#define GPB_MAX_CAPACITY 64
+// Most rows a material can keep (gp-core's `EXACT_CAPACITY`: every row of a model of up to 256
+// materials).
+#define GPB_MAX_CAPACITY 256
 
 // Nearest-bin lookup (the MERL reference).
 #define GPB_INTERP_NEAREST 0
@@ -79,7 +80,9 @@ const char *gpb_version(void);
 // library, valid until the next failing call on the same thread.
 const char *gpb_last_error_message(void);
 
-// The default options (capacity 32, threshold 1e-6, nearest, clamping on).
+// The default options: capacity GPB_MAX_CAPACITY (every row, so exact, for models of up to 256
+// materials), threshold 1e-6, nearest, clamping on. Lower the capacity for speed where the
+// error is acceptable (README, Performance), or bake.
 struct GpbMaterialOptions gpb_material_options_default(void);
 
 // Makes the material at `latent[0..dim]` (`dim` = the model's latent dimension; finite values).

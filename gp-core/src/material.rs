@@ -29,6 +29,13 @@ use crate::kernel::kriging_weights;
 use crate::model::Model;
 use crate::table::{trilinear_blend, Interpolation, MerlTable, TableShape};
 
+/// A capacity that keeps every row of any model with up to 256 materials: the default of the
+/// C API and of `gp-train`'s renders and bakes. Chosen from `gp-train bench` (README,
+/// Performance): between materials kriging weights are spread over many rows, so truncating to
+/// 32 or 64 rows costs 21 % or 3.5 % error on the 100 MERL materials, while all 100 rows cost
+/// only 1.5× the time of 64.
+pub const EXACT_CAPACITY: usize = 256;
+
 /// Largest N that [`Material::new`] handles with its own stack scratch (16 KiB); larger models
 /// need [`Material::new_with_scratch`].
 pub const STACK_SCRATCH: usize = 2048;
@@ -36,7 +43,8 @@ pub const STACK_SCRATCH: usize = 2048;
 /// How a material is made and evaluated.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MaterialOptions {
-    /// Most rows to keep (clamped to the const capacity `M`).
+    /// Most rows to keep (clamped to the const capacity `M`). The default, `usize::MAX`, keeps
+    /// as many as `M` holds: exact whenever N ≤ M.
     pub capacity: usize,
     /// Rows with |wᵢ| at or below this are dropped.
     pub threshold: f64,
@@ -50,7 +58,7 @@ pub struct MaterialOptions {
 impl Default for MaterialOptions {
     fn default() -> Self {
         MaterialOptions {
-            capacity: 32,
+            capacity: usize::MAX,
             threshold: 1e-6,
             interpolation: Interpolation::Nearest,
             clamp_negative: true,

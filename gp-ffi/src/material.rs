@@ -13,8 +13,9 @@ use crate::error::{
 use crate::model::{model_arc, GpbModel};
 use crate::panic_boundary::{ffi_boundary, ffi_status};
 
-/// Most rows a material can keep.
-pub const GPB_MAX_CAPACITY: u32 = 64;
+/// Most rows a material can keep (gp-core's `EXACT_CAPACITY`: every row of a model of up to 256
+/// materials).
+pub const GPB_MAX_CAPACITY: u32 = 256;
 /// Nearest-bin lookup (the MERL reference).
 pub const GPB_INTERP_NEAREST: u32 = 0;
 /// Trilinear lookup.
@@ -37,7 +38,7 @@ pub struct GpbMaterialOptions {
 impl From<MaterialOptions> for GpbMaterialOptions {
     fn from(o: MaterialOptions) -> Self {
         GpbMaterialOptions {
-            capacity: o.capacity as u32,
+            capacity: o.capacity.min(GPB_MAX_CAPACITY as usize) as u32,
             threshold: o.threshold,
             interpolation: match o.interpolation {
                 Interpolation::Nearest => GPB_INTERP_NEAREST,
@@ -55,7 +56,9 @@ pub struct GpbMaterial {
     _model: Arc<GpbModel>,
 }
 
-/// The default options (capacity 32, threshold 1e-6, nearest, clamping on).
+/// The default options: capacity GPB_MAX_CAPACITY (every row, so exact, for models of up to 256
+/// materials), threshold 1e-6, nearest, clamping on. Lower the capacity for speed where the
+/// error is acceptable (README, Performance), or bake.
 #[no_mangle]
 pub extern "C" fn gpb_material_options_default() -> GpbMaterialOptions {
     MaterialOptions::default().into()

@@ -436,7 +436,7 @@ fn with_material<T>(
     path: &Path,
     latent: &str,
     options: gp_core::MaterialOptions,
-    use_it: impl FnOnce(&gp_core::Material<'_, 64>) -> Result<T>,
+    use_it: impl FnOnce(&gp_core::Material<'_, { gp_core::material::EXACT_CAPACITY }>) -> Result<T>,
 ) -> Result<T> {
     let latent = parse_latent(latent)?;
     let bytes = read_model(path, false)?;
@@ -457,7 +457,6 @@ pub fn eval_model(
     out: &mut dyn Write,
 ) -> Result<[f32; 3]> {
     let options = gp_core::MaterialOptions {
-        capacity: 64,
         interpolation: interp,
         ..Default::default()
     };
@@ -479,9 +478,10 @@ pub fn bake(
     capacity: usize,
     out: &mut dyn Write,
 ) -> Result<()> {
-    if !(1..=64).contains(&capacity) {
+    if !(1..=gp_core::material::EXACT_CAPACITY).contains(&capacity) {
         return Err(Error::InvalidArgument(format!(
-            "--capacity {capacity} is not in 1..=64"
+            "--capacity {capacity} is not in 1..={}",
+            gp_core::material::EXACT_CAPACITY
         )));
     }
     let options = gp_core::MaterialOptions {
@@ -575,7 +575,6 @@ pub fn render(
         }
         RenderSource::Model(path, latent) => {
             let options = gp_core::MaterialOptions {
-                capacity: 64,
                 interpolation: interp,
                 ..Default::default()
             };

@@ -204,7 +204,7 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
         /// Most model rows to keep.
-        #[arg(long, default_value_t = 32)]
+        #[arg(long, default_value_t = 256)]
         capacity: usize,
     },
     /// Fit a model: latent points maximising the GP log-likelihood, written as a .gpb file.

@@ -344,8 +344,8 @@ pub fn write_png(path: &Path, width: usize, height: usize, rgb: &[u8]) -> Result
     })
 }
 
-/// Renders the model's material at `latent` (64 rows, trilinear lookups: what the map, the path
-/// and `render --model` show). `scratch` holds N f64 (one per material) so no allocation
+/// Renders the model's material at `latent` (every row up to
+/// [`gp_core::material::EXACT_CAPACITY`], trilinear lookups: what the map and the path show). `scratch` holds N f64 (one per material) so no allocation
 /// depends on N inside the material.
 pub fn render_latent(
     view: &View,
@@ -354,11 +354,10 @@ pub fn render_latent(
     scratch: &mut [f64],
 ) -> core::result::Result<Vec<[f64; 3]>, gp_core::Error> {
     let options = gp_core::MaterialOptions {
-        capacity: 64,
         interpolation: gp_core::Interpolation::Trilinear,
         ..Default::default()
     };
-    let m: gp_core::Material<'_, 64> =
+    let m: gp_core::Material<'_, { gp_core::material::EXACT_CAPACITY }> =
         gp_core::Material::new_with_scratch(model, latent, options, scratch)?;
     Ok(render(view, &|wi, wo| {
         m.eval(wi.map(|v| v as f32), wo.map(|v| v as f32))

@@ -102,7 +102,7 @@ static void bad_materials(GpbModel *model, uint32_t dim) {
     CHECK(gpb_material_new(model, latent, dim, NULL, &m) == GPB_NUMERIC, "infinite latent");
     latent[0] = 0;
     GpbMaterialOptions o = gpb_material_options_default();
-    CHECK(o.capacity == 32 && o.interpolation == GPB_INTERP_NEAREST && o.clamp_negative, "defaults");
+    CHECK(o.capacity == GPB_MAX_CAPACITY && o.interpolation == GPB_INTERP_NEAREST && o.clamp_negative, "defaults");
     o.capacity = 0;
     CHECK(gpb_material_new(model, latent, dim, &o, &m) == GPB_CAPACITY, "capacity 0");
     o.capacity = GPB_MAX_CAPACITY + 1;
