@@ -16,7 +16,8 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 pub const START_SCALES: [f64; 3] = [1.0, 2.0, 4.0];
 
 /// L-BFGS from `x0` scaled by each of [`START_SCALES`], keeping the best end point (the first
-/// on ties); evaluations are summed over all runs.
+/// on ties); evaluations are summed over all runs. Each start gets an equal share of the budget
+/// (and the share a converged start left unused), so a slow first start cannot starve the others.
 ///
 /// Why: at MERL data scales the likelihood has many local maxima, and a local method ends in the
 /// basin of its start. Points inside the unit ball (the PCA start) sit where K is nearly all ones;
@@ -32,13 +33,14 @@ pub fn maximize_from_starts(
     let mut best: Option<Optimum> = None;
     let mut used = 0usize;
     let mut max_jitter = 0.0f64;
-    for scale in START_SCALES {
+    for (k, scale) in START_SCALES.into_iter().enumerate() {
         if used >= opts.max_evals {
             break;
         }
         let start: Vec<f64> = x0.iter().map(|v| v * scale).collect();
+        let left = START_SCALES.len() - k;
         let budget = OptimizeOptions {
-            max_evals: opts.max_evals - used,
+            max_evals: (opts.max_evals - used).div_ceil(left),
         };
         let offset = used;
         let run = maximize(lik, &start, budget, &|e, v| on_eval(offset + e, v));
