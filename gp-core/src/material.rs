@@ -32,7 +32,7 @@ use crate::table::{trilinear_blend, Interpolation, MerlTable, TableShape};
 /// A capacity that keeps every row of any model with up to 256 materials: the default of the
 /// C API and of `gp-train`'s renders and bakes. Chosen from `gp-train bench` (README,
 /// Performance): between materials kriging weights are spread over many rows, so truncating to
-/// 32 or 64 rows costs 21 % or 3.5 % error on the 100 MERL materials, while all 100 rows cost
+/// 32 or 64 rows costs 15 % or 2.2 % error on the 100 MERL materials, while all 100 rows cost
 /// only 1.5× the time of 64.
 pub const EXACT_CAPACITY: usize = 256;
 
