@@ -333,7 +333,7 @@ enum Command {
         #[arg(long)]
         verify: bool,
     },
-    /// The main job on the built-in synthetic database: synthesise, read back, look up.
+    /// The main job on the built-in synthetic database: synthesise, fit d = 2, evaluate, bake, draw the map and a path.
     Demo {
         /// Output folder.
         #[arg(long, default_value = "target/gpbrdf-demo")]
