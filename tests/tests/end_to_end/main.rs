@@ -1,0 +1,14 @@
+//! gpbrdf's end-to-end tests, as one binary: one compile and one link for all of them, instead of
+//! one per file (CI time is mostly compiling). Each module is one subject; run one with
+//! `cargo test -p gpbrdf-tests --test end_to_end <module>::`.
+
+mod bench_report;
+mod evaluate_report;
+mod fit_model;
+mod hostile_input;
+mod material;
+mod merl_files;
+mod nbrdf_import;
+mod numerical_stress;
+mod render;
+mod synth_database;
