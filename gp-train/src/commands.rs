@@ -739,6 +739,14 @@ pub fn convert(
     Ok(size)
 }
 
+/// Writes a report as pretty JSON, atomically, and says so.
+fn write_json(path: &Path, value: &impl serde::Serialize, out: &mut dyn Write) -> Result<()> {
+    let text = serde_json::to_string_pretty(value)
+        .map_err(|e| Error::InvalidArgument(format!("report: {e}")))?;
+    crate::atomic::write_bytes_atomically(path, text.as_bytes())?;
+    report(out, format_args!("wrote {}\n", path.display()))
+}
+
 /// Where `gp-train bench` writes besides its table.
 #[derive(Clone, Debug, Default)]
 pub struct BenchOutputs {
@@ -846,10 +854,7 @@ pub fn bench(
         ),
     )?;
     if let Some(path) = &outputs.json {
-        let text = serde_json::to_string_pretty(&r)
-            .map_err(|e| Error::InvalidArgument(format!("report: {e}")))?;
-        crate::atomic::write_bytes_atomically(path, text.as_bytes())?;
-        report(out, format_args!("wrote {}\n", path.display()))?;
+        write_json(path, &r, out)?;
     }
     if let Some(path) = &outputs.png {
         pareto_chart(&r).draw(720, 480).write_png(path)?;
@@ -988,10 +993,7 @@ pub fn evaluate(
         ),
     )?;
     if let Some(path) = &outputs.json {
-        let text = serde_json::to_string_pretty(&r)
-            .map_err(|e| Error::InvalidArgument(format!("report: {e}")))?;
-        crate::atomic::write_bytes_atomically(path, text.as_bytes())?;
-        report(out, format_args!("wrote {}\n", path.display()))?;
+        write_json(path, &r, out)?;
     }
     if let Some(path) = &outputs.png {
         use crate::plot::{Chart, Series, PALETTE};

@@ -38,7 +38,6 @@ use crate::likelihood::{factor_with_ladder, Likelihood};
 use crate::merl::MerlFile;
 use crate::optimize::{hooke_jeeves, lbfgs, OptimizeOptions};
 use crate::progress::Progress;
-use crate::synth::random::SplitMix64;
 
 /// What to evaluate.
 #[derive(Clone, Debug)]
@@ -153,25 +152,6 @@ pub struct EvaluationReport {
     pub dims: Vec<DimensionReport>,
     /// Seconds spent: Gram pass, albedos, fits, evaluation pass, leave-one-out.
     pub seconds: [f64; 5],
-}
-
-/// Latent points of the random set: like [`crate::pareto::latent_points`], from a point array.
-fn random_points(latent: &[f64], n: usize, dim: usize, count: usize, seed: u64) -> Vec<Vec<f64>> {
-    let mut r = SplitMix64::new(seed, 0x1A7E);
-    (0..count)
-        .map(|_| {
-            let i = r.index(n);
-            let j = if n > 1 {
-                (i + 1 + r.index(n - 1)) % n
-            } else {
-                i
-            };
-            let t = r.uniform(0.25, 0.75);
-            (0..dim)
-                .map(|k| latent[i * dim + k] + t * (latent[j * dim + k] - latent[i * dim + k]))
-                .collect()
-        })
-        .collect()
 }
 
 /// Kriging weights at `q` for points `x` (K factored once).
@@ -471,7 +451,8 @@ pub fn evaluate(
             }
         }
         limits.push(limit);
-        let points = random_points(&fit.latent, n, dim, options.random_points, options.seed);
+        let points =
+            crate::pareto::points_between(&fit.latent, n, dim, options.random_points, options.seed);
         let rw: Vec<DVector<f64>> = points
             .iter()
             .map(|q| weights_at(&chol, &fit.latent, dim, q))

@@ -151,7 +151,21 @@ pub fn direction_pairs(count: usize, seed: u64) -> Vec<([f32; 3], [f32; 3])> {
 /// in d ≥ 3 (where the GP returns the mean material); segments between materials are where a
 /// designer browses, and they lie inside the data's convex hull.
 pub fn latent_points(model: &Model<'_>, count: usize, seed: u64) -> Vec<Vec<f64>> {
-    let n = model.material_count();
+    let (n, d) = (model.material_count(), model.latent_dim());
+    let latent: Vec<f64> = (0..n)
+        .flat_map(|i| model.latent_point(i).unwrap_or_default())
+        .collect();
+    points_between(&latent, n, d, count, seed)
+}
+
+/// [`latent_points`] for latent points given as an N × d row-major array.
+pub fn points_between(
+    latent: &[f64],
+    n: usize,
+    dim: usize,
+    count: usize,
+    seed: u64,
+) -> Vec<Vec<f64>> {
     let mut r = SplitMix64::new(seed, 0x1A7E);
     (0..count)
         .map(|_| {
@@ -162,9 +176,9 @@ pub fn latent_points(model: &Model<'_>, count: usize, seed: u64) -> Vec<Vec<f64>
                 i
             };
             let t = r.uniform(0.25, 0.75);
-            let (a, b) = (model.latent_point(i), model.latent_point(j));
-            let (a, b) = (a.unwrap_or_default(), b.unwrap_or_default());
-            a.iter().zip(&b).map(|(x, y)| x + t * (y - x)).collect()
+            (0..dim)
+                .map(|k| latent[i * dim + k] + t * (latent[j * dim + k] - latent[i * dim + k]))
+                .collect()
         })
         .collect()
 }
