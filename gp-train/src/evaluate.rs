@@ -94,11 +94,7 @@ impl Summary {
         let k = s.len();
         Summary {
             mean: s.iter().sum::<f64>() / k.max(1) as f64,
-            median: match k {
-                0 => f64::NAN,
-                k if k % 2 == 1 => s[k / 2],
-                k => 0.5 * (s[k / 2 - 1] + s[k / 2]),
-            },
+            median: crate::pareto::median(s.clone()),
             max: s.last().copied().unwrap_or(f64::NAN),
         }
     }
@@ -152,21 +148,6 @@ pub struct EvaluationReport {
     pub dims: Vec<DimensionReport>,
     /// Seconds spent: Gram pass, albedos, fits, evaluation pass, leave-one-out.
     pub seconds: [f64; 5],
-}
-
-/// Kriging weights at `q` for points `x` (K factored once).
-fn weights_at(
-    chol: &nalgebra::Cholesky<f64, nalgebra::Dyn>,
-    x: &[f64],
-    dim: usize,
-    q: &[f64],
-) -> DVector<f64> {
-    let n = x.len() / dim;
-    let k = DVector::from_fn(n, |i, _| {
-        let r2: f64 = (0..dim).map(|c| (x[i * dim + c] - q[c]).powi(2)).sum();
-        (-0.5 * r2).exp()
-    });
-    chol.solve(&k)
 }
 
 /// Gram matrices of the N − 1 materials other than j, centred on their own mean, and their
@@ -455,7 +436,7 @@ pub fn evaluate(
             crate::pareto::points_between(&fit.latent, n, dim, options.random_points, options.seed);
         let rw: Vec<DVector<f64>> = points
             .iter()
-            .map(|q| weights_at(&chol, &fit.latent, dim, q))
+            .map(|q| crate::likelihood::weights_with(&chol, &fit.latent, dim, q))
             .collect();
         // m(q) − μ = Σ wᵢ Zcᵢ.
         random.push(DMatrix::from_fn(rw.len(), n, |p, i| rw[p][i]));
@@ -591,7 +572,14 @@ fn leave_one_out(
         x = lbfgs::maximize(&lik, &x, budget, &|_, _| {}).x;
     }
     let (chol, _) = factor_with_ladder(&x, dim, options.nugget)?;
-    let error = |q: &[f64]| residual(&b, &by, yy, &weights_at(&chol, &x, dim, q));
+    let error = |q: &[f64]| {
+        residual(
+            &b,
+            &by,
+            yy,
+            &crate::likelihood::weights_with(&chol, &x, dim, q),
+        )
+    };
     // Starts: j's own full-fit point, and the three training points that reproduce j best.
     let mut starts: Vec<(f64, Vec<f64>)> = (0..n - 1)
         .map(|i| {

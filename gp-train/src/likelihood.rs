@@ -147,12 +147,22 @@ pub fn condition_number(x: &[f64], dim: usize, diagonal: f64) -> f64 {
 /// Kriging weights `K⁻¹ k(x)` at query `q` (f64 reference, for tests and tools).
 pub fn weights(x: &[f64], dim: usize, diagonal: f64, q: &[f64]) -> Result<Vec<f64>> {
     let (chol, _) = factor_with_ladder(x, dim, diagonal)?;
+    Ok(weights_with(&chol, x, dim, q).iter().cloned().collect())
+}
+
+/// [`weights`] with K already factored (many queries against one K).
+pub fn weights_with(
+    chol: &nalgebra::Cholesky<f64, nalgebra::Dyn>,
+    x: &[f64],
+    dim: usize,
+    q: &[f64],
+) -> DVector<f64> {
     let n = x.len() / dim;
     let k = DVector::from_fn(n, |i, _| {
         let r2: f64 = (0..dim).map(|c| (x[i * dim + c] - q[c]).powi(2)).sum();
         (-0.5 * r2).exp()
     });
-    Ok(chol.solve(&k).iter().cloned().collect())
+    chol.solve(&k)
 }
 
 #[cfg(test)]

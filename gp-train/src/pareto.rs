@@ -316,7 +316,8 @@ impl Materials<'_> {
     }
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
+/// The median (NaN for no values).
+pub(crate) fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     match v.len() {
         0 => f64::NAN,
