@@ -316,3 +316,177 @@ fn fit_inspect_eval_and_bake_through_the_binary() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("bad magic"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// FNV-1a, 64 bits: a fingerprint of a file's bytes.
+fn fingerprint(path: &std::path::Path) -> String {
+    let bytes = std::fs::read(path).unwrap();
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// What `synth`, `fit` (every precision, layout, placement and `--low-memory`), `convert`, `bake`
+/// and `gram` write, as fingerprints of files made by the commit before the stage-folder refactor
+/// (issue 10). A change to any byte of any output fails here; when a change is meant to alter
+/// the files, the fingerprints are updated in the same commit and the commit says why.
+#[test]
+fn outputs_are_byte_identical_to_the_recorded_ones() {
+    let dir = tempdir("identity");
+    let db = dir.join("db");
+    let d = db.to_str().unwrap();
+    let run = |args: &[&str]| {
+        let out = gp_train(args);
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    run(&[
+        "--quiet",
+        "synth",
+        "--out",
+        d,
+        "--count",
+        "6",
+        "--seed",
+        "3",
+        "--resolution",
+        "8x8x16",
+    ]);
+    let p = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let fit = |out: &str, extra: &[&str]| {
+        let mut args = vec![
+            "--quiet",
+            "fit",
+            d,
+            "--out",
+            out,
+            "--dim",
+            "2",
+            "--max-evals",
+            "300",
+        ];
+        args.extend_from_slice(extra);
+        run(&args);
+    };
+    fit(&p("a.gpb"), &[]);
+    fit(&p("a-low.gpb"), &["--low-memory"]);
+    fit(
+        &p("b.gpb"),
+        &[
+            "--precision",
+            "f16",
+            "--layout",
+            "row-major",
+            "--placement-weight",
+            "cosine",
+        ],
+    );
+    fit(
+        &p("c.gpb"),
+        &[
+            "--layout",
+            "row-major",
+            "--low-memory",
+            "--placement-weight",
+            "log",
+            "--optimizer",
+            "hooke-jeeves",
+        ],
+    );
+    run(&[
+        "convert",
+        &p("a.gpb"),
+        "--out",
+        &p("a-f16-row.gpb"),
+        "--precision",
+        "f16",
+        "--layout",
+        "row-major",
+    ]);
+    run(&[
+        "convert",
+        &p("b.gpb"),
+        "--out",
+        &p("b-f32-bin.gpb"),
+        "--precision",
+        "f32",
+    ]);
+    run(&[
+        "bake",
+        &p("a.gpb"),
+        "--latent=0.1,-0.2",
+        "--out",
+        &p("baked.binary"),
+    ]);
+    run(&[
+        "bake",
+        &p("b.gpb"),
+        "--latent=0.3,0.05",
+        "--capacity",
+        "3",
+        "--out",
+        &p("baked-f16.binary"),
+    ]);
+    run(&["--quiet", "gram", d, "--out", &p("gram.npy")]);
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&db)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "binary"))
+        .collect();
+    files.sort();
+    files.extend(
+        [
+            "a.gpb",
+            "a-low.gpb",
+            "b.gpb",
+            "c.gpb",
+            "a-f16-row.gpb",
+            "b-f32-bin.gpb",
+            "baked.binary",
+            "baked-f16.binary",
+            "gram.npy",
+        ]
+        .map(|n| dir.join(n)),
+    );
+    let got: Vec<String> = files
+        .iter()
+        .map(|f| {
+            format!(
+                "{} {}",
+                f.file_name().unwrap().to_string_lossy(),
+                fingerprint(f)
+            )
+        })
+        .collect();
+    let want = RECORDED_FINGERPRINTS.trim().lines().map(str::trim);
+    assert!(
+        got.iter().map(String::as_str).eq(want),
+        "outputs changed:\n{}",
+        got.join("\n")
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Recorded by `outputs_are_byte_identical_to_the_recorded_ones` at the commit before issue 10.
+const RECORDED_FINGERPRINTS: &str = "
+synth-000-plastic-beckmann.binary 0a12f02f44ec7fa6
+synth-001-metal-gold-ggx.binary fe9b36b02c538ffa
+synth-002-matte-beckmann.binary b5df50d89e785349
+synth-003-coated-gold-ggx.binary 6d21f882d4e8974e
+synth-004-fabric-ggx.binary cec28be89d9548fe
+synth-005-retro-beckmann.binary 48c1d48a876d47a1
+a.gpb bb8c48887b29b649
+a-low.gpb bb8c48887b29b649
+b.gpb 6352ddbfb327868f
+c.gpb 21f718d26b8a8a7a
+a-f16-row.gpb 2603ae7799d7da82
+b-f32-bin.gpb 8f26a76c97d8a3f3
+baked.binary 347ecf79d80e6628
+baked-f16.binary b32086395df1a639
+gram.npy 80ffb722f99bd3dd
+";
