@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """GPy's GPLVM next to `gp-train fit` on the same data, latent dimension and kernel.
 
-Both maximise the GP log-likelihood of DESIGN.md section 2,
+Both maximise the GP log-likelihood of docs/DESIGN.md section 2,
 
     L(X) = -D/2 log|K| - 1/2 tr(K^-1 G) - N D/2 log(2 pi),  K = RBF(X) + nugget I,
 

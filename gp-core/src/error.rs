@@ -101,6 +101,29 @@ pub enum Error {
         /// Elements given.
         actual: usize,
     },
+    /// A MERL header dimension is zero or negative.
+    MerlDimension {
+        /// 0 = θh, 1 = θd, 2 = φd (its byte offset is 4 · axis).
+        axis: u8,
+        /// The value in the header.
+        value: i32,
+    },
+    /// A MERL file's length is not what its header's dimensions need.
+    MerlFileSize {
+        /// The header's dimensions (θh, θd, φd).
+        dims: [u32; 3],
+        /// The file's length.
+        file_len: u64,
+        /// The length the dimensions need (None: more than 2⁶⁴ bytes).
+        expected: Option<u64>,
+    },
+    /// A stored table value is NaN or infinite.
+    NonFiniteValue {
+        /// Its index in the channel-planar table.
+        index: u64,
+        /// Its bits (`f64::from_bits`).
+        bits: u64,
+    },
     /// A material option is out of range.
     InvalidOption {
         /// The option.
@@ -166,6 +189,28 @@ impl fmt::Display for Error {
             Error::BufferTooSmall { needed, actual } => {
                 write!(f, "buffer holds {actual} elements but {needed} are needed")
             }
+            Error::MerlDimension { axis, value } => write!(
+                f,
+                "header dimension {} = {value} is not positive",
+                crate::merl::AXES[(axis as usize).min(2)]
+            ),
+            Error::MerlFileSize {
+                dims,
+                file_len,
+                expected,
+            } => {
+                write!(f, "file is {file_len} bytes but its header {}x{}x{} needs ", dims[0], dims[1], dims[2])?;
+                match expected {
+                    Some(e) => write!(f, "{e}")?,
+                    None => f.write_str("more than 2^64")?,
+                }
+                f.write_str(" (truncated, padded or not a MERL file)")
+            }
+            Error::NonFiniteValue { index, bits } => write!(
+                f,
+                "value {} at index {index} is not finite",
+                f64::from_bits(bits)
+            ),
             Error::InvalidOption { option } => write!(f, "material option `{option}` is out of range"),
         }
     }

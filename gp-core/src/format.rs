@@ -1,4 +1,4 @@
-//! The `.gpb` model file format (DESIGN.md §4), shared by the writer (`gp-train`) and the
+//! The `.gpb` model file format (docs/DESIGN.md §4), shared by the writer (`gp-train`) and the
 //! zero-copy reader ([`crate::model::Model`]).
 //!
 //! ```text
@@ -147,7 +147,7 @@ pub enum PlacementWeight {
 /// What the fit did and reached.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
 pub struct FitReport {
-    /// GP log-likelihood of the raw data at the final latent points (DESIGN.md §2).
+    /// GP log-likelihood of the raw data at the final latent points (docs/DESIGN.md §2).
     pub log_likelihood: f64,
     /// Log-likelihood at the PCA initialisation (raw data).
     pub initial_log_likelihood: f64,
@@ -231,8 +231,8 @@ pub const fn fnv1a64_continue(mut state: u64, bytes: &[u8]) -> u64 {
 }
 
 /// The payload checksum: FNV-1a 64 over the payload taken as little-endian u64 words (state ^=
-/// word; state *= prime), then any tail bytes one at a time. Word-wise, it runs 8× faster than
-/// byte-wise FNV over gigabytes of rows. Feed it in pieces of any size.
+/// word; state *= prime), then any tail bytes one at a time: word-wise, because a payload is
+/// gigabytes of rows. Feed it in pieces of any size.
 #[derive(Clone, Copy, Debug)]
 pub struct PayloadHasher {
     state: u64,

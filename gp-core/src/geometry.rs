@@ -4,7 +4,7 @@
 //! does), and [`HalfDiff::to_directions`] to go back (what tabulation does: it visits bins and
 //! needs the directions they stand for).
 //!
-//! Conventions (DESIGN.md §3): ωi points towards the light, ωo towards the viewer, both away from
+//! Conventions (docs/DESIGN.md §3): ωi points towards the light, ωo towards the viewer, both away from
 //! the surface, in the local frame with z = normal. Directions need not be unit length: they are
 //! normalised here, since a renderer's interpolated vectors rarely are exactly. Either direction on
 //! or below the horizon (z ≤ 0) gives [`Error::BelowHorizon`].

@@ -1,4 +1,4 @@
-//! The covariance function and kriging weights `w(x) = K⁻¹ k(x)` (DESIGN.md §2), computed in f64
+//! The covariance function and kriging weights `w(x) = K⁻¹ k(x)` (docs/DESIGN.md §2), computed in f64
 //! from the model's stored Cholesky factor, without allocation.
 
 use crate::error::Error;

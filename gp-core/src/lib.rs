@@ -8,10 +8,13 @@
 //!   ([`HalfDiff`]) exactly as the MERL reference reader does, and back.
 //! - [`table`] is a borrowed view of a tabulated BRDF ([`MerlTable`]) with nearest-bin lookup (the
 //!   reference behaviour) and trilinear lookup.
+//! - [`brdf`] is the one lookup interface ([`Brdf`]) of tables, materials and closures.
 //! - [`material`] makes a [`Material`] at a latent point (top-M rows, error bounds) and
 //!   evaluates or bakes it; [`kernel`] computes the kriging weights.
 //! - [`model`] is a validated, zero-copy view of a `.gpb` model file ([`Model`]); [`format`]
 //!   describes the file's bytes.
+//! - [`merl`] is the MERL `.binary` byte layout (parse and encode over byte slices).
+//! - `atomic` (feature `std`, off by default) writes files atomically, for the host tools.
 //! - [`error`] holds the one error enum, [`Error`].
 //!
 //! ```
@@ -30,14 +33,23 @@
 #![no_std]
 #![forbid(unsafe_code)]
 
+#[cfg(feature = "std")]
+extern crate std;
+
+#[cfg(feature = "std")]
+pub mod atomic;
+
+pub mod brdf;
 pub mod error;
 pub mod format;
 pub mod geometry;
 pub mod kernel;
 pub mod material;
+pub mod merl;
 pub mod model;
 pub mod table;
 
+pub use brdf::{Brdf, FnBrdf, TableBrdf};
 pub use error::Error;
 pub use geometry::{HalfDiff, Vec3};
 pub use material::{BakedMaterial, Material, MaterialOptions};

@@ -1,4 +1,4 @@
-//! [`Material`]: one point of the material manifold, ready for lookups (DESIGN.md §5).
+//! [`Material`]: one point of the material manifold, ready for lookups (docs/DESIGN.md §5).
 //!
 //! A scene uses a few latent points. For each, make a `Material` once: the kriging weights are
 //! computed in f64 from the model's Cholesky factor, then only the rows whose |wᵢ| matter are
@@ -9,7 +9,7 @@
 //! When to use what:
 //! - [`Material::eval`] for point queries (shaders, CPU callbacks); `Material` is `Sync`, so any
 //!   number of threads can share one.
-//! - [`Material::bake`] into a caller's buffer, then [`BakedMaterial::eval`], for heavy use: a
+//! - [`Material::bake`] into a caller's buffer, then [`Brdf::eval`] on the [`BakedMaterial`], for heavy use: a
 //!   baked lookup costs the same as a plain MERL table lookup.
 //!
 //! ```no_run
@@ -23,17 +23,17 @@
 
 use heapless::Vec;
 
+use crate::brdf::{Brdf, TableBrdf};
 use crate::error::Error;
 use crate::geometry::HalfDiff;
 use crate::kernel::kriging_weights;
 use crate::model::Model;
-use crate::table::{trilinear_blend, Interpolation, MerlTable, TableShape};
+use crate::table::{trilinear_blend, Interpolation, MerlTable};
 
 /// A capacity that keeps every row of any model with up to 256 materials: the default of the
-/// C API and of `gp-train`'s renders and bakes. Chosen from `gp-train bench` (README,
-/// Performance): between materials kriging weights are spread over many rows, so truncating to
-/// 32 or 64 rows costs 15 % or 2.2 % error on the 100 MERL materials, while all 100 rows cost
-/// only 1.5× the time of 64.
+/// C API and of `gp-train`'s renders and bakes. Chosen from `gp-train bench` (the README's
+/// Performance section has the figures): between materials the kriging weights are spread over
+/// many rows, so truncation costs far more accuracy than keeping every row costs time.
 pub const EXACT_CAPACITY: usize = 256;
 
 /// Largest N that [`Material::new`] handles with its own stack scratch (16 KiB); larger models
@@ -357,43 +357,17 @@ impl<'a, const M: usize> Material<'a, M> {
             }
         }
         let table = MerlTable::new(shape, [1.0; 3], &*out)?;
-        Ok(BakedMaterial {
-            table,
-            interpolation: self.options.interpolation,
-        })
+        Ok(TableBrdf::new(table, self.options.interpolation))
     }
 }
 
-/// A material baked into a plain table: lookups cost what a MERL table lookup costs.
-#[derive(Clone, Copy, Debug)]
-pub struct BakedMaterial<'b> {
-    table: MerlTable<'b, f32>,
-    interpolation: Interpolation,
-}
+/// A material baked into a plain f32 table of physical values (unit channel scales): lookups
+/// cost what a MERL table lookup costs. Make one with [`Material::bake`], or with
+/// [`TableBrdf::new`] over any physical-unit table; evaluate it through [`Brdf`].
+pub type BakedMaterial<'b> = TableBrdf<'b, f32>;
 
-impl<'b> BakedMaterial<'b> {
-    /// A baked table over values made by [`Material::bake`] (or any physical-unit table).
-    pub fn new(
-        shape: TableShape,
-        values: &'b [f32],
-        interpolation: Interpolation,
-    ) -> Result<Self, Error> {
-        Ok(BakedMaterial {
-            table: MerlTable::new(shape, [1.0; 3], values)?,
-            interpolation,
-        })
-    }
-
-    /// The table.
-    pub fn table(&self) -> &MerlTable<'b, f32> {
-        &self.table
-    }
-
-    /// The BRDF for a direction pair (as [`Material::eval`]).
-    pub fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3] {
-        let wi = [wi[0] as f64, wi[1] as f64, wi[2] as f64];
-        let wo = [wo[0] as f64, wo[1] as f64, wo[2] as f64];
-        let v = self.table.eval(wi, wo, self.interpolation);
-        [v[0] as f32, v[1] as f32, v[2] as f32]
+impl<const M: usize> Brdf for Material<'_, M> {
+    fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3] {
+        Material::eval(self, wi, wo)
     }
 }

@@ -4,7 +4,7 @@ use std::ffi::{c_char, CStr};
 use std::io::Write;
 use std::sync::Arc;
 
-use gp_core::{Interpolation, Material, MaterialOptions, MERL_SCALES};
+use gp_core::{Interpolation, Material, MaterialOptions};
 
 use crate::error::{
     fail, fail_core, GpbStatus, GPB_CAPACITY, GPB_DIMENSION, GPB_INVALID_ARGUMENT, GPB_IO,
@@ -301,40 +301,21 @@ pub unsafe extern "C" fn gpb_material_bake(
     })
 }
 
-/// Writes physical values as a MERL `.binary` (stored = physical / channel scale), atomically.
+/// Writes physical values as a MERL `.binary` (stored = physical / channel scale, missing bins
+/// as −1), atomically, through the codec and writer gp-train uses.
 fn write_merl(
     path: &std::path::Path,
     shape: gp_core::TableShape,
     values: &[f32],
 ) -> std::io::Result<()> {
-    let bins = shape.bins();
-    let mut bytes = Vec::with_capacity(12 + 8 * values.len());
-    for d in [shape.theta_h, shape.theta_d, shape.phi_d] {
-        bytes.extend_from_slice(&(d as i32).to_le_bytes());
-    }
-    for (k, v) in values.iter().enumerate() {
-        let stored = if *v < 0.0 {
-            -1.0
-        } else {
-            *v as f64 / MERL_SCALES[k / bins]
-        };
-        bytes.extend_from_slice(&stored.to_le_bytes());
-    }
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(&bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    let bins = shape.bins().max(1);
+    let stored = values
+        .iter()
+        .enumerate()
+        .map(|(k, v)| gp_core::merl::stored_value(*v as f64, k / bins));
+    gp_core::atomic::write_atomically(path, |out| {
+        gp_core::merl::encode(shape, stored, |chunk| out.write_all(chunk))
+    })
 }
 
 /// Rows the material kept (0 for NULL).

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 
 use common::*;
 use gp_core::{BinIndex, HalfDiff, Model};
-use gp_train::merl::MerlFile;
+use gp_train::io::merl::MerlFile;
 
 /// Per material: the centre of every bin the model has data for, and the table's value there.
 fn write_vectors(model_path: &std::path::Path, tables: &[PathBuf], out: &std::path::Path) {

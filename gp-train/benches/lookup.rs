@@ -1,11 +1,11 @@
-//! Point-query benchmarks at full MERL resolution with 100 materials (DESIGN.md §7): a plain
+//! Point-query benchmarks at full MERL resolution with 100 materials (docs/DESIGN.md §7): a plain
 //! nearest-bin MERL lookup (the baseline, same run), then materials with M = 8, 16, 32 and all N
 //! rows, in both payload layouts, and a baked material. Also material creation, bake, open, and
 //! a likelihood-with-gradient evaluation.
 //!
 //! The `pareto` group measures every setting `gp-train bench` reports (f32 and f16 payloads,
 //! M = 4 … N, nearest and trilinear, baked) on the same direction pairs and latent point it uses
-//! (`gp_train::pareto::direction_pairs`, `latent_points`).
+//! (`gp_train::report::sampling::direction_pairs`, `latent_points`).
 //!
 //! The data (100 synthetic materials, models in both layouts, ~6 GB) is made once under
 //! `target/gpbrdf-bench/` and reused. `GPBRDF_BENCH_COUNT` changes the material count.
@@ -15,9 +15,9 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use gp_core::format::{Layout, Optimizer};
-use gp_core::{HalfDiff, Interpolation, Material, MaterialOptions, Model, MERL_SHAPE};
+use gp_core::{Brdf, HalfDiff, Interpolation, Material, MaterialOptions, Model, MERL_SHAPE};
 use gp_train::fit::{fit_to_file, FitOptions};
-use gp_train::merl::MerlFile;
+use gp_train::io::merl::MerlFile;
 use gp_train::progress::Progress;
 
 fn data_dir() -> PathBuf {
@@ -232,7 +232,7 @@ fn pareto(c: &mut Criterion) {
     if !f16_path.is_file() {
         let bytes = std::fs::read(f32_path).unwrap();
         let model = Model::from_bytes(&bytes).unwrap();
-        gp_train::model_writer::write_converted(
+        gp_train::model_file::convert::write_converted(
             &f16_path,
             &model,
             gp_core::format::Precision::F16,
@@ -240,7 +240,7 @@ fn pareto(c: &mut Criterion) {
         )
         .unwrap();
     }
-    let pairs = gp_train::pareto::direction_pairs(4096, 1);
+    let pairs = gp_train::report::sampling::direction_pairs(4096, 1);
     let mut group = c.benchmark_group("pareto");
     group.throughput(Throughput::Elements(pairs.len() as u64));
     group.measurement_time(Duration::from_secs(2));
@@ -248,7 +248,7 @@ fn pareto(c: &mut Criterion) {
     for (precision, path) in [("f32", f32_path), ("f16", &f16_path)] {
         let bytes = std::fs::read(path).unwrap();
         let model = Model::from_bytes(&bytes).unwrap();
-        let q = gp_train::pareto::latent_points(&model, 1, 1).remove(0);
+        let q = gp_train::report::sampling::latent_points(&model, 1, 1).remove(0);
         for interp in [Interpolation::Nearest, Interpolation::Trilinear] {
             let opts = |capacity: usize| MaterialOptions {
                 capacity,
@@ -289,9 +289,9 @@ fn likelihood(c: &mut Criterion) {
                 .collect()
         })
         .collect();
-    let g = gp_train::gram::outer_gram(&z);
-    let lik = gp_train::likelihood::Likelihood::new(&g, n, 3_334_296, 5, 1e-4);
-    let x = gp_train::optimize::pca_init(&g, n, 5, 1);
+    let g = gp_train::fit::gram::outer_gram(&z);
+    let lik = gp_train::fit::likelihood::Likelihood::new(&g, n, 3_334_296, 5, 1e-4);
+    let x = gp_train::fit::optimize::pca_init(&g, n, 5, 1);
     let mut group = c.benchmark_group("fit");
     group.bench_function("likelihood-N100-d5", |b| {
         b.iter(|| lik.evaluate(&x, false).unwrap().value)

@@ -1,43 +1,28 @@
 //! `gp-train`: everything that builds a gpbrdf material manifold, as a library; the `gp-train`
-//! binary is a thin clap front end over [`commands`].
+//! binary is a thin front end over [`cli`].
 //!
-//! Where to find a concept:
-//! - [`merl`]: MERL `.binary` read/write ([`merl::MerlFile`]).
-//! - [`npy`], [`nbrdf`]: NBRDF network weights and their tabulation.
-//! - [`synth`]: the built-in analytic material database.
-//! - [`tabulate`]: evaluating a BRDF at every bin; table resolutions.
-//! - [`albedo`]: directional albedo (energy conservation checks).
-//! - [`inputs`], [`gram`]: a fit's input files and the one streaming pass over them (μ, G).
-//! - [`likelihood`], [`optimize`]: the GP log-likelihood, its gradient, PCA start, optimisers.
-//! - [`fit`], [`model_writer`]: the whole fit, and the `.gpb` model writer.
-//! - [`evaluate`]: `gp-train evaluate`, exactness, leave-one-out against PCA, plausibility.
-//! - [`pareto`]: `gp-train bench`, lookup time against error; [`plot`]: charts as PNG.
-//! - [`commands`]: what each CLI command does.
-//! - [`render`]: sphere images of any BRDF; [`latent_map`]: the map of a model's latent space;
-//!   [`canvas`]: composing images and labels (PNG).
-//! - [`atomic`], [`progress`], [`error`]: file writing, progress bars, the error type.
+//! The folders follow the data flow (`docs/DESIGN.md`, "Layout"): MERL/NBRDF files → Gram →
+//! optimiser → model file → `Model` → `Material` → lookup. A module only uses modules to its
+//! left (and the shared [`error`], [`progress`] and [`random`]):
+//! - [`io`]: MERL `.binary` read/write, a fit's inputs, `.npy` arrays, atomic writes.
+//! - [`brdf`]: BRDFs as functions (NBRDF networks) and tables of them, albedo;
+//!   [`synth`]: the built-in analytic material database.
+//! - [`fit`]: the Gram pass, the likelihood, the optimisers, placement, the whole fit.
+//! - [`model_file`]: what a model holds, where its rows come from, the writer, convert.
+//! - [`report`]: `bench` and `evaluate`, with their shared sampling and statistics.
+//! - [`picture`]: sphere renders, the latent map, charts, PNG canvases.
+//! - [`cli`]: one module per command: its arguments, what it runs, what it prints.
 
-pub mod albedo;
-pub mod atomic;
-pub mod canvas;
-pub mod commands;
+pub mod brdf;
+pub mod cli;
 pub mod error;
-pub mod evaluate;
 pub mod fit;
-pub mod gram;
-pub mod inputs;
-pub mod latent_map;
-pub mod likelihood;
-pub mod merl;
-pub mod model_writer;
-pub mod nbrdf;
-pub mod npy;
-pub mod optimize;
-pub mod pareto;
-pub mod plot;
+pub mod io;
+pub mod model_file;
+pub mod picture;
 pub mod progress;
-pub mod render;
+pub mod random;
+pub mod report;
 pub mod synth;
-pub mod tabulate;
 
 pub use error::{Error, Result};

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::process::{Command, Output};
 
 use gp_core::{TableShape, MERL_SCALES};
-use gp_train::merl::MerlFile;
+use gp_train::io::merl::MerlFile;
 
 fn gp_train(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_gp-train"))

@@ -36,7 +36,7 @@ pub fn nbrdf_dir() -> Option<PathBuf> {
 /// A synthetic database of `count` materials (seed 7) in a fresh scratch folder: (folder, files).
 pub fn database(tag: &str, count: usize, resolution: &str) -> (PathBuf, Vec<PathBuf>) {
     let dir = scratch_dir(tag);
-    let shape = gp_train::tabulate::parse_resolution(resolution).unwrap();
+    let shape = gp_train::brdf::tabulate::parse_resolution(resolution).unwrap();
     let paths =
         gp_train::synth::write_database(&dir.join("db"), count, 7, shape, &Progress::hidden())
             .unwrap();

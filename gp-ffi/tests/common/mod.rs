@@ -42,7 +42,7 @@ pub fn build_library() -> PathBuf {
 
 /// A small fitted model (synthetic materials at 10×10×20) in `dir`; returns (model, tables).
 pub fn small_model(dir: &Path, count: usize, dim: usize) -> (PathBuf, Vec<PathBuf>) {
-    let shape = gp_train::tabulate::parse_resolution("10x10x20").unwrap();
+    let shape = gp_train::brdf::tabulate::parse_resolution("10x10x20").unwrap();
     let tables =
         gp_train::synth::write_database(&dir.join("db"), count, 3, shape, &Progress::hidden())
             .unwrap();

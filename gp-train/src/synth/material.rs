@@ -6,8 +6,8 @@ use gp_core::Vec3;
 use serde::{Deserialize, Serialize};
 
 use super::lobes::{conductor, oren_nayar, schlick, Distribution};
-use super::random::SplitMix64;
-use crate::albedo::{check_angles, max_albedo, Quadrature};
+use crate::brdf::albedo::{check_angles, max_albedo, Quadrature};
+use crate::random::SplitMix64;
 
 /// The largest directional albedo a generated material may have; materials whose lobes reflect
 /// more are scaled down to it (recorded as `energy_scale`).

@@ -1,4 +1,4 @@
-//! The built-in synthetic database (DESIGN.md §3): physically based analytic materials written
+//! The built-in synthetic database (docs/DESIGN.md §3): physically based analytic materials written
 //! straight into MERL tables, seeded and deterministic at any resolution.
 //!
 //! Materials come in six families drawn in turn (plastic, metal, matte, coated, fabric, retro):
@@ -10,7 +10,7 @@
 //!
 //! ```
 //! use gp_train::synth::generate;
-//! use gp_train::tabulate::parse_resolution;
+//! use gp_train::brdf::tabulate::parse_resolution;
 //! let shape = parse_resolution("8x8x16").unwrap();
 //! let db = generate(3, 7, shape);
 //! assert_eq!(db.len(), 3);
@@ -19,7 +19,6 @@
 
 pub mod lobes;
 pub mod material;
-pub mod random;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -30,11 +29,11 @@ use serde::Serialize;
 
 pub use material::{MaterialParams, MAX_ALBEDO};
 
-use crate::atomic::{create_dir, write_bytes_atomically};
+use crate::brdf::tabulate::tabulate;
 use crate::error::{Error, Result};
-use crate::merl::MerlFile;
+use crate::io::atomic::{create_dir, write_bytes_atomically};
+use crate::io::merl::MerlFile;
 use crate::progress::Progress;
-use crate::tabulate::tabulate;
 
 /// A generated material: its name, parameters and table.
 #[derive(Clone, Debug)]

@@ -5,11 +5,15 @@
 
 use gp_core::format::{Layout, Precision};
 use gp_core::{Interpolation, Model};
-use gp_train::commands::{bench, convert, BenchOutputs};
+use gp_train::cli::bench::bench;
+use gp_train::cli::convert::convert;
+use gp_train::cli::output::ReportOutputs;
 use gp_train::fit::{fit_to_file, FitOptions};
-use gp_train::merl::MerlFile;
-use gp_train::pareto::{cosine_weighted_error, direction_pairs, reference, BenchOptions};
+use gp_train::io::merl::MerlFile;
 use gp_train::progress::Progress;
+use gp_train::report::bench::{reference, BenchOptions};
+use gp_train::report::sampling::direction_pairs;
+use gp_train::report::statistics::cosine_weighted_error;
 use gpbrdf_tests::{fitted, latent_of};
 
 fn small_fit(tag: &str) -> (std::path::PathBuf, Vec<std::path::PathBuf>, Vec<u8>) {
@@ -71,7 +75,7 @@ fn bench_reports_every_setting_with_errors_where_precision_puts_them() {
         rounds: 3,
         seed: 5,
     };
-    let outputs = BenchOutputs {
+    let outputs = ReportOutputs {
         json: Some(json.clone()),
         png: Some(png.clone()),
     };

@@ -3,10 +3,10 @@
 //! nugget limit, and the negative fraction at the reported random points.
 
 use gp_core::{Model, TableShape};
-use gp_train::evaluate::{evaluate, EvaluateOptions};
 use gp_train::fit::{fit_to_file, FitOptions};
-use gp_train::inputs::InputSet;
+use gp_train::io::inputs::InputSet;
 use gp_train::progress::Progress;
+use gp_train::report::evaluate::{evaluate, EvaluateOptions};
 use gpbrdf_tests::dense::{dense_z_and_bins, lu_logdet_solve};
 use gpbrdf_tests::{database, latent_of};
 use nalgebra::DMatrix;

@@ -6,9 +6,9 @@ use std::path::Path;
 
 use gp_core::format::{Layout, Optimizer, PlacementWeight, Precision};
 use gp_core::Model;
+use gp_train::fit::gram::gram_pass;
 use gp_train::fit::{fit_to_file, place, FitOptions};
-use gp_train::gram::gram_pass;
-use gp_train::inputs::InputSet;
+use gp_train::io::inputs::InputSet;
 use gp_train::progress::Progress;
 use gpbrdf_tests::database;
 use gpbrdf_tests::dense::{dense_gram, dense_log_likelihood, dense_z};
@@ -134,7 +134,7 @@ fn models_are_byte_identical_across_runs_memory_modes_and_layouts() {
 fn inspect_error(bytes: &[u8], dir: &Path) -> String {
     let path = dir.join("corrupt.gpb");
     std::fs::write(&path, bytes).unwrap();
-    let err = gp_train::commands::inspect(&path, false, false, &mut Vec::new())
+    let err = gp_train::cli::inspect::inspect(&path, false, false, &mut Vec::new())
         .expect_err("corrupt model accepted");
     let msg = err.to_string();
     assert!(msg.contains("corrupt.gpb"), "{msg}");

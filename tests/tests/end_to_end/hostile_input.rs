@@ -15,7 +15,7 @@ use std::cell::Cell;
 
 use gp_core::{Interpolation, Material, MaterialOptions, Model};
 use gp_train::fit::FitOptions;
-use gp_train::merl::MerlFile;
+use gp_train::io::merl::MerlFile;
 use gpbrdf_tests::{fitted, latent_of};
 
 /// The system allocator, recording per thread the largest single request and the count.

@@ -2,9 +2,9 @@
 //! reproduction of every training table, the reported truncation bounds, bake, concurrency and
 //! bad input.
 
-use gp_core::{BakedMaterial, Error, Interpolation, Material, MaterialOptions, Model};
+use gp_core::{BakedMaterial, Brdf, Error, Interpolation, Material, MaterialOptions, Model};
 use gp_train::fit::{fit_to_file, FitOptions};
-use gp_train::merl::MerlFile;
+use gp_train::io::merl::MerlFile;
 use gp_train::progress::Progress;
 use gpbrdf_tests::dense::lu_logdet_solve;
 use gpbrdf_tests::{fitted, latent_of};

@@ -4,9 +4,9 @@
 use std::path::Path;
 
 use gp_core::TableShape;
-use gp_train::merl::MerlFile;
-use gp_train::nbrdf::NbrdfNetwork;
-use gp_train::npy::encode_npy_f32;
+use gp_train::brdf::nbrdf::NbrdfNetwork;
+use gp_train::io::merl::MerlFile;
+use gp_train::io::npy::encode_npy_f32;
 use gpbrdf_tests::scratch_dir;
 
 /// Values with every interesting bit pattern: negatives (missing), subnormals, huge, -0.0.

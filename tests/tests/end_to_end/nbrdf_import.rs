@@ -5,9 +5,9 @@
 use std::path::Path;
 
 use gp_core::{BinIndex, TableShape, MERL_SCALES};
-use gp_train::merl::MerlFile;
-use gp_train::nbrdf::{discover, NbrdfNetwork};
-use gp_train::npy::read_npy;
+use gp_train::brdf::nbrdf::{discover, NbrdfNetwork};
+use gp_train::io::merl::MerlFile;
+use gp_train::io::npy::read_npy;
 use gp_train::progress::Progress;
 use gpbrdf_tests::{nbrdf_dir, scratch_dir};
 
@@ -136,7 +136,7 @@ fn import_dir_writes_readable_tables() {
     let Some(dir) = nbrdf_dir() else { return };
     let out = scratch_dir("nbrdf-import");
     let shape = TableShape::new(6, 6, 12, 3).unwrap();
-    let paths = gp_train::nbrdf::import_dir(&dir, &out, shape, &Progress::hidden()).unwrap();
+    let paths = gp_train::brdf::nbrdf::import_dir(&dir, &out, shape, &Progress::hidden()).unwrap();
     assert_eq!(paths.len(), 100);
     let m = MerlFile::read(&paths[0]).unwrap();
     assert_eq!(m.shape, shape);

@@ -6,9 +6,9 @@
 //! `--ignored` runs larger sizes.
 
 use gp_core::{Error, Material, MaterialOptions, Model, TableShape};
+use gp_train::fit::likelihood::{condition_number, Likelihood};
 use gp_train::fit::{fit_to_file, FitOptions};
-use gp_train::likelihood::{condition_number, Likelihood};
-use gp_train::merl::MerlFile;
+use gp_train::io::merl::MerlFile;
 use gp_train::progress::Progress;
 use gpbrdf_tests::dense::lu_logdet_solve;
 use gpbrdf_tests::{latent_of, scratch_dir};

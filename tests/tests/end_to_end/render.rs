@@ -2,13 +2,13 @@
 //! the MERL file it was fitted from; the cosine law on a white diffuse sphere; a near-mirror
 //! highlight where the reflection law puts it.
 
-use gp_core::{Interpolation, Material, MaterialOptions, Model, MERL_SHAPE};
+use gp_core::{FnBrdf, Interpolation, Material, MaterialOptions, Model, MERL_SHAPE};
+use gp_train::brdf::tabulate::tabulate;
 use gp_train::fit::FitOptions;
-use gp_train::merl::MerlFile;
-use gp_train::render::{render, sphere_normal, Environment, Light, View};
+use gp_train::io::merl::MerlFile;
+use gp_train::picture::render::{render, sphere_normal, Environment, Light, View};
 use gp_train::synth::lobes::Distribution;
 use gp_train::synth::material::{Diffuse, Fresnel, MaterialParams, SpecularLobe};
-use gp_train::tabulate::tabulate;
 use gpbrdf_tests::{fitted, latent_of};
 
 #[test]
@@ -29,18 +29,24 @@ fn a_training_material_renders_the_same_through_the_model_and_its_file() {
             Material::new(&model, &latent_of(&model, i), MaterialOptions::default()).unwrap();
         let file = MerlFile::read(&paths[i]).unwrap();
         let t = file.table();
-        let via_model = render(&view, &|wi, wo| {
-            m.eval(wi.map(|v| v as f32), wo.map(|v| v as f32))
-                .map(|v| v as f64)
-        });
+        let via_model = render(
+            &view,
+            &FnBrdf::new(|wi, wo| {
+                m.eval(wi.map(|v| v as f32), wo.map(|v| v as f32))
+                    .map(|v| v as f64)
+            }),
+        );
         // The file lookup sees the same f32-rounded directions the material does.
-        let via_file = render(&view, &|wi, wo| {
-            t.eval(
-                wi.map(|v| v as f32 as f64),
-                wo.map(|v| v as f32 as f64),
-                Interpolation::Nearest,
-            )
-        });
+        let via_file = render(
+            &view,
+            &FnBrdf::new(|wi, wo| {
+                t.eval(
+                    wi.map(|v| v as f32 as f64),
+                    wo.map(|v| v as f32 as f64),
+                    Interpolation::Nearest,
+                )
+            }),
+        );
         let worst = via_model
             .iter()
             .zip(&via_file)
@@ -67,7 +73,10 @@ fn a_white_diffuse_sphere_follows_the_cosine_law() {
         }],
         ..View::default()
     };
-    let image = render(&view, &|wi, wo| t.eval(wi, wo, Interpolation::Nearest));
+    let image = render(
+        &view,
+        &FnBrdf::new(|wi, wo| t.eval(wi, wo, Interpolation::Nearest)),
+    );
     let mut checked = 0;
     for (k, p) in image.iter().enumerate() {
         let (x, y) = (k % 64, k / 64);
@@ -119,7 +128,10 @@ fn a_near_mirror_highlight_sits_where_the_reflection_law_puts_it() {
         }],
         ..View::default()
     };
-    let image = render(&view, &|wi, wo| t.eval(wi, wo, Interpolation::Trilinear));
+    let image = render(
+        &view,
+        &FnBrdf::new(|wi, wo| t.eval(wi, wo, Interpolation::Trilinear)),
+    );
     let (best, _) =
         image.iter().enumerate().fold(
             (0, 0.0),
@@ -153,7 +165,7 @@ fn a_path_strip_starts_and_ends_at_its_materials() {
     let png = dir.join("path.png");
     let mut text = Vec::new();
     let report =
-        gp_train::commands::path(&model_path, &name(0), &name(2), 5, 24, &png, &mut text).unwrap();
+        gp_train::cli::path::path(&model_path, &name(0), &name(2), 5, 24, &png, &mut text).unwrap();
     assert_eq!(report.neighbour_distances.len(), 4);
     assert!(report
         .neighbour_distances
@@ -170,13 +182,16 @@ fn a_path_strip_starts_and_ends_at_its_materials() {
     for (k, i) in [(0, 0), (4, 2)] {
         let file = MerlFile::read(&paths[i]).unwrap();
         let t = file.table();
-        let want = render(&view, &|wi, wo| {
-            t.eval(
-                wi.map(|v| v as f32 as f64),
-                wo.map(|v| v as f32 as f64),
-                Interpolation::Trilinear,
-            )
-        });
+        let want = render(
+            &view,
+            &FnBrdf::new(|wi, wo| {
+                t.eval(
+                    wi.map(|v| v as f32 as f64),
+                    wo.map(|v| v as f32 as f64),
+                    Interpolation::Trilinear,
+                )
+            }),
+        );
         let worst = report.renders[k]
             .iter()
             .zip(&want)
@@ -190,7 +205,7 @@ fn a_path_strip_starts_and_ends_at_its_materials() {
         5 * 24,
         "strip width"
     );
-    assert!(gp_train::commands::path(
+    assert!(gp_train::cli::path::path(
         &model_path,
         "no-such",
         &name(0),
@@ -216,7 +231,7 @@ fn a_uniform_environment_lights_a_white_diffuse_sphere_to_its_albedo() {
         environment: Some(std::sync::Arc::new(Environment::uniform(l))),
         environment_samples: 3,
     };
-    let image = render(&view, &|_, _| [rho / std::f64::consts::PI; 3]);
+    let image = render(&view, &FnBrdf::new(|_, _| [rho / std::f64::consts::PI; 3]));
     let mut inside = 0;
     for (k, p) in image.iter().enumerate() {
         let (x, y) = (k % 32, k / 32);
@@ -253,7 +268,7 @@ fn sky_light_from_above_brightens_the_top_of_the_sphere() {
         )),
         environment_samples: 8,
     };
-    let image = render(&view, &|_, _| [1.0 / std::f64::consts::PI; 3]);
+    let image = render(&view, &FnBrdf::new(|_, _| [1.0 / std::f64::consts::PI; 3]));
     let at = |x: usize, y: usize| image[y * 32 + x][0];
     // Normal straight up sees the whole sky; straight down sees none of it.
     assert!(at(16, 1) > 0.9, "top {}", at(16, 1));
@@ -266,7 +281,7 @@ fn sky_light_from_above_brightens_the_top_of_the_sphere() {
 fn an_environment_png_decodes_to_linear_radiance_and_bad_files_are_errors() {
     let dir = gpbrdf_tests::scratch_dir("env-png");
     let png = dir.join("grey.png");
-    gp_train::render::write_png(&png, 4, 2, &[128; 24]).unwrap();
+    gp_train::picture::render::write_png(&png, 4, 2, &[128; 24]).unwrap();
     let env = Environment::read_png(&png, 2.0).unwrap();
     let want = 2.0 * (128.0f64 / 255.0).powf(2.2);
     let got = env.radiance([0.0, 0.0, -1.0]);
@@ -300,8 +315,8 @@ fn the_latent_map_shows_each_training_material_at_its_latent_position() {
     let (dir, paths, _) = fitted("render-map", 5, "16x16x32", opts);
     let model_path = dir.join("m.gpb");
     let png = dir.join("map.png");
-    let options = gp_train::latent_map::MapOptions { grid: 4, cell: 32 };
-    let map = gp_train::commands::map(&model_path, options, &png, &mut Vec::new()).unwrap();
+    let options = gp_train::picture::latent_map::MapOptions { grid: 4, cell: 32 };
+    let map = gp_train::cli::map::map(&model_path, options, &png, &mut Vec::new()).unwrap();
     assert_eq!(map.grid_latents.len(), 16);
     assert!(!map.plane.principal);
     let bytes = std::fs::read(&model_path).unwrap();
@@ -322,13 +337,16 @@ fn the_latent_map_shows_each_training_material_at_its_latent_position() {
         }
         let t = MerlFile::read(&paths[i]).unwrap();
         let t = t.table();
-        let want = gp_train::render::tone_map(&render(&view, &|wi, wo| {
-            t.eval(
-                wi.map(|v| v as f32 as f64),
-                wo.map(|v| v as f32 as f64),
-                Interpolation::Trilinear,
-            )
-        }));
+        let want = gp_train::picture::render::tone_map(&render(
+            &view,
+            &FnBrdf::new(|wi, wo| {
+                t.eval(
+                    wi.map(|v| v as f32 as f64),
+                    wo.map(|v| v as f32 as f64),
+                    Interpolation::Trilinear,
+                )
+            }),
+        ));
         let corner = |x: f64| (x - s as f64 / 2.0).round() as usize;
         let (x0, y0) = (corner(c[0]), corner(c[1]));
         let mut worst = 0u8;
@@ -356,9 +374,9 @@ fn the_latent_map_shows_each_training_material_at_its_latent_position() {
         checked += 1;
     }
     assert!(checked >= 2, "only {checked} uncovered spheres");
-    assert!(gp_train::commands::map(
+    assert!(gp_train::cli::map::map(
         &model_path,
-        gp_train::latent_map::MapOptions { grid: 0, cell: 32 },
+        gp_train::picture::latent_map::MapOptions { grid: 0, cell: 32 },
         &png,
         &mut Vec::new()
     )
@@ -383,7 +401,7 @@ fn decode_png(path: &std::path::Path) -> (u32, u32, Vec<u8>) {
 #[test]
 fn the_readme_images_are_what_demo_draws() {
     let dir = gpbrdf_tests::scratch_dir("demo-images");
-    gp_train::commands::demo(
+    gp_train::cli::demo::demo(
         &dir,
         &gp_train::progress::Progress::hidden(),
         &mut Vec::new(),

@@ -4,8 +4,8 @@
 //! files are deterministic for a seed.
 
 use gp_core::{Interpolation, TableShape};
-use gp_train::albedo::{directional_albedo, Quadrature};
-use gp_train::merl::MerlFile;
+use gp_train::brdf::albedo::{directional_albedo, Quadrature};
+use gp_train::io::merl::MerlFile;
 use gp_train::progress::Progress;
 use gp_train::synth::{generate, material, MaterialParams, MAX_ALBEDO};
 

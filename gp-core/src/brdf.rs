@@ -1,0 +1,104 @@
+//! [`Brdf`]: the one lookup interface of everything that has a BRDF, so that renderers, reports
+//! and tests are written once for tables, materials, baked materials and analytic functions.
+//!
+//! When to use what:
+//! - [`Brdf::eval`] (single precision, what renderers pass) for point queries and timing;
+//! - [`Brdf::eval_f64`] where a reference needs double precision (an f64 table, an analytic
+//!   function); its default widens `eval`, so it is never *less* exact than `eval`.
+//! - [`TableBrdf`] gives a [`MerlTable`] its lookup mode, [`FnBrdf`] makes a closure a BRDF.
+//!
+//! Implemented by [`crate::Material`], [`TableBrdf`] (and so [`crate::BakedMaterial`]) and
+//! [`FnBrdf`]. Room is left for `sample` and `pdf`.
+//!
+//! ```
+//! use gp_core::brdf::{Brdf, FnBrdf, TableBrdf};
+//! use gp_core::{Interpolation, MerlTable, TableShape, MERL_SCALES};
+//!
+//! fn albedo_at_normal(b: &impl Brdf) -> f64 {
+//!     b.eval_f64([0.0, 0.0, 1.0], [0.0, 0.0, 1.0])[0] * core::f64::consts::PI
+//! }
+//! let lambert = FnBrdf(|_wi, _wo| [0.5 / core::f64::consts::PI; 3]);
+//! assert!((albedo_at_normal(&lambert) - 0.5).abs() < 1e-12);
+//! let shape = TableShape::new(2, 2, 2, 3).unwrap();
+//! let data = [750.0f64; 24];
+//! let table = TableBrdf::new(MerlTable::new(shape, MERL_SCALES, &data).unwrap(), Interpolation::Nearest);
+//! assert!((table.eval_f64([0.0, 0.0, 1.0], [0.0, 0.0, 1.0])[0] - 0.5).abs() < 1e-12);
+//! assert_eq!(table.eval([0.0, 0.0, 1.0], [0.0, 0.0, 1.0])[0], 0.5);
+//! ```
+
+use crate::geometry::Vec3;
+use crate::table::{Interpolation, MerlTable, Sample};
+
+/// Something with a BRDF: linear RGB in sr⁻¹ for ωi towards the light and ωo towards the
+/// viewer, both in the local frame (z = normal). Below the horizon, and for zero-length or
+/// non-finite directions, the value is 0.
+pub trait Brdf {
+    /// The BRDF in single precision.
+    fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3];
+
+    /// The BRDF in double precision (the default evaluates [`eval`](Self::eval) at the
+    /// directions rounded to f32).
+    fn eval_f64(&self, wi: Vec3, wo: Vec3) -> [f64; 3] {
+        self.eval(wi.map(|v| v as f32), wo.map(|v| v as f32))
+            .map(f64::from)
+    }
+}
+
+/// A table with its lookup mode: a BRDF. [`crate::BakedMaterial`] is the f32 case.
+#[derive(Clone, Copy, Debug)]
+pub struct TableBrdf<'a, S: Sample = f64> {
+    table: MerlTable<'a, S>,
+    interpolation: Interpolation,
+}
+
+impl<'a, S: Sample> TableBrdf<'a, S> {
+    /// `table` looked up with `interpolation`.
+    pub fn new(table: MerlTable<'a, S>, interpolation: Interpolation) -> Self {
+        TableBrdf {
+            table,
+            interpolation,
+        }
+    }
+
+    /// The table.
+    pub fn table(&self) -> &MerlTable<'a, S> {
+        &self.table
+    }
+
+    /// The lookup mode.
+    pub fn interpolation(&self) -> Interpolation {
+        self.interpolation
+    }
+}
+
+impl<S: Sample> Brdf for TableBrdf<'_, S> {
+    fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3] {
+        self.eval_f64(wi.map(f64::from), wo.map(f64::from))
+            .map(|v| v as f32)
+    }
+
+    fn eval_f64(&self, wi: Vec3, wo: Vec3) -> [f64; 3] {
+        self.table.eval(wi, wo, self.interpolation)
+    }
+}
+
+/// A closure `(ωi, ωo) → RGB` (f64) as a BRDF: analytic materials, constants in tests.
+#[derive(Clone, Copy, Debug)]
+pub struct FnBrdf<F>(pub F);
+
+impl<F: Fn(Vec3, Vec3) -> [f64; 3]> FnBrdf<F> {
+    /// `f` as a BRDF (the bound lets a closure's argument types be inferred).
+    pub fn new(f: F) -> Self {
+        FnBrdf(f)
+    }
+}
+
+impl<F: Fn(Vec3, Vec3) -> [f64; 3]> Brdf for FnBrdf<F> {
+    fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3] {
+        (self.0)(wi.map(f64::from), wo.map(f64::from)).map(|v| v as f32)
+    }
+
+    fn eval_f64(&self, wi: Vec3, wo: Vec3) -> [f64; 3] {
+        (self.0)(wi, wo)
+    }
+}

@@ -1,0 +1,141 @@
+//! Argument types shared by several commands: the value enums and their mappings to gp-core,
+//! and the parsers of directions, latent points and resolutions.
+
+use clap::ValueEnum;
+use gp_core::format::{Layout, Optimizer, PlacementWeight, Precision};
+use gp_core::{Interpolation, TableShape, Vec3};
+
+use crate::error::{Error, Result};
+
+/// `--interp`.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum InterpArg {
+    /// Nearest bin (the MERL reference).
+    Nearest,
+    /// Trilinear between bin centres.
+    Trilinear,
+}
+
+impl From<InterpArg> for Interpolation {
+    fn from(i: InterpArg) -> Self {
+        match i {
+            InterpArg::Nearest => Interpolation::Nearest,
+            InterpArg::Trilinear => Interpolation::Trilinear,
+        }
+    }
+}
+
+/// `--optimizer`.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum OptimizerArg {
+    /// Multi-start L-BFGS on the analytic gradient.
+    Lbfgs,
+    /// The paper's pattern search.
+    HookeJeeves,
+    /// Keep the PCA start.
+    None,
+}
+
+impl From<OptimizerArg> for Optimizer {
+    fn from(o: OptimizerArg) -> Self {
+        match o {
+            OptimizerArg::Lbfgs => Optimizer::Lbfgs,
+            OptimizerArg::HookeJeeves => Optimizer::HookeJeeves,
+            OptimizerArg::None => Optimizer::None,
+        }
+    }
+}
+
+/// `--placement-weight`.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum PlacementArg {
+    /// The raw physical data.
+    None,
+    /// Values weighted by √(cosθi cosθo).
+    Cosine,
+    /// ln(1 + value).
+    Log,
+}
+
+impl From<PlacementArg> for PlacementWeight {
+    fn from(p: PlacementArg) -> Self {
+        match p {
+            PlacementArg::None => PlacementWeight::None,
+            PlacementArg::Cosine => PlacementWeight::Cosine,
+            PlacementArg::Log => PlacementWeight::Log,
+        }
+    }
+}
+
+/// `--precision`.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum PrecisionArg {
+    /// 32-bit floats.
+    F32,
+    /// 16-bit floats with per-row power-of-two scales.
+    F16,
+}
+
+impl From<PrecisionArg> for Precision {
+    fn from(p: PrecisionArg) -> Self {
+        match p {
+            PrecisionArg::F32 => Self::F32,
+            PrecisionArg::F16 => Self::F16,
+        }
+    }
+}
+
+/// `--layout`.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum LayoutArg {
+    /// One row per material.
+    RowMajor,
+    /// All materials of a bin together.
+    BinMajor,
+}
+
+impl From<LayoutArg> for Layout {
+    fn from(l: LayoutArg) -> Self {
+        match l {
+            LayoutArg::RowMajor => Self::RowMajor,
+            LayoutArg::BinMajor => Self::BinMajor,
+        }
+    }
+}
+
+/// Parses `x,y,z` into a direction.
+pub fn parse_vec3(text: &str) -> Result<Vec3> {
+    let parts: Vec<&str> = text.split(',').collect();
+    let bad = || Error::InvalidArgument(format!("{text:?}: expected three numbers x,y,z"));
+    if parts.len() != 3 {
+        return Err(bad());
+    }
+    let mut v = [0.0; 3];
+    for (x, p) in v.iter_mut().zip(parts) {
+        *x = p.trim().parse().map_err(|_| bad())?;
+    }
+    Ok(v)
+}
+
+/// Parses a comma-separated latent point.
+pub fn parse_latent(text: &str) -> Result<Vec<f64>> {
+    text.split(',')
+        .map(|p| {
+            p.trim().parse::<f64>().map_err(|_| {
+                Error::InvalidArgument(format!(
+                    "--latent {text:?}: expected comma-separated numbers"
+                ))
+            })
+        })
+        .collect()
+}
+
+/// clap's parser of `--wi`/`--wo`.
+pub(crate) fn vec3_arg(s: &str) -> std::result::Result<Vec3, String> {
+    parse_vec3(s).map_err(|e| e.to_string())
+}
+
+/// clap's parser of `--resolution`.
+pub(crate) fn resolution_arg(s: &str) -> std::result::Result<TableShape, String> {
+    crate::brdf::tabulate::parse_resolution(s).map_err(|e| e.to_string())
+}

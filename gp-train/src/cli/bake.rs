@@ -1,0 +1,69 @@
+//! `gp-train bake`: the material at a latent point written as a MERL `.binary`.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use gp_core::material::EXACT_CAPACITY;
+use gp_core::MaterialOptions;
+
+use crate::cli::open::with_material;
+use crate::cli::output::report;
+use crate::error::{Error, Result};
+use crate::io::merl::MerlFile;
+
+/// `gp-train bake`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Model file.
+    pub model: PathBuf,
+    /// Latent point, comma-separated.
+    #[arg(long, allow_hyphen_values = true)]
+    pub latent: String,
+    /// Output .binary file.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Most model rows to keep.
+    #[arg(long, default_value_t = 256)]
+    pub capacity: usize,
+}
+
+/// Runs `gp-train bake`.
+pub fn run(a: Args, out: &mut dyn Write) -> Result<()> {
+    bake(&a.model, &a.latent, &a.out, a.capacity, out)
+}
+
+/// Bakes the material at `latent` (comma-separated) of the model at `path`, keeping at most
+/// `capacity` rows, into the MERL file `out_path`.
+pub fn bake(
+    path: &Path,
+    latent: &str,
+    out_path: &Path,
+    capacity: usize,
+    out: &mut dyn Write,
+) -> Result<()> {
+    if !(1..=EXACT_CAPACITY).contains(&capacity) {
+        return Err(Error::InvalidArgument(format!(
+            "--capacity {capacity} is not in 1..={EXACT_CAPACITY}"
+        )));
+    }
+    let options = MaterialOptions {
+        capacity,
+        ..Default::default()
+    };
+    with_material(path, latent, options, |m| {
+        let mut values = vec![0.0f32; m.baked_len()];
+        m.bake(&mut values)
+            .map_err(|e| Error::core(path.display(), e))?;
+        MerlFile::from_physical(m.model().shape(), &values)?.write(out_path)?;
+        report(
+            out,
+            format_args!(
+                "baked {} rows (dropped weight {:.3e}, error bound {:.3e} sr^-1) to {}\n",
+                m.rows().len(),
+                m.dropped_mass(),
+                m.error_bound_max(),
+                out_path.display()
+            ),
+        )
+    })
+}

@@ -1,0 +1,179 @@
+//! `gp-train evaluate`: exactness, leave-one-out against PCA and plausibility, per dimension, as
+//! a table, JSON and a chart.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use crate::cli::args::PlacementArg;
+use crate::cli::output::{report, write_json, ReportOutputs};
+use crate::error::Result;
+use crate::io::inputs::InputSet;
+use crate::picture::plot::{Chart, Series, PALETTE};
+use crate::progress::Progress;
+use crate::report::evaluate::{
+    evaluate as evaluate_set, DimensionReport, EvaluateOptions, EvaluationReport,
+};
+
+/// `gp-train evaluate`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// MERL .binary files or folders of them.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// Latent dimensions, comma-separated.
+    #[arg(long, default_value = "1,2,3,5,8", value_delimiter = ',')]
+    pub dims: Vec<usize>,
+    /// Likelihood evaluations of each full fit.
+    #[arg(long, default_value_t = 5000)]
+    pub max_evals: usize,
+    /// L-BFGS evaluations refining each leave-one-out fit.
+    #[arg(long, default_value_t = 200)]
+    pub loo_evals: usize,
+    /// Random latent points for the plausibility figures.
+    #[arg(long, default_value_t = 16)]
+    pub random_points: usize,
+    /// Data the latent points are placed on.
+    #[arg(long, value_enum, default_value = "none")]
+    pub placement_weight: PlacementArg,
+    /// Nugget.
+    #[arg(long, default_value_t = 1e-4)]
+    pub nugget: f64,
+    /// Seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Write the report as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Plot error against dimension as PNG.
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+}
+
+/// Runs `gp-train evaluate`.
+pub fn run(a: Args, progress: &Progress, out: &mut dyn Write) -> Result<()> {
+    let options = EvaluateOptions {
+        dims: a.dims,
+        max_evals: a.max_evals,
+        loo_evals: a.loo_evals,
+        random_points: a.random_points,
+        nugget: a.nugget,
+        seed: a.seed,
+        placement: a.placement_weight.into(),
+        ..Default::default()
+    };
+    let outputs = ReportOutputs {
+        json: a.json,
+        png: a.png,
+    };
+    evaluate(&a.inputs, &options, &outputs, progress, out).map(drop)
+}
+
+/// Evaluates `inputs` for every dimension of `options` (see [`crate::report::evaluate`]).
+pub fn evaluate(
+    inputs: &[PathBuf],
+    options: &EvaluateOptions,
+    outputs: &ReportOutputs,
+    progress: &Progress,
+    out: &mut dyn Write,
+) -> Result<EvaluationReport> {
+    let set = InputSet::open(inputs)?;
+    let r = evaluate_set(&set, options, progress)?;
+    report(
+        out,
+        format_args!(
+            "{} materials, table {}x{}x{}, {} valid bins; inputs' largest albedo {:.3}\n\
+             placement on the {} data; errors: cosine-weighted relative RMSE; leave-one-out refits with {} L-BFGS evaluations\n\
+             time: Gram {:.1} s, albedo {:.1} s, fits {:.1} s, evaluation pass {:.1} s, leave-one-out {:.1} s\n\n\
+             {:>2} {:>12} {:>9} {:>9} {:>9} {:>19} {:>19} {:>15} {:>7}\n",
+            set.len(),
+            r.table[0],
+            r.table[1],
+            r.table[2],
+            r.valid_bins,
+            r.input_max_albedo,
+            match options.placement {
+                gp_core::format::PlacementWeight::None => "raw",
+                gp_core::format::PlacementWeight::Cosine => "cosine-weighted",
+                gp_core::format::PlacementWeight::Log => "log",
+            },
+            options.loo_evals,
+            r.seconds[0],
+            r.seconds[1],
+            r.seconds[2],
+            r.seconds[3],
+            r.seconds[4],
+            "d",
+            "L",
+            "cond K",
+            "exact",
+            "limit",
+            "GP LOO mean/median",
+            "PCA LOO mean/med.",
+            "negative mean/max",
+            "albedo"
+        ),
+    )?;
+    for d in &r.dims {
+        report(
+            out,
+            format_args!(
+                "{:>2} {:>12.4e} {:>9.2e} {:>9.1e} {:>9.2e} {:>9.3e}/{:<9.3e} {:>9.3e}/{:<9.3e} {:>7.4}/{:<7.4} {:>7.3}\n",
+                d.dim,
+                d.log_likelihood,
+                d.cond_k,
+                d.exact_max_relative,
+                d.limit.mean,
+                d.loo_summary.mean,
+                d.loo_summary.median,
+                d.pca_summary.mean,
+                d.pca_summary.median,
+                d.negative_fraction.mean,
+                d.negative_fraction.max,
+                d.max_albedo
+            ),
+        )?;
+    }
+    report(
+        out,
+        format_args!(
+            "exact: largest |m(xi) - Zi| / max(|Zi|, 1e-4) with f64-solved weights (gp-core snaps to ei: 0)\n\
+             limit: mean error of lim x->xi m(x) (the nugget leaves the kernel vector)\n"
+        ),
+    )?;
+    if let Some(path) = &outputs.json {
+        write_json(path, &r, out)?;
+    }
+    if let Some(path) = &outputs.png {
+        let line = |name: &str, k: usize, f: &dyn Fn(&DimensionReport) -> f64| Series {
+            name: name.into(),
+            colour: PALETTE[k],
+            points: r
+                .dims
+                .iter()
+                .map(|d| (d.dim as f64, f(d).max(1e-9)))
+                .collect(),
+            labels: Vec::new(),
+            line: true,
+        };
+        let chart = Chart {
+            title: format!(
+                "leave-one-out error vs latent dimension: {} materials",
+                set.len()
+            ),
+            x_label: "latent dimension d".into(),
+            y_label: "cosine-weighted relative RMSE".into(),
+            x_log: false,
+            y_log: true,
+            series: vec![
+                line("GP mean", 0, &|d| d.loo_summary.mean),
+                line("GP median", 6, &|d| d.loo_summary.median),
+                line("PCA mean", 1, &|d| d.pca_summary.mean),
+                line("PCA median", 4, &|d| d.pca_summary.median),
+                line("limit next to xi (mean)", 3, &|d| d.limit.mean),
+            ],
+        };
+        chart.draw(640, 420).write_png(path)?;
+        report(out, format_args!("wrote {}\n", path.display()))?;
+    }
+    Ok(r)
+}

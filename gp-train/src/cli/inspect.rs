@@ -1,0 +1,132 @@
+//! `gp-train inspect`: a model's header and materials, as text or JSON.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use crate::cli::open::with_model;
+use crate::cli::output::report;
+use crate::error::{Error, Result};
+
+/// `gp-train inspect`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Model file.
+    pub model: PathBuf,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Also check the payload checksum (reads the whole file).
+    #[arg(long)]
+    pub verify: bool,
+}
+
+/// Runs `gp-train inspect`.
+pub fn run(a: Args, out: &mut dyn Write) -> Result<()> {
+    inspect(&a.model, a.json, a.verify, out)
+}
+
+/// Prints a model's header and materials, as text or JSON.
+pub fn inspect(path: &Path, json: bool, verify: bool, out: &mut dyn Write) -> Result<()> {
+    with_model(path, verify, |model| print(path, model, json, verify, out))
+}
+
+fn print(
+    path: &Path,
+    model: &gp_core::Model<'_>,
+    json: bool,
+    verify: bool,
+    out: &mut dyn Write,
+) -> Result<()> {
+    let bytes = model.bytes();
+    let h = model.header();
+    let materials: Vec<serde_json::Value> = (0..model.material_count())
+        .map(|i| {
+            serde_json::json!({
+                "name": model.material_name(i).unwrap_or(""),
+                "latent": model.latent_point(i).unwrap_or_default().to_vec(),
+            })
+        })
+        .collect();
+    let value = serde_json::json!({
+        "format_version": gp_core::format::FORMAT_VERSION,
+        "latent_dim": h.latent_dim,
+        "material_count": h.materials,
+        "nugget": h.nugget,
+        "log_likelihood": h.fit.log_likelihood,
+        "initial_log_likelihood": h.fit.initial_log_likelihood,
+        "placement_log_likelihood": h.fit.placement_log_likelihood,
+        "optimizer": format!("{:?}", h.fit.optimizer),
+        "placement_weight": format!("{:?}", h.fit.placement_weight),
+        "evaluations": h.fit.evaluations,
+        "cond_k": h.fit.cond_k,
+        "jitter": h.fit.jitter,
+        "seed": h.fit.seed,
+        "precision": format!("{:?}", h.precision),
+        "layout": format!("{:?}", h.layout),
+        "valid_bins": h.valid_bins,
+        "file_size": bytes.len(),
+        "payload_verified": verify,
+        "table": {
+            "theta_h": h.table.theta_h,
+            "theta_d": h.table.theta_d,
+            "phi_d": h.table.phi_d,
+            "channels": h.table.channels,
+        },
+        "materials": materials,
+    });
+    if json {
+        let text = serde_json::to_string_pretty(&value)
+            .map_err(|e| Error::Internal(format!("inspect: {e}")))?;
+        return report(out, format_args!("{text}\n"));
+    }
+    report(
+        out,
+        format_args!(
+            "{}\nformat version {}, {} bytes{}\nlatent dim {}, {} materials, table {}x{}x{}x{}, {} valid bins\n\
+             precision {:?}, layout {:?}, kernel {:?}, nugget {:e}, jitter {:e}\n\
+             log-likelihood {:.9e} (PCA start {:.9e}), optimizer {:?}, {} evaluations, placement {:?}, seed {}\n\
+             cond(K) {:.3e}\nmaterials:\n",
+            path.display(),
+            gp_core::format::FORMAT_VERSION,
+            bytes.len(),
+            if verify { ", payload checksum verified" } else { "" },
+            h.latent_dim,
+            h.materials,
+            h.table.theta_h,
+            h.table.theta_d,
+            h.table.phi_d,
+            h.table.channels,
+            h.valid_bins,
+            h.precision,
+            h.layout,
+            h.kernel,
+            h.nugget,
+            h.fit.jitter,
+            h.fit.log_likelihood,
+            h.fit.initial_log_likelihood,
+            h.fit.optimizer,
+            h.fit.evaluations,
+            h.fit.placement_weight,
+            h.fit.seed,
+            h.fit.cond_k,
+        ),
+    )?;
+    for i in 0..model.material_count() {
+        let latent: Vec<String> = model
+            .latent_point(i)
+            .unwrap_or_default()
+            .iter()
+            .map(|x| format!("{x:+.6}"))
+            .collect();
+        report(
+            out,
+            format_args!(
+                "  {:4} {:40} [{}]\n",
+                i,
+                model.material_name(i).unwrap_or("?"),
+                latent.join(", ")
+            ),
+        )?;
+    }
+    Ok(())
+}

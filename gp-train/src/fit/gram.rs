@@ -1,0 +1,344 @@
+//! One streaming pass over the inputs: the mean material μ, the valid-bin mask, the Gram matrix
+//! `G = Zc Zcᵀ` (N × N, f64 accumulation) of the raw physical data, the Gram matrix of the
+//! placement data when it differs, and, unless streaming twice (`--low-memory`), the rows that
+//! go into the model.
+//!
+//! A bin is valid when every channel of every input is measured there (stored value ≥ 0); Z has
+//! one column per valid bin and channel, so D = 3 · valid bins (docs/DESIGN.md §2). Chunks of bins are
+//! processed in parallel and their partial Gram matrices summed in chunk order, so the result
+//! does not depend on the thread count.
+
+use std::ops::Range;
+
+use gp_core::format::PlacementWeight;
+use gp_core::TableShape;
+use rayon::prelude::*;
+
+use crate::error::Result;
+use crate::io::inputs::{bin_chunks, InputSet};
+use crate::progress::Progress;
+
+/// Everything the fit needs from the big data.
+#[derive(Clone, Debug)]
+pub struct GramPass {
+    /// Number of materials.
+    pub n: usize,
+    /// Table shape.
+    pub shape: TableShape,
+    /// Per bin: valid in every input.
+    pub valid: Vec<bool>,
+    /// Number of valid bins.
+    pub valid_bins: usize,
+    /// Mean material, physical, channel-planar (3 · bins); 0 at invalid bins.
+    pub mean: Vec<f64>,
+    /// `Zc Zcᵀ` of the raw data, row-major N × N.
+    pub gram: Vec<f64>,
+    /// The Gram matrix of the placement data (None for `PlacementWeight::None`).
+    pub placement_gram: Option<Vec<f64>>,
+    /// The rows, physical f32, channel-planar, 0 at invalid bins (None when not kept).
+    pub rows: Option<Vec<Vec<f32>>>,
+    /// max |Zc_i| over valid values, per material.
+    pub deviation_max: Vec<f64>,
+    /// max |Z_i| over valid values, per material, then the mean's (N + 1).
+    pub value_max: Vec<f64>,
+}
+
+impl GramPass {
+    /// D: valid bins × 3 channels.
+    pub fn d(&self) -> usize {
+        3 * self.valid_bins
+    }
+
+    /// ‖Zc_i‖₂ = sqrt(G_ii), per material.
+    pub fn deviation_norms(&self) -> Vec<f64> {
+        (0..self.n)
+            .map(|i| self.gram[i * self.n + i].max(0.0).sqrt())
+            .collect()
+    }
+
+    /// The Gram matrix the latent points are optimised on.
+    pub fn placement(&self) -> &[f64] {
+        self.placement_gram.as_deref().unwrap_or(&self.gram)
+    }
+}
+
+struct Chunk {
+    valid: Vec<bool>,
+    mean: Vec<f64>,
+    gram: Vec<f64>,
+    placement: Option<Vec<f64>>,
+    rows: Option<Vec<Vec<f32>>>,
+    deviation_max: Vec<f64>,
+    value_max: Vec<f64>,
+}
+
+/// Columns per cache block: N rows × 512 f64 = 400 KB for N = 100, resident in L2 while every
+/// pair of rows is multiplied.
+const COLUMN_BLOCK: usize = 512;
+
+/// Adds the 2 × 2 tile of dot products of rows (a0, a1) with rows (b0, b1) over one column block
+/// to `acc` (a 4-lane accumulator per product, so it vectorises without reassociation).
+#[inline(always)]
+fn tile(a0: &[f64], a1: &[f64], b0: &[f64], b1: &[f64], acc: &mut [[f64; 4]; 4]) {
+    let quads = a0
+        .chunks_exact(4)
+        .zip(a1.chunks_exact(4))
+        .zip(b0.chunks_exact(4).zip(b1.chunks_exact(4)));
+    for ((x0, x1), (y0, y1)) in quads {
+        for l in 0..4 {
+            acc[0][l] += x0[l] * y0[l];
+            acc[1][l] += x0[l] * y1[l];
+            acc[2][l] += x1[l] * y0[l];
+            acc[3][l] += x1[l] * y1[l];
+        }
+    }
+    for k in a0.len() / 4 * 4..a0.len() {
+        acc[0][0] += a0[k] * b0[k];
+        acc[1][0] += a0[k] * b1[k];
+        acc[2][0] += a1[k] * b0[k];
+        acc[3][0] += a1[k] * b1[k];
+    }
+}
+
+/// `M Mᵀ` of the rows of `m` (all the same length), N × N row-major: blocked over columns for
+/// cache reuse and over 2 × 2 row pairs for register reuse. The summation order depends only on
+/// N and the row length, so results are reproducible.
+pub fn outer_gram(m: &[Vec<f64>]) -> Vec<f64> {
+    let n = m.len();
+    let len = m.first().map_or(0, |r| r.len());
+    let mut g = vec![0.0; n * n];
+    // Odd N: a zero row pads the last tile.
+    let zero = vec![0.0; len];
+    let row = |i: usize| if i < n { &m[i][..] } else { &zero[..] };
+    for k0 in (0..len).step_by(COLUMN_BLOCK) {
+        let k1 = (k0 + COLUMN_BLOCK).min(len);
+        for i in (0..n).step_by(2) {
+            for j in (i..n).step_by(2) {
+                let mut acc = [[0.0f64; 4]; 4];
+                tile(
+                    &row(i)[k0..k1],
+                    &row(i + 1)[k0..k1],
+                    &row(j)[k0..k1],
+                    &row(j + 1)[k0..k1],
+                    &mut acc,
+                );
+                for (t, (a, b)) in [(i, j), (i, j + 1), (i + 1, j), (i + 1, j + 1)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    if a < n && b < n && a <= b {
+                        let v = (acc[t][0] + acc[t][2]) + (acc[t][1] + acc[t][3]);
+                        g[a * n + b] += v;
+                    }
+                }
+            }
+        }
+    }
+    for a in 0..n {
+        for b in 0..a {
+            g[a * n + b] = g[b * n + a];
+        }
+    }
+    g
+}
+
+/// The mean over rows of `m` (all the same length), accumulated row by row.
+fn column_mean(m: &[Vec<f64>]) -> Vec<f64> {
+    let mut mu = vec![0.0; m.first().map_or(0, |r| r.len())];
+    for r in m {
+        for (acc, x) in mu.iter_mut().zip(r) {
+            *acc += x;
+        }
+    }
+    let n = m.len() as f64;
+    for v in &mut mu {
+        *v /= n;
+    }
+    mu
+}
+
+/// Centres the columns of `m` (subtracts the mean over rows) in place.
+fn centre(m: &mut [Vec<f64>]) {
+    let mu = column_mean(m);
+    for r in m.iter_mut() {
+        for (x, mu) in r.iter_mut().zip(&mu) {
+            *x -= mu;
+        }
+    }
+}
+
+/// cos θi · cos θo at a bin's sample angles (0 when below the horizon).
+pub fn cosine_weight(shape: TableShape, b: usize) -> f64 {
+    let (wi, wo) = shape.bin_angles(shape.bin_at(b)).to_directions();
+    (wi[2] * wo[2]).max(0.0)
+}
+
+fn process_chunk(
+    inputs: &InputSet,
+    bins: Range<usize>,
+    placement: PlacementWeight,
+    keep_rows: bool,
+) -> Result<Chunk> {
+    let data = inputs.read_chunk(bins.clone())?;
+    let len = bins.len();
+    // Every pass below walks each row sequentially (rows are ~400 KB; column-first loops across
+    // 100 of them miss the cache on nearly every access).
+    let mut valid = vec![true; len];
+    for row in &data {
+        for c in 0..3 {
+            for (v, x) in valid.iter_mut().zip(&row[c * len..(c + 1) * len]) {
+                *v &= *x >= 0.0;
+            }
+        }
+    }
+    // Z's columns in this chunk: the valid bins of each channel, channel-major.
+    let columns: Vec<usize> = (0..3)
+        .flat_map(|c| (0..len).filter(|&k| valid[k]).map(move |k| c * len + k))
+        .collect();
+    let raw: Vec<Vec<f64>> = data
+        .iter()
+        .map(|r| columns.iter().map(|&ck| r[ck]).collect())
+        .collect();
+    let mu = column_mean(&raw);
+    let mut mean = vec![0.0; 3 * len];
+    for (&ck, m) in columns.iter().zip(&mu) {
+        mean[ck] = *m;
+    }
+    let transformed = match placement {
+        PlacementWeight::None => None,
+        PlacementWeight::Cosine => {
+            let per_bin: Vec<f64> = (0..len)
+                .map(|k| {
+                    if valid[k] {
+                        cosine_weight(inputs.shape, bins.start + k).sqrt()
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let w: Vec<f64> = columns.iter().map(|&ck| per_bin[ck % len]).collect();
+            let mut m = raw.clone();
+            centre(&mut m);
+            for r in &mut m {
+                for (x, w) in r.iter_mut().zip(&w) {
+                    *x *= w;
+                }
+            }
+            Some(m)
+        }
+        PlacementWeight::Log => {
+            let mut m: Vec<Vec<f64>> = raw
+                .iter()
+                .map(|r| r.iter().map(|z| z.ln_1p()).collect())
+                .collect();
+            centre(&mut m);
+            Some(m)
+        }
+    };
+    let abs_max = |r: &[f64]| r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut value_max: Vec<f64> = raw.iter().map(|r| abs_max(r)).collect();
+    value_max.push(abs_max(&mean));
+    let mut centred = raw;
+    for r in centred.iter_mut() {
+        for (x, m) in r.iter_mut().zip(&mu) {
+            *x -= m;
+        }
+    }
+    let rows = keep_rows.then(|| {
+        data.iter()
+            .map(|r| {
+                (0..3 * len)
+                    .map(|ck| if valid[ck % len] { r[ck] as f32 } else { 0.0 })
+                    .collect()
+            })
+            .collect()
+    });
+    let deviation_max = centred.iter().map(|r| abs_max(r)).collect();
+    Ok(Chunk {
+        valid,
+        mean,
+        deviation_max,
+        value_max,
+        gram: outer_gram(&centred),
+        placement: transformed.as_deref().map(outer_gram),
+        rows,
+    })
+}
+
+fn merge(pass: &mut GramPass, chunk: Chunk, r: &Range<usize>) {
+    let bins = pass.shape.bins();
+    let len = r.len();
+    pass.valid.extend_from_slice(&chunk.valid);
+    for (m, c) in pass.deviation_max.iter_mut().zip(&chunk.deviation_max) {
+        *m = m.max(*c);
+    }
+    for (m, c) in pass.value_max.iter_mut().zip(&chunk.value_max) {
+        *m = m.max(*c);
+    }
+    for c in 0..3 {
+        pass.mean[c * bins + r.start..c * bins + r.end]
+            .copy_from_slice(&chunk.mean[c * len..(c + 1) * len]);
+    }
+    for (g, p) in pass.gram.iter_mut().zip(&chunk.gram) {
+        *g += p;
+    }
+    if let (Some(g), Some(p)) = (pass.placement_gram.as_mut(), &chunk.placement) {
+        for (g, p) in g.iter_mut().zip(p) {
+            *g += p;
+        }
+    }
+    if let (Some(rows), Some(part)) = (pass.rows.as_mut(), chunk.rows) {
+        for (row, part) in rows.iter_mut().zip(part) {
+            for c in 0..3 {
+                row[c * bins + r.start..c * bins + r.end]
+                    .copy_from_slice(&part[c * len..(c + 1) * len]);
+            }
+        }
+    }
+}
+
+/// Runs the pass. `keep_rows` holds the model rows in memory (f32); without it the writer reads
+/// the files a second time.
+pub fn gram_pass(
+    inputs: &InputSet,
+    placement: PlacementWeight,
+    keep_rows: bool,
+    progress: &Progress,
+) -> Result<GramPass> {
+    let shape = inputs.shape;
+    let bins = shape.bins();
+    let n = inputs.len();
+    let ranges: Vec<Range<usize>> = bin_chunks(bins).collect();
+    let bar = progress.bar(ranges.len() as u64, "reading + Gram");
+    let mut pass = GramPass {
+        n,
+        shape,
+        valid: Vec::with_capacity(bins),
+        valid_bins: 0,
+        mean: vec![0.0; 3 * bins],
+        gram: vec![0.0; n * n],
+        placement_gram: (placement != PlacementWeight::None).then(|| vec![0.0; n * n]),
+        rows: keep_rows.then(|| vec![vec![0.0f32; 3 * bins]; n]),
+        deviation_max: vec![0.0; n],
+        value_max: vec![0.0; n + 1],
+    };
+    // Batches of chunks run in parallel and are merged in order as each batch ends, so peak
+    // memory is the kept rows plus one batch, and the sums do not depend on the thread count.
+    let batch = 2 * rayon::current_num_threads().max(1);
+    for group in ranges.chunks(batch) {
+        let chunks: Vec<Chunk> = group
+            .par_iter()
+            .map(|r| {
+                let c = process_chunk(inputs, r.clone(), placement, keep_rows);
+                bar.inc(1);
+                c
+            })
+            .collect::<Result<_>>()?;
+        for (chunk, r) in chunks.into_iter().zip(group) {
+            merge(&mut pass, chunk, r);
+        }
+    }
+    bar.finish_and_clear();
+    pass.valid_bins = pass.valid.iter().filter(|v| **v).count();
+    Ok(pass)
+}

@@ -1,0 +1,91 @@
+//! The fit: from N MERL tables to latent points that maximise the GP log-likelihood, and the
+//! model file (`docs/DESIGN.md`, "The mathematics" and "The model file").
+//!
+//! The stages, in data-flow order: [`gram`] streams the inputs once (μ, the valid mask, G),
+//! [`likelihood`] evaluates L(X) and its gradient from G alone, [`optimize`] searches for X,
+//! [`placement`] runs that search for one Gram pass, and [`fit_to_file`] hands the result to
+//! [`crate::model_file`].
+
+pub mod gram;
+pub mod likelihood;
+pub mod optimize;
+pub mod options;
+pub mod placement;
+
+pub use options::FitOptions;
+pub use placement::{place, Placement};
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use crate::error::Result;
+use crate::fit::gram::gram_pass;
+use crate::io::inputs::InputSet;
+use crate::model_file::{write_model, ModelContents, RowSource};
+use crate::progress::Progress;
+
+/// What a whole fit did, for the command's report.
+#[derive(Clone, Debug)]
+pub struct FitSummary {
+    /// The inputs.
+    pub inputs: InputSet,
+    /// Valid bins.
+    pub valid_bins: usize,
+    /// The placement.
+    pub placement: Placement,
+    /// Seconds reading + Gram.
+    pub gram_seconds: f64,
+    /// Seconds optimising.
+    pub optimize_seconds: f64,
+    /// Seconds writing the model.
+    pub write_seconds: f64,
+    /// Model file size.
+    pub model_bytes: u64,
+}
+
+/// Reads `inputs`, places the latent points and writes the model to `out`.
+pub fn fit_to_file(
+    inputs: &[PathBuf],
+    out: &Path,
+    opts: &FitOptions,
+    progress: &Progress,
+) -> Result<FitSummary> {
+    opts.check()?;
+    let set = InputSet::open(inputs)?;
+    let t0 = Instant::now();
+    let pass = gram_pass(&set, opts.placement, !opts.low_memory, progress)?;
+    let gram_seconds = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let placement = place(&pass, opts, progress)?;
+    let optimize_seconds = t1.elapsed().as_secs_f64();
+    let t2 = Instant::now();
+    let rows = match &pass.rows {
+        Some(rows) => RowSource::Memory(rows),
+        None => RowSource::Inputs(&set),
+    };
+    let deviation_norms = pass.deviation_norms();
+    let contents = ModelContents {
+        names: &set.names,
+        shape: pass.shape,
+        latent_dim: opts.dim,
+        latent: &placement.latent,
+        factor: &placement.factor,
+        nugget: placement.nugget,
+        report: placement.report,
+        valid: &pass.valid,
+        mean: &pass.mean,
+        deviation_norms: &deviation_norms,
+        deviation_max: &pass.deviation_max,
+        value_max: &pass.value_max,
+    };
+    let model_bytes = write_model(out, &contents, &rows, opts.precision, opts.layout)?;
+    Ok(FitSummary {
+        valid_bins: pass.valid_bins,
+        inputs: set,
+        placement,
+        gram_seconds,
+        optimize_seconds,
+        write_seconds: t2.elapsed().as_secs_f64(),
+        model_bytes,
+    })
+}

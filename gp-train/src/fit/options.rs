@@ -1,0 +1,68 @@
+//! What a fit can be told, and the checks that keep it in range.
+
+use gp_core::format::{Layout, Optimizer, PlacementWeight, Precision};
+
+use crate::error::{Error, Result};
+
+/// Everything `fit` can be told.
+#[derive(Clone, Copy, Debug)]
+pub struct FitOptions {
+    /// Latent dimension d (1..=16).
+    pub dim: usize,
+    /// Nugget δ (0 < δ ≤ 1).
+    pub nugget: f64,
+    /// Seed (0: no tie-breaking perturbation of the PCA start).
+    pub seed: u64,
+    /// Optimiser.
+    pub optimizer: Optimizer,
+    /// Likelihood evaluation budget.
+    pub max_evals: usize,
+    /// Data transform for placement.
+    pub placement: PlacementWeight,
+    /// Payload precision.
+    pub precision: Precision,
+    /// Payload layout.
+    pub layout: Layout,
+    /// Stream the files twice instead of holding the rows.
+    pub low_memory: bool,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        FitOptions {
+            dim: 2,
+            nugget: 1e-4,
+            seed: 1,
+            optimizer: Optimizer::Lbfgs,
+            max_evals: 20_000,
+            placement: PlacementWeight::None,
+            precision: Precision::F32,
+            // Measured: bin-major point queries are faster at every capacity (README, Performance).
+            layout: Layout::BinMajor,
+            low_memory: false,
+        }
+    }
+}
+
+impl FitOptions {
+    pub(crate) fn check(&self) -> Result<()> {
+        if !(1..=gp_core::format::MAX_LATENT_DIM as usize).contains(&self.dim) {
+            return Err(Error::InvalidArgument(format!(
+                "--dim {} is not in 1..=16",
+                self.dim
+            )));
+        }
+        if !(self.nugget.is_finite() && self.nugget > 0.0 && self.nugget <= 1.0) {
+            return Err(Error::InvalidArgument(format!(
+                "--nugget {} is not in (0, 1]",
+                self.nugget
+            )));
+        }
+        if self.max_evals == 0 {
+            return Err(Error::InvalidArgument(
+                "--max-evals must be at least 1".into(),
+            ));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,178 @@
+//! The fit's inputs: MERL files named directly or found in folders, checked to share one table
+//! shape, and read back in chunks of bins across all files at once (what the Gram matrix needs).
+//!
+//! Reading by chunk keeps memory at O(N · chunk): no file is ever held whole. Every chunk is
+//! decoded with the same checks as [`MerlFile::read`] (non-finite values are errors naming the
+//! file and byte offset).
+
+use std::fs::File;
+use std::io::{Read, Seek, SeekFrom};
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use gp_core::{TableShape, MERL_SCALES};
+
+use crate::error::{Error, Result};
+use crate::io::merl::{MerlFile, HEADER_BYTES};
+
+/// Bins per chunk when the inputs are streamed: N · 3 · 16384 f64 ≈ 39 MB for N = 100. The
+/// Gram matrix sums chunk by chunk, so this also fixes its summation order.
+pub const CHUNK_BINS: usize = 16384;
+
+/// The chunks of bins `0..bins`, in order, each [`CHUNK_BINS`] long but the last.
+pub fn bin_chunks(bins: usize) -> impl Iterator<Item = Range<usize>> {
+    (0..bins)
+        .step_by(CHUNK_BINS)
+        .map(move |s| s..(s + CHUNK_BINS).min(bins))
+}
+
+/// The set of input tables of a fit.
+#[derive(Clone, Debug)]
+pub struct InputSet {
+    /// Material names (file stems), in input order.
+    pub names: Vec<String>,
+    /// Files, in input order.
+    pub paths: Vec<PathBuf>,
+    /// The common table shape.
+    pub shape: TableShape,
+}
+
+impl InputSet {
+    /// Expands `inputs` (files, or folders whose `*.binary` files are taken in name order) and
+    /// checks that every file's header is valid and all shapes agree.
+    pub fn open(inputs: &[PathBuf]) -> Result<Self> {
+        let mut paths = Vec::new();
+        for input in inputs {
+            if input.is_dir() {
+                let mut found: Vec<PathBuf> = std::fs::read_dir(input)
+                    .map_err(|e| Error::read(input, e))?
+                    .filter_map(|e| e.ok().map(|e| e.path()))
+                    .filter(|p| p.extension().is_some_and(|x| x == "binary"))
+                    .collect();
+                found.sort();
+                if found.is_empty() {
+                    return Err(Error::InvalidArgument(format!(
+                        "{}: folder holds no .binary files",
+                        input.display()
+                    )));
+                }
+                paths.extend(found);
+            } else {
+                paths.push(input.clone());
+            }
+        }
+        if paths.len() < 2 {
+            return Err(Error::InvalidArgument(format!(
+                "a fit needs at least 2 materials, got {}",
+                paths.len()
+            )));
+        }
+        if paths.len() > gp_core::format::MAX_MATERIALS as usize {
+            return Err(Error::InvalidArgument(format!(
+                "at most {} materials",
+                gp_core::format::MAX_MATERIALS
+            )));
+        }
+        let mut shape = None;
+        for p in &paths {
+            let s = MerlFile::read_shape(p)?;
+            match shape {
+                None => shape = Some(s),
+                Some(first) if first != s => {
+                    return Err(Error::format(
+                        p,
+                        0,
+                        format!(
+                            "table is {}x{}x{} but {} is {}x{}x{}; all inputs must share one shape",
+                            s.theta_h,
+                            s.theta_d,
+                            s.phi_d,
+                            paths[0].display(),
+                            first.theta_h,
+                            first.theta_d,
+                            first.phi_d
+                        ),
+                    ))
+                }
+                Some(_) => {}
+            }
+        }
+        let names = paths
+            .iter()
+            .map(|p| {
+                p.file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default()
+            })
+            .collect();
+        Ok(InputSet {
+            names,
+            paths,
+            shape: shape.expect("at least two paths"),
+        })
+    }
+
+    /// Number of materials.
+    pub fn len(&self) -> usize {
+        self.paths.len()
+    }
+
+    /// Whether there are no materials (never true for an opened set).
+    pub fn is_empty(&self) -> bool {
+        self.paths.is_empty()
+    }
+
+    /// Physical values of bins `bins` of every file: `out[i][c * len + k]` is material i,
+    /// channel c, bin `bins.start + k`. Negative (missing) stored values stay negative.
+    pub fn read_chunk(&self, bins: Range<usize>) -> Result<Vec<Vec<f64>>> {
+        let n = bins.len();
+        let total = self.shape.bins();
+        let mut buf = vec![0u8; 8 * n];
+        self.paths
+            .iter()
+            .map(|path| {
+                let mut file = File::open(path).map_err(|e| Error::read(path, e))?;
+                let mut values = Vec::with_capacity(3 * n);
+                for c in 0..3 {
+                    let offset = HEADER_BYTES + 8 * (c * total + bins.start) as u64;
+                    file.seek(SeekFrom::Start(offset))
+                        .map_err(|e| Error::read(path, e))?;
+                    file.read_exact(&mut buf).map_err(|e| {
+                        Error::format(
+                            path,
+                            offset,
+                            format!("file ended early ({e}); was it changed during the fit?"),
+                        )
+                    })?;
+                    for (k, b) in buf.chunks_exact(8).enumerate() {
+                        let v = f64::from_le_bytes(b.try_into().expect("8 bytes"));
+                        if !v.is_finite() {
+                            return Err(Error::format(
+                                path,
+                                offset + 8 * k as u64,
+                                format!("value {v} is not finite"),
+                            ));
+                        }
+                        values.push(v * MERL_SCALES[c]);
+                    }
+                }
+                Ok(values)
+            })
+            .collect()
+    }
+}
+
+impl MerlFile {
+    /// Reads and validates only the header (shape and file size) of a `.binary` file.
+    pub fn read_shape(path: &Path) -> Result<TableShape> {
+        let mut file = File::open(path).map_err(|e| Error::read(path, e))?;
+        let len = file.metadata().map_err(|e| Error::read(path, e))?.len();
+        let mut header = [0u8; 12];
+        if len < HEADER_BYTES {
+            return Err(crate::io::merl::truncated_header(path, len));
+        }
+        file.read_exact(&mut header)
+            .map_err(|e| Error::read(path, e))?;
+        crate::io::merl::shape_from_header(&header, len, path)
+    }
+}

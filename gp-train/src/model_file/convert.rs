@@ -1,0 +1,98 @@
+//! A model written again in another precision and/or layout (`gp-train convert`, and the f16
+//! twin `gp-train bench` measures): its latent points, factor and fit report are copied, and its
+//! rows are its stored values in physical units, so converting an f32 model to f16 rounds once.
+
+use std::path::Path;
+
+use gp_core::format::{Layout, Precision};
+use gp_core::Model;
+
+use crate::error::Result;
+use crate::model_file::contents::{physical, ModelContents, RowSource};
+use crate::model_file::writer::{model_bytes, write_model};
+
+/// What a model holds, as owned arrays that [`ModelContents`] borrows.
+struct Owned {
+    names: Vec<String>,
+    latent: Vec<f64>,
+    factor: Vec<f64>,
+    valid: Vec<bool>,
+    mean: Vec<f64>,
+    deviation_norms: Vec<f64>,
+    deviation_max: Vec<f64>,
+    value_max: Vec<f64>,
+}
+
+fn owned(model: &Model<'_>) -> Owned {
+    let (n, bins, dim) = (
+        model.material_count(),
+        model.shape().bins(),
+        model.latent_dim(),
+    );
+    let abs_max = |i: usize| {
+        (0..3 * bins).fold(0.0f64, |m, cb| {
+            m.max((physical(model, i, cb / bins, cb % bins) as f64).abs())
+        })
+    };
+    Owned {
+        names: (0..n)
+            .map(|i| model.material_name(i).unwrap_or("").to_string())
+            .collect(),
+        latent: (0..n * dim)
+            .map(|k| model.latent(k / dim, k % dim))
+            .collect(),
+        factor: (0..n * n).map(|k| model.factor(k / n, k % n)).collect(),
+        valid: (0..bins).map(|b| model.is_valid_bin(b)).collect(),
+        mean: (0..3 * bins)
+            .map(|cb| physical(model, n, cb / bins, cb % bins) as f64)
+            .collect(),
+        deviation_norms: (0..n).map(|i| model.deviation_norm(i)).collect(),
+        deviation_max: (0..n).map(|i| model.deviation_max(i)).collect(),
+        value_max: (0..=n).map(abs_max).collect(),
+    }
+}
+
+fn contents<'a>(model: &Model<'_>, o: &'a Owned) -> ModelContents<'a> {
+    ModelContents {
+        names: &o.names,
+        shape: model.shape(),
+        latent_dim: model.latent_dim(),
+        latent: &o.latent,
+        factor: &o.factor,
+        nugget: model.header().nugget,
+        report: model.header().fit,
+        valid: &o.valid,
+        mean: &o.mean,
+        deviation_norms: &o.deviation_norms,
+        deviation_max: &o.deviation_max,
+        value_max: &o.value_max,
+    }
+}
+
+/// Writes `model` to `path` in `precision` and `layout`; returns the file's size.
+pub fn write_converted(
+    path: &Path,
+    model: &Model<'_>,
+    precision: Precision,
+    layout: Layout,
+) -> Result<u64> {
+    let o = owned(model);
+    write_model(
+        path,
+        &contents(model, &o),
+        &RowSource::Model(model),
+        precision,
+        layout,
+    )
+}
+
+/// The bytes [`write_converted`] would write, in memory.
+pub fn converted_bytes(model: &Model<'_>, precision: Precision, layout: Layout) -> Result<Vec<u8>> {
+    let o = owned(model);
+    model_bytes(
+        &contents(model, &o),
+        &RowSource::Model(model),
+        precision,
+        layout,
+    )
+}

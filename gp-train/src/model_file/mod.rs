@@ -1,0 +1,13 @@
+//! The `.gpb` model file, written: one description of what a model holds ([`ModelContents`]),
+//! where its rows come from ([`RowSource`]), the [`writer`], and [`convert`] (a model's own
+//! contents and rows, to write it again in another precision or layout).
+//!
+//! A fit describes its inputs and placement; `convert` and `bench`'s f16 twin describe an
+//! existing model. The writer never looks further upstream than this description.
+
+pub mod contents;
+pub mod convert;
+pub mod writer;
+
+pub use contents::{ModelContents, RowSource};
+pub use writer::{model_bytes, write_model};

@@ -1,0 +1,8 @@
+//! Pictures: [`render`] draws spheres of any BRDF under point and environment light,
+//! [`latent_map`] lays a model's latent space out as a grid of spheres, [`plot`] draws charts,
+//! and [`canvas`] composes images and labels and writes PNG files.
+
+pub mod canvas;
+pub mod latent_map;
+pub mod plot;
+pub mod render;

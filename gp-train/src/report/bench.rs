@@ -1,0 +1,460 @@
+//! `gp-train bench`: run time against error (docs/DESIGN.md §6–7). For every lookup setting (payload
+//! f32/f16, capacity M, nearest/trilinear, baked) it measures the median time per lookup on a
+//! fixed random set of direction pairs and latent points, the ratio to a plain nearest-bin MERL
+//! lookup timed in the same rounds, and the cosine-weighted relative RMSE against an f64,
+//! untruncated evaluation of the model.
+//!
+//! The reference is computed here, independently of [`gp_core::Material`]: all N kriging weights
+//! in f64, every row of the f32 model accumulated in f64 (the f16 settings are measured against
+//! the f32 reference too, so their error includes the f16 rounding). Like the lookups, the
+//! reference clamps negative samples to 0 (before blending, for trilinear), since that is what a
+//! renderer receives. Time and error are measured on the same pairs. Materials are made with
+//! threshold 0, so the capacity alone decides which rows are kept.
+//!
+//! Timing: each round times the baseline and then every setting over all pairs and latent
+//! points; the report gives the median over rounds of ns per lookup and of the per-round ratio,
+//! so drift on a shared machine cancels in the ratio.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use gp_core::format::Precision;
+use gp_core::table::trilinear_blend;
+use gp_core::{Brdf, HalfDiff, Interpolation, Material, MaterialOptions, Model, TableBrdf};
+use serde::Serialize;
+
+use crate::report::sampling::{direction_pairs, latent_points, DirectionPair};
+use crate::report::statistics::{cosine_weighted_error, median};
+
+/// How much to measure.
+#[derive(Clone, Copy, Debug)]
+pub struct BenchOptions {
+    /// Direction pairs per latent point.
+    pub pairs: usize,
+    /// Random latent points.
+    pub latents: usize,
+    /// Timing rounds (the median is reported).
+    pub rounds: usize,
+    /// Seed of the pairs and latent points.
+    pub seed: u64,
+}
+
+impl Default for BenchOptions {
+    fn default() -> Self {
+        BenchOptions {
+            pairs: 4096,
+            latents: 8,
+            rounds: 9,
+            seed: 1,
+        }
+    }
+}
+
+/// The capacities measured; 0 stands for "all N rows".
+pub const CAPACITIES: [usize; 6] = [4, 8, 16, 32, 64, 0];
+
+/// Largest N measured as "all rows" (the stack scratch of [`gp_core::Material::new`]).
+const ALL_ROWS: usize = gp_core::material::STACK_SCRATCH;
+
+/// One lookup setting.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Setting {
+    /// Payload precision of the model used.
+    pub precision: Precision,
+    /// Rows kept (None: a baked table).
+    pub capacity: Option<usize>,
+    /// Lookup mode.
+    pub interpolation: Interpolation,
+}
+
+impl Setting {
+    /// A short label: "f32 M=8 nearest", "f16 baked trilinear".
+    pub fn label(&self, n: usize) -> String {
+        let p = match self.precision {
+            Precision::F32 => "f32",
+            Precision::F16 => "f16",
+        };
+        let i = match self.interpolation {
+            Interpolation::Nearest => "nearest",
+            Interpolation::Trilinear => "trilinear",
+        };
+        match self.capacity {
+            None => format!("{p} baked {i}"),
+            Some(m) if m >= n => format!("{p} M=N({n}) {i}"),
+            Some(m) => format!("{p} M={m} {i}"),
+        }
+    }
+}
+
+/// What one setting measured.
+#[derive(Clone, Debug, Serialize)]
+pub struct SettingResult {
+    /// The setting.
+    pub setting: Setting,
+    /// Its label.
+    pub label: String,
+    /// Median ns per lookup over the rounds.
+    pub median_ns: f64,
+    /// Median over rounds of (this setting's time / the baseline's time).
+    pub ratio: f64,
+    /// Cosine-weighted relative RMSE against the f64 reference, mean over latent points.
+    pub error_mean: f64,
+    /// The same, worst latent point.
+    pub error_max: f64,
+    /// Rows the materials kept, mean over latent points (N for baked tables).
+    pub rows_mean: f64,
+}
+
+/// The whole report.
+#[derive(Clone, Debug, Serialize)]
+pub struct ParetoReport {
+    /// Materials in the model.
+    pub materials: usize,
+    /// Latent dimension.
+    pub latent_dim: usize,
+    /// Table shape (θh, θd, φd).
+    pub table: [u32; 3],
+    /// Payload precision of the model given.
+    pub model_precision: Precision,
+    /// Pairs per latent point.
+    pub pairs: usize,
+    /// The latent points.
+    pub latents: Vec<Vec<f64>>,
+    /// Timing rounds.
+    pub rounds: usize,
+    /// Median ns of the baseline: a nearest-bin lookup in an f64 MERL table.
+    pub baseline_ns: f64,
+    /// Median µs to make one material with M = 32 (weights and row selection).
+    pub material_new_us: f64,
+    /// Median ms to bake one material at full N.
+    pub bake_ms: f64,
+    /// Median ms to open (validate) the model.
+    pub open_ms: f64,
+    /// Every setting, in measurement order.
+    pub settings: Vec<SettingResult>,
+}
+
+fn half_diff(wi: [f32; 3], wo: [f32; 3]) -> Option<HalfDiff> {
+    HalfDiff::from_directions(wi.map(f64::from), wo.map(f64::from)).ok()
+}
+
+/// The f64, untruncated, clamped model value at each pair for the material at `latent`.
+pub fn reference(
+    model: &Model<'_>,
+    latent: &[f64],
+    pairs: &[([f32; 3], [f32; 3])],
+    interpolation: Interpolation,
+) -> Result<Vec<[f64; 3]>, gp_core::Error> {
+    let n = model.material_count();
+    let mut w = vec![0.0; n];
+    gp_core::kernel::kriging_weights(model, latent, &mut w)?;
+    let mean_weight = 1.0 - w.iter().sum::<f64>();
+    let shape = model.shape();
+    let value = |b: usize| -> [Option<f64>; 3] {
+        if !model.is_valid_bin(b) {
+            return [None; 3];
+        }
+        let mut rgb = [0.0; 3];
+        for (c, v) in rgb.iter_mut().enumerate() {
+            let mut s = mean_weight * model.mean_value(c, b) as f64 * model.row_scale(n);
+            for (i, wi) in w.iter().enumerate() {
+                s += wi * model.row_value(i, c, b) as f64 * model.row_scale(i);
+            }
+            *v = s.max(0.0);
+        }
+        rgb.map(Some)
+    };
+    Ok(pairs
+        .iter()
+        .map(|&(wi, wo)| {
+            let Some(hd) = half_diff(wi, wo) else {
+                return [0.0; 3];
+            };
+            match interpolation {
+                Interpolation::Nearest => {
+                    value(shape.bin_offset(shape.bin_of(&hd))).map(|v| v.unwrap_or(0.0))
+                }
+                Interpolation::Trilinear => trilinear_blend(shape, &hd, value),
+            }
+        })
+        .collect())
+}
+
+/// Runs every pair through the BRDF at latent point `l` into `out`; returns the seconds.
+type EvalAll<'a> = Box<dyn Fn(usize, &[DirectionPair], &mut [[f32; 3]]) -> f64 + 'a>;
+
+/// The lookups of one setting at every latent point, behind one interface: `eval_all(l, …)`
+/// runs every pair through the BRDF at latent point `l` and returns the seconds it took. The
+/// loop inside is monomorphised for each BRDF type, so the indirection costs one call per
+/// 4,096 lookups, not one per lookup.
+struct Lookups<'a> {
+    eval_all: EvalAll<'a>,
+    rows: Vec<usize>,
+}
+
+impl<'a> Lookups<'a> {
+    fn new<B: Brdf + 'a>(brdfs: Vec<B>, rows: Vec<usize>) -> Self {
+        Lookups {
+            eval_all: Box::new(move |l, pairs, out| run(&brdfs[l], pairs, out)),
+            rows,
+        }
+    }
+
+    fn eval_all(&self, l: usize, pairs: &[([f32; 3], [f32; 3])], out: &mut [[f32; 3]]) -> f64 {
+        (self.eval_all)(l, pairs, out)
+    }
+}
+
+/// Materials with capacity M (and `options`) at every latent point.
+fn materials<'a, const M: usize>(
+    model: &Model<'a>,
+    latents: &[Vec<f64>],
+    options: MaterialOptions,
+    scratch: &mut [f64],
+) -> Result<Lookups<'a>, gp_core::Error> {
+    let m: Vec<Material<'a, M>> = latents
+        .iter()
+        .map(|x| Material::new_with_scratch(model, x, options, scratch))
+        .collect::<Result<_, _>>()?;
+    let rows = m.iter().map(|m| m.rows().len()).collect();
+    Ok(Lookups::new(m, rows))
+}
+
+/// Runs every lookup of one BRDF over the pairs into `out`; returns the elapsed seconds.
+fn run(brdf: &impl Brdf, pairs: &[([f32; 3], [f32; 3])], out: &mut [[f32; 3]]) -> f64 {
+    let start = Instant::now();
+    for (o, &(wi, wo)) in out.iter_mut().zip(pairs) {
+        *o = brdf.eval(black_box(wi), black_box(wo));
+    }
+    black_box(&out);
+    start.elapsed().as_secs_f64()
+}
+
+/// Baked tables of one model at every latent point (f32 values, one Vec per point).
+fn bake_all(
+    model: &Model<'_>,
+    latents: &[Vec<f64>],
+    scratch: &mut [f64],
+) -> Result<Vec<Vec<f32>>, gp_core::Error> {
+    let options = MaterialOptions {
+        capacity: ALL_ROWS,
+        threshold: 0.0,
+        ..Default::default()
+    };
+    latents
+        .iter()
+        .map(|x| {
+            let m: Material<'_, ALL_ROWS> = Material::new_with_scratch(model, x, options, scratch)?;
+            let mut values = vec![0.0f32; m.baked_len()];
+            m.bake(&mut values)?;
+            Ok(values)
+        })
+        .collect()
+}
+
+/// Measures every setting on `models` (the f32 model first when there is one; the reference is
+/// made from `models[0]`). `progress` is told each setting's label as it starts.
+pub fn measure(
+    models: &[&Model<'_>],
+    options: BenchOptions,
+    progress: &mut dyn FnMut(&str),
+) -> Result<ParetoReport, gp_core::Error> {
+    let base = models[0];
+    let n = base.material_count();
+    let shape = base.shape();
+    let pairs = direction_pairs(options.pairs.max(1), options.seed);
+    let latents = latent_points(base, options.latents.max(1), options.seed);
+    let mut scratch = vec![0.0; n];
+    let interps = [Interpolation::Nearest, Interpolation::Trilinear];
+    progress("reference (f64, all rows)");
+    let references: Vec<Vec<Vec<[f64; 3]>>> = interps
+        .iter()
+        .map(|&i| {
+            latents
+                .iter()
+                .map(|x| reference(base, x, &pairs, i))
+                .collect::<Result<Vec<_>, _>>()
+        })
+        .collect::<Result<_, _>>()?;
+
+    // The baseline: a plain f64 MERL table (the baked f32 material at the first latent point).
+    let mut baked: Vec<Vec<Vec<f32>>> = Vec::new();
+    let mut bake_times = Vec::new();
+    for model in models {
+        progress("baking");
+        let start = Instant::now();
+        baked.push(bake_all(model, &latents, &mut scratch)?);
+        bake_times.push(start.elapsed().as_secs_f64() / latents.len() as f64);
+    }
+    let merl_values: Vec<f64> = baked[0][0].iter().map(|v| *v as f64).collect();
+    let merl = TableBrdf::new(
+        gp_core::MerlTable::new(shape, [1.0; 3], &merl_values)?,
+        Interpolation::Nearest,
+    );
+
+    let mut settings: Vec<(Setting, Lookups<'_>)> = Vec::new();
+    for (model, tables) in models.iter().zip(&baked) {
+        let precision = model.precision();
+        for &interpolation in &interps {
+            // Capacities at or above N all keep every row: measure them once, as "N".
+            let capacities = CAPACITIES.iter().filter(|&&m| m == 0 || m < n);
+            for &capacity in capacities {
+                // Threshold 0: the capacity alone decides which rows are kept.
+                let options = MaterialOptions {
+                    capacity: if capacity == 0 { ALL_ROWS } else { capacity },
+                    interpolation,
+                    threshold: 0.0,
+                    ..Default::default()
+                };
+                let s = &mut scratch;
+                let lookups = match capacity {
+                    4 => materials::<4>(model, &latents, options, s)?,
+                    8 => materials::<8>(model, &latents, options, s)?,
+                    16 => materials::<16>(model, &latents, options, s)?,
+                    32 => materials::<32>(model, &latents, options, s)?,
+                    64 => materials::<64>(model, &latents, options, s)?,
+                    _ => materials::<ALL_ROWS>(model, &latents, options, s)?,
+                };
+                let capacity = if capacity == 0 {
+                    n.min(ALL_ROWS)
+                } else {
+                    capacity
+                };
+                settings.push((
+                    Setting {
+                        precision,
+                        capacity: Some(capacity),
+                        interpolation,
+                    },
+                    lookups,
+                ));
+            }
+            let tables = tables
+                .iter()
+                .map(|t| {
+                    Ok(TableBrdf::new(
+                        gp_core::MerlTable::new(shape, [1.0; 3], t)?,
+                        interpolation,
+                    ))
+                })
+                .collect::<Result<Vec<_>, gp_core::Error>>()?;
+            let rows = vec![n; tables.len()];
+            settings.push((
+                Setting {
+                    precision,
+                    capacity: None,
+                    interpolation,
+                },
+                Lookups::new(tables, rows),
+            ));
+        }
+    }
+
+    // Errors (untimed).
+    let mut out = vec![[0.0f32; 3]; pairs.len()];
+    let mut errors = Vec::new();
+    for (setting, lookups) in &settings {
+        progress(&setting.label(n));
+        let k = interps
+            .iter()
+            .position(|i| *i == setting.interpolation)
+            .unwrap_or(0);
+        let e: Vec<f64> = (0..latents.len())
+            .map(|l| {
+                lookups.eval_all(l, &pairs, &mut out);
+                cosine_weighted_error(&pairs, &out, &references[k][l])
+            })
+            .collect();
+        let rows = lookups.rows.iter().sum::<usize>() as f64 / latents.len() as f64;
+        errors.push((e, rows));
+    }
+
+    // Timing rounds: the baseline, then every setting, each over all latent points and pairs.
+    progress("timing");
+    let lookups = (pairs.len() * latents.len()) as f64;
+    let mut baseline = Vec::new();
+    let mut times = vec![Vec::new(); settings.len()];
+    let mut ratios = vec![Vec::new(); settings.len()];
+    for _ in 0..options.rounds.max(1) {
+        let mut t0 = 0.0;
+        for _ in &latents {
+            t0 += run(&merl, &pairs, &mut out);
+        }
+        baseline.push(t0 / lookups * 1e9);
+        for (k, (_, setting)) in settings.iter().enumerate() {
+            let t: f64 = (0..latents.len())
+                .map(|l| setting.eval_all(l, &pairs, &mut out))
+                .sum();
+            times[k].push(t / lookups * 1e9);
+            ratios[k].push(t / t0);
+        }
+    }
+
+    // Material creation and model open.
+    let mut creation = Vec::new();
+    let mut opening = Vec::new();
+    for _ in 0..options.rounds.max(1) {
+        let start = Instant::now();
+        let m: Material<'_, 32> = Material::new_with_scratch(
+            base,
+            &latents[0],
+            MaterialOptions::default(),
+            &mut scratch,
+        )?;
+        black_box(&m);
+        creation.push(start.elapsed().as_secs_f64() * 1e6);
+        let start = Instant::now();
+        black_box(Model::from_bytes(base.bytes())?);
+        opening.push(start.elapsed().as_secs_f64() * 1e3);
+    }
+
+    let results = settings
+        .iter()
+        .zip(errors)
+        .zip(times.into_iter().zip(ratios))
+        .map(|(((setting, _), (e, rows)), (t, r))| SettingResult {
+            setting: *setting,
+            label: setting.label(n),
+            median_ns: median(t),
+            ratio: median(r),
+            error_mean: e.iter().sum::<f64>() / e.len() as f64,
+            error_max: e.iter().copied().fold(0.0, f64::max),
+            rows_mean: rows,
+        })
+        .collect();
+    Ok(ParetoReport {
+        materials: n,
+        latent_dim: base.latent_dim(),
+        table: [shape.theta_h, shape.theta_d, shape.phi_d],
+        model_precision: base.precision(),
+        pairs: pairs.len(),
+        latents,
+        rounds: options.rounds.max(1),
+        baseline_ns: median(baseline),
+        material_new_us: median(creation),
+        bake_ms: bake_times[0] * 1e3,
+        open_ms: median(opening),
+        settings: results,
+    })
+}
+
+/// The settings that no other setting among `results` beats in both time and error (sorted by
+/// time).
+pub fn pareto_front<'r>(
+    results: impl IntoIterator<Item = &'r SettingResult>,
+) -> Vec<&'r SettingResult> {
+    let results: Vec<&SettingResult> = results.into_iter().collect();
+    let mut front: Vec<&SettingResult> = results
+        .iter()
+        .copied()
+        .filter(|a| {
+            !results.iter().any(|b| {
+                b.median_ns <= a.median_ns
+                    && b.error_mean <= a.error_mean
+                    && (b.median_ns < a.median_ns || b.error_mean < a.error_mean)
+            })
+        })
+        .collect();
+    front.sort_by(|a, b| a.median_ns.total_cmp(&b.median_ns));
+    front
+}

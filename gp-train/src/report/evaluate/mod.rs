@@ -1,0 +1,330 @@
+//! `gp-train evaluate`: the accuracy report of docs/DESIGN.md §6, for several latent dimensions.
+//!
+//! Errors are the cosine-weighted relative RMSE over all valid bins,
+//! `‖ρ − ρ*‖_W / ‖ρ*‖_W` with `W = cos θi cos θo` at each bin's sample angles. Everything except
+//! exactness and the negative fraction comes from N × N Gram matrices, so the data is streamed
+//! only three times (Gram, per-material albedo, one evaluation pass) whatever the number of
+//! dimensions:
+//!
+//! - **Exactness**: the model at each training point, with weights solved in f64 (no snapping
+//!   to eᵢ, which gp-core does), against the stored input: the largest per-value relative error
+//!   `|m − Z| / max(|Z|, 1e-4 sr⁻¹)`. Also the *limit* as x → xᵢ, where the nugget leaves the
+//!   kernel vector (`w = eᵢ − (δ + jitter) K⁻¹ eᵢ`): the jump a user sees next to a material.
+//! - **Placement**: on the raw data by default, as `fit` does, or on the cosine-weighted data.
+//! - **Leave-one-out**: for each material j, the fit without j (warm-started from the full fit's
+//!   other points and refined with `loo_evals` L-BFGS evaluations; a fit from scratch per j would
+//!   cost N times the whole fit), then the latent point that best reproduces j (Hooke–Jeeves on
+//!   the error itself, from j's full-fit point and the three best training points), and its
+//!   error. PCA with d components on the same N − 1 materials, in the same weighted norm, is the
+//!   comparison.
+//! - **Plausibility**: at random latent points between materials (as `gp-train bench` picks
+//!   them), the fraction of negative values over all valid bins and channels, and the largest
+//!   directional albedo. Albedo is linear in the table, so it is interpolated from the inputs'
+//!   albedos with the same weights (negative values included, i.e. before any clamping).
+
+mod leave_one_out;
+mod options;
+mod pass;
+
+pub use options::EvaluateOptions;
+
+use std::time::Instant;
+
+use gp_core::format::{Optimizer, PlacementWeight};
+use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::fit::gram::gram_pass;
+use crate::fit::likelihood::factor_with_ladder;
+use crate::fit::FitOptions;
+use crate::io::inputs::InputSet;
+use crate::progress::Progress;
+
+use leave_one_out::leave_one_out;
+use pass::{evaluation_pass, input_albedos};
+
+/// Mean, median and largest of a list of errors.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct Summary {
+    /// Arithmetic mean.
+    pub mean: f64,
+    /// Median.
+    pub median: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+impl Summary {
+    fn of(v: &[f64]) -> Summary {
+        let mut s = v.to_vec();
+        s.sort_by(f64::total_cmp);
+        let k = s.len();
+        Summary {
+            mean: s.iter().sum::<f64>() / k.max(1) as f64,
+            median: crate::report::statistics::median(s.clone()),
+            max: s.last().copied().unwrap_or(f64::NAN),
+        }
+    }
+}
+
+/// The report of one latent dimension.
+#[derive(Clone, Debug, Serialize)]
+pub struct DimensionReport {
+    /// d.
+    pub dim: usize,
+    /// GP log-likelihood of the full fit.
+    pub log_likelihood: f64,
+    /// cond(K) of the full fit.
+    pub cond_k: f64,
+    /// Jitter the full fit's K needed.
+    pub jitter: f64,
+    /// Largest relative error at the training points (f64 solve, no snapping).
+    pub exact_max_relative: f64,
+    /// Cosine-weighted relative RMSE of the limit x → xᵢ, per material.
+    pub limit: Summary,
+    /// Leave-one-out error of the GP, per material.
+    pub loo: Vec<f64>,
+    /// Its summary.
+    pub loo_summary: Summary,
+    /// The latent point each held-out material was projected to.
+    pub loo_latent: Vec<Vec<f64>>,
+    /// Leave-one-out error of PCA with d components, per material.
+    pub pca: Vec<f64>,
+    /// Its summary.
+    pub pca_summary: Summary,
+    /// The random latent points.
+    pub random_latents: Vec<Vec<f64>>,
+    /// Fraction of negative values at the random points: mean and largest.
+    pub negative_fraction: Summary,
+    /// Largest directional albedo at the random points (any channel, angle and point).
+    pub max_albedo: f64,
+}
+
+/// The whole report.
+#[derive(Clone, Debug, Serialize)]
+pub struct EvaluationReport {
+    /// Material names.
+    pub names: Vec<String>,
+    /// Table shape (θh, θd, φd).
+    pub table: [u32; 3],
+    /// Valid bins.
+    pub valid_bins: usize,
+    /// Largest directional albedo of the inputs themselves.
+    pub input_max_albedo: f64,
+    /// One entry per dimension.
+    pub dims: Vec<DimensionReport>,
+    /// Seconds spent: Gram pass, albedos, fits, evaluation pass, leave-one-out.
+    pub seconds: [f64; 5],
+}
+
+/// Runs the whole evaluation.
+pub fn evaluate(
+    inputs: &InputSet,
+    options: &EvaluateOptions,
+    progress: &Progress,
+) -> Result<EvaluationReport> {
+    let n = inputs.len();
+    if n < 3 {
+        return Err(Error::InvalidArgument(format!(
+            "evaluate needs at least 3 materials for leave-one-out, got {n}"
+        )));
+    }
+    if options.dims.is_empty() || options.dims.iter().any(|&d| !(1..=16).contains(&d)) {
+        return Err(Error::InvalidArgument(format!(
+            "--dims {:?} must list dimensions in 1..=16",
+            options.dims
+        )));
+    }
+    if options.placement == PlacementWeight::Log {
+        return Err(Error::InvalidArgument(
+            "evaluate places on the raw or cosine-weighted data (--placement-weight none|cosine)"
+                .into(),
+        ));
+    }
+    if options.random_points == 0 || options.random_points > 4096 {
+        return Err(Error::InvalidArgument(format!(
+            "--random-points {} is not in 1..=4096",
+            options.random_points
+        )));
+    }
+    let mut seconds = [0.0; 5];
+    let start = Instant::now();
+    let mut pass = gram_pass(inputs, PlacementWeight::Cosine, false, progress)?;
+    // The raw Gram places the points (as `fit` does by default); the cosine-weighted one measures.
+    let gw = pass
+        .placement_gram
+        .take()
+        .unwrap_or_else(|| pass.gram.clone());
+    if options.placement == PlacementWeight::Cosine {
+        pass.placement_gram = Some(gw.clone());
+    }
+    seconds[0] = start.elapsed().as_secs_f64();
+    if pass.valid_bins == 0 {
+        return Err(Error::Inputs("no bin is measured in every input".into()));
+    }
+
+    let start = Instant::now();
+    let albedos = input_albedos(inputs, progress)?;
+    let input_max_albedo = albedos
+        .iter()
+        .flatten()
+        .flat_map(|a| a.iter().copied())
+        .fold(0.0f64, f64::max);
+    seconds[1] = start.elapsed().as_secs_f64();
+
+    // Full fits, and the weights of every evaluation point.
+    let start = Instant::now();
+    let mut fits = Vec::new();
+    for &dim in &options.dims {
+        let opts = FitOptions {
+            dim,
+            nugget: options.nugget,
+            seed: options.seed,
+            optimizer: Optimizer::Lbfgs,
+            max_evals: options.max_evals,
+            placement: options.placement,
+            ..FitOptions::default()
+        };
+        fits.push(crate::fit::place(&pass, &opts, progress)?);
+    }
+    seconds[2] = start.elapsed().as_secs_f64();
+
+    let start = Instant::now();
+    let mut training = Vec::new();
+    let mut random = Vec::new();
+    let mut random_weights = Vec::new();
+    let mut random_latents = Vec::new();
+    let mut limits = Vec::new();
+    for (fit, &dim) in fits.iter().zip(&options.dims) {
+        let diagonal = fit.nugget + fit.report.jitter;
+        let (chol, _) = factor_with_ladder(&fit.latent, dim, diagonal)?;
+        let k = crate::fit::likelihood::kernel_matrix(&fit.latent, dim, diagonal);
+        // Weights minus eᵢ at the training points: (K⁻¹ Kᵢ) − eᵢ, solved, not snapped.
+        let w = chol.solve(&k);
+        training.push(DMatrix::from_fn(n, n, |i, j| {
+            w[(j, i)] - f64::from(u8::from(i == j))
+        }));
+        // The limit x → xᵢ: the kernel vector without the diagonal term.
+        let mut limit = DMatrix::zeros(n, n);
+        for i in 0..n {
+            let mut k0 = k.column(i).into_owned();
+            k0[i] -= diagonal;
+            let w0 = chol.solve(&k0);
+            for j in 0..n {
+                limit[(i, j)] = w0[j] - f64::from(u8::from(i == j));
+            }
+        }
+        limits.push(limit);
+        let points = crate::report::sampling::points_between(
+            &fit.latent,
+            n,
+            dim,
+            options.random_points,
+            options.seed,
+        );
+        let rw: Vec<DVector<f64>> = points
+            .iter()
+            .map(|q| crate::fit::likelihood::weights_with(&chol, &fit.latent, dim, q))
+            .collect();
+        // m(q) − μ = Σ wᵢ Zcᵢ.
+        random.push(DMatrix::from_fn(rw.len(), n, |p, i| rw[p][i]));
+        random_weights.push(rw);
+        random_latents.push(points);
+    }
+    let totals = evaluation_pass(inputs, &pass, &training, &random, progress)?;
+    seconds[3] = start.elapsed().as_secs_f64();
+
+    // ‖Zⱼ‖²_W = ‖Zcⱼ‖²_W + 2⟨Zcⱼ, μ⟩_W + ‖μ‖²_W.
+    let norms: Vec<f64> = (0..n)
+        .map(|j| {
+            (gw[j * n + j] + 2.0 * totals.mean_products[j] + totals.mean_products[n])
+                .max(0.0)
+                .sqrt()
+        })
+        .collect();
+    let gwm = DMatrix::from_row_slice(n, n, &gw);
+
+    let start = Instant::now();
+    let bar = progress.bar((n * fits.len()) as u64, "leave-one-out");
+    let mut dims = Vec::new();
+    for (k, (fit, &dim)) in fits.iter().zip(&options.dims).enumerate() {
+        let limit: Vec<f64> = (0..n)
+            .map(|i| {
+                let e = limits[k].row(i).transpose();
+                let r = (e.transpose() * &gwm * &e)[(0, 0)].max(0.0).sqrt();
+                r / norms[i].max(f64::MIN_POSITIVE)
+            })
+            .collect();
+        let per_material: Vec<(f64, f64, Vec<f64>)> = (0..n)
+            .into_par_iter()
+            .map(|j| -> Result<(f64, f64, Vec<f64>)> {
+                let r = leave_one_out(&pass, &gw, fit, dim, j, options)?;
+                bar.inc(1);
+                Ok((r.0.sqrt() / norms[j], r.1.sqrt() / norms[j], r.2))
+            })
+            .collect::<Result<_>>()?;
+        let loo: Vec<f64> = per_material.iter().map(|m| m.0).collect();
+        let pca: Vec<f64> = per_material.iter().map(|m| m.1).collect();
+        let loo_latent: Vec<Vec<f64>> = per_material.into_iter().map(|m| m.2).collect();
+        let negative: Vec<f64> = totals.negatives[k]
+            .iter()
+            .map(|&c| c as f64 / totals.values.max(1) as f64)
+            .collect();
+        // Albedo at each random point: ā + Σ wᵢ (aᵢ − ā), ā the inputs' mean albedo.
+        let angles = albedos[0].len();
+        let mean_albedo: Vec<[f64; 3]> = (0..angles)
+            .map(|a| {
+                let mut s = [0.0; 3];
+                for m in &albedos {
+                    for c in 0..3 {
+                        s[c] += m[a][c] / n as f64;
+                    }
+                }
+                s
+            })
+            .collect();
+        let max_albedo = random_weights[k]
+            .iter()
+            .flat_map(|w| {
+                let mean_albedo = &mean_albedo;
+                let albedos = &albedos;
+                (0..angles).flat_map(move |a| {
+                    (0..3).map(move |c| {
+                        mean_albedo[a][c]
+                            + (0..n)
+                                .map(|i| w[i] * (albedos[i][a][c] - mean_albedo[a][c]))
+                                .sum::<f64>()
+                    })
+                })
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
+        dims.push(DimensionReport {
+            dim,
+            log_likelihood: fit.report.log_likelihood,
+            cond_k: fit.report.cond_k,
+            jitter: fit.report.jitter,
+            exact_max_relative: totals.exact[k].iter().copied().fold(0.0, f64::max),
+            limit: Summary::of(&limit),
+            loo_summary: Summary::of(&loo),
+            pca_summary: Summary::of(&pca),
+            loo,
+            loo_latent,
+            pca,
+            random_latents: random_latents[k].clone(),
+            negative_fraction: Summary::of(&negative),
+            max_albedo,
+        });
+    }
+    bar.finish_and_clear();
+    seconds[4] = start.elapsed().as_secs_f64();
+    Ok(EvaluationReport {
+        names: inputs.names.clone(),
+        table: [pass.shape.theta_h, pass.shape.theta_d, pass.shape.phi_d],
+        valid_bins: pass.valid_bins,
+        input_max_albedo,
+        dims,
+        seconds,
+    })
+}

@@ -1,0 +1,149 @@
+//! The streaming passes of `evaluate` over the inputs: the evaluation pass (every dimension's
+//! training and random points over every bin) and the inputs' directional albedos.
+
+use crate::brdf::albedo::{check_angles, directional_albedo, Quadrature};
+use crate::error::Result;
+use crate::fit::gram::cosine_weight;
+use crate::io::inputs::InputSet;
+use crate::io::merl::MerlFile;
+use crate::progress::Progress;
+use nalgebra::DMatrix;
+use rayon::prelude::*;
+
+pub(super) struct StreamTotals {
+    /// ⟨Zcⱼ, μ⟩_W per material, then ‖μ‖²_W.
+    pub(super) mean_products: Vec<f64>,
+    /// Per dimension, per training point: largest relative error.
+    pub(super) exact: Vec<Vec<f64>>,
+    /// Per dimension, per random point: negative values.
+    pub(super) negatives: Vec<Vec<u64>>,
+    /// Valid values (bins × channels).
+    pub(super) values: u64,
+}
+
+/// The evaluation pass: every dimension's training and random points over every bin.
+pub(super) fn evaluation_pass(
+    inputs: &InputSet,
+    pass: &crate::fit::gram::GramPass,
+    training: &[DMatrix<f64>],
+    random: &[DMatrix<f64>],
+    progress: &Progress,
+) -> Result<StreamTotals> {
+    let (n, shape) = (pass.n, pass.shape);
+    let bins = shape.bins();
+    let ranges: Vec<std::ops::Range<usize>> = crate::io::inputs::bin_chunks(bins).collect();
+    let bar = progress.bar(ranges.len() as u64, "evaluating");
+    let dims = training.len();
+    let part = |r: &std::ops::Range<usize>| -> Result<StreamTotals> {
+        let data = inputs.read_chunk(r.clone())?;
+        let len = r.len();
+        let cols: Vec<(usize, usize)> = (0..3)
+            .flat_map(|c| {
+                (0..len)
+                    .filter(|&k| pass.valid[r.start + k])
+                    .map(move |k| (c, k))
+            })
+            .collect();
+        let mu: Vec<f64> = cols
+            .iter()
+            .map(|&(c, k)| pass.mean[c * bins + r.start + k])
+            .collect();
+        let w: Vec<f64> = cols
+            .iter()
+            .map(|&(_, k)| cosine_weight(shape, r.start + k))
+            .collect();
+        let zc = DMatrix::from_fn(n, cols.len(), |i, q| {
+            let (c, k) = cols[q];
+            data[i][c * len + k] - mu[q]
+        });
+        let mut t = StreamTotals {
+            mean_products: vec![0.0; n + 1],
+            exact: vec![vec![0.0; n]; dims],
+            negatives: random.iter().map(|m| vec![0; m.nrows()]).collect(),
+            values: cols.len() as u64,
+        };
+        for i in 0..n {
+            t.mean_products[i] = (0..cols.len()).map(|q| w[q] * zc[(i, q)] * mu[q]).sum();
+        }
+        t.mean_products[n] = (0..cols.len()).map(|q| w[q] * mu[q] * mu[q]).sum();
+        for d in 0..dims {
+            let v = &training[d] * &zc;
+            for i in 0..n {
+                let mut worst = 0.0f64;
+                // v = (m(xᵢ) − Zᵢ) in each column.
+                for q in 0..cols.len() {
+                    let want = mu[q] + zc[(i, q)];
+                    worst = worst.max(v[(i, q)].abs() / want.abs().max(1e-4));
+                }
+                t.exact[d][i] = worst;
+            }
+            let v = &random[d] * &zc;
+            for p in 0..random[d].nrows() {
+                t.negatives[d][p] =
+                    (0..cols.len()).filter(|&q| mu[q] + v[(p, q)] < 0.0).count() as u64;
+            }
+        }
+        bar.inc(1);
+        Ok(t)
+    };
+    let parts: Vec<StreamTotals> = ranges.par_iter().map(part).collect::<Result<_>>()?;
+    bar.finish_and_clear();
+    let mut total = StreamTotals {
+        mean_products: vec![0.0; n + 1],
+        exact: vec![vec![0.0; n]; dims],
+        negatives: random.iter().map(|m| vec![0; m.nrows()]).collect(),
+        values: 0,
+    };
+    // Merged in chunk order, so the sums do not depend on the thread count.
+    for p in parts {
+        for (a, b) in total.mean_products.iter_mut().zip(&p.mean_products) {
+            *a += b;
+        }
+        for (a, b) in total
+            .exact
+            .iter_mut()
+            .flatten()
+            .zip(p.exact.iter().flatten())
+        {
+            *a = a.max(*b);
+        }
+        for (a, b) in total
+            .negatives
+            .iter_mut()
+            .flatten()
+            .zip(p.negatives.iter().flatten())
+        {
+            *a += b;
+        }
+        total.values += p.values;
+    }
+    Ok(total)
+}
+
+/// Directional albedo of every input at [`check_angles`]: `[material][angle][channel]`.
+pub(super) fn input_albedos(inputs: &InputSet, progress: &Progress) -> Result<Vec<Vec<[f64; 3]>>> {
+    let bar = progress.bar(inputs.len() as u64, "albedo");
+    let angles = check_angles();
+    let out = inputs
+        .paths
+        .par_iter()
+        .map(|p| {
+            let m = MerlFile::read(p)?;
+            let t = m.table();
+            let a = angles
+                .iter()
+                .map(|&theta| {
+                    directional_albedo(
+                        |wi, wo| t.eval(wi, wo, gp_core::Interpolation::Trilinear),
+                        theta,
+                        Quadrature::STANDARD,
+                    )
+                })
+                .collect();
+            bar.inc(1);
+            Ok(a)
+        })
+        .collect::<Result<Vec<_>>>();
+    bar.finish_and_clear();
+    out
+}

@@ -1,0 +1,35 @@
+//! Statistics the reports share: medians and the cosine-weighted relative RMSE of docs/DESIGN.md's
+//! accuracy section.
+
+/// The median (NaN for no values).
+pub fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        k if k % 2 == 1 => v[k / 2],
+        k => 0.5 * (v[k / 2 - 1] + v[k / 2]),
+    }
+}
+
+/// `sqrt(Σ (ρ−ρ*)² cosθi cosθo) / sqrt(Σ ρ*² cosθi cosθo)` over pairs and channels.
+pub fn cosine_weighted_error(
+    pairs: &[([f32; 3], [f32; 3])],
+    got: &[[f32; 3]],
+    reference: &[[f64; 3]],
+) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for ((&(wi, wo), g), r) in pairs.iter().zip(got).zip(reference) {
+        let li = (wi.iter().map(|x| (*x as f64).powi(2)).sum::<f64>()).sqrt();
+        let lo = (wo.iter().map(|x| (*x as f64).powi(2)).sum::<f64>()).sqrt();
+        let w = (wi[2] as f64 / li * wo[2] as f64 / lo).max(0.0);
+        for c in 0..3 {
+            num += w * (g[c] as f64 - r[c]).powi(2);
+            den += w * r[c] * r[c];
+        }
+    }
+    if den > 0.0 {
+        (num / den).sqrt()
+    } else {
+        num.sqrt()
+    }
+}
