@@ -8,7 +8,9 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use gp_core::Vec3;
+use gp_core::Brdf;
+#[cfg(test)]
+use gp_core::{FnBrdf, Vec3};
 
 /// Quadrature resolution: midpoint rule in `u = sqrt(θh / (π/2))` and in φh.
 #[derive(Clone, Copy, Debug)]
@@ -28,12 +30,8 @@ impl Quadrature {
 }
 
 /// Directional albedo per channel for ωo at polar angle `theta_o` (radians, below π/2).
-/// `brdf` receives unit (ωi, ωo), both above the horizon.
-pub fn directional_albedo(
-    brdf: impl Fn(Vec3, Vec3) -> [f64; 3],
-    theta_o: f64,
-    q: Quadrature,
-) -> [f64; 3] {
+/// `brdf` is evaluated (in f64) at unit (ωi, ωo), both above the horizon.
+pub fn directional_albedo(brdf: &(impl Brdf + ?Sized), theta_o: f64, q: Quadrature) -> [f64; 3] {
     let wo = [theta_o.sin(), 0.0, theta_o.cos()];
     let du = 1.0 / q.theta_steps as f64;
     let dphi = PI / q.phi_steps as f64;
@@ -59,7 +57,7 @@ pub fn directional_albedo(
             if wi[2] <= 0.0 {
                 continue;
             }
-            let f = brdf(wi, wo);
+            let f = brdf.eval_f64(wi, wo);
             let w = 2.0 * jacobian * 4.0 * o_h * wi[2];
             for c in 0..3 {
                 sum[c] += w * f[c];
@@ -70,11 +68,7 @@ pub fn directional_albedo(
 }
 
 /// The largest directional albedo (over channels and the given outgoing angles).
-pub fn max_albedo(
-    brdf: impl Fn(Vec3, Vec3) -> [f64; 3] + Copy,
-    thetas_o: &[f64],
-    q: Quadrature,
-) -> f64 {
+pub fn max_albedo(brdf: &(impl Brdf + ?Sized), thetas_o: &[f64], q: Quadrature) -> f64 {
     thetas_o
         .iter()
         .map(|&t| {
@@ -101,11 +95,8 @@ mod tests {
     fn lambert_albedo_is_its_reflectance() {
         // f = ρ/π integrates to ρ at every angle.
         for t in [0.0, 0.5, 1.2, 1.5] {
-            let a = directional_albedo(
-                |_, _| [0.8 / PI, 0.5 / PI, 0.1 / PI],
-                t,
-                Quadrature::STANDARD,
-            );
+            let lambert = FnBrdf::new(|_, _| [0.8 / PI, 0.5 / PI, 0.1 / PI]);
+            let a = directional_albedo(&lambert, t, Quadrature::STANDARD);
             assert!((a[0] - 0.8).abs() < 2e-3, "{t}: {a:?}");
             assert!((a[2] - 0.1).abs() < 1e-3, "{t}: {a:?}");
         }
@@ -116,7 +107,7 @@ mod tests {
         // At normal incidence ∫ D/(4 cos i cos o) cos i dωi = ∫ D cos θh dωh = 1 (all of a narrow
         // lobe maps above the horizon).
         let alpha: f64 = 0.03;
-        let d = move |wi: Vec3, wo: Vec3| {
+        let d = FnBrdf::new(move |wi: Vec3, wo: Vec3| {
             let h = [wi[0] + wo[0], wi[1] + wo[1], wi[2] + wo[2]];
             let n = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
             let c = h[2] / n;
@@ -124,8 +115,8 @@ mod tests {
             let t = (a2 - 1.0) * c * c + 1.0;
             let v = a2 / (PI * t * t) / (4.0 * wi[2] * wo[2]);
             [v; 3]
-        };
-        let a = directional_albedo(d, 0.0, Quadrature::STANDARD);
+        });
+        let a = directional_albedo(&d, 0.0, Quadrature::STANDARD);
         assert!((a[0] - 1.0).abs() < 1e-3, "{a:?}");
     }
 }

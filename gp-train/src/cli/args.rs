@@ -9,10 +9,12 @@ use crate::error::{Error, Result};
 
 /// `--interp`.
 #[derive(Clone, Copy, Debug, ValueEnum)]
+// Variants carry no doc comments: clap would show them in `--help`, which stays as it was.
+#[allow(missing_docs)]
 pub enum InterpArg {
-    /// Nearest bin (the MERL reference).
+    // Nearest bin (the MERL reference).
     Nearest,
-    /// Trilinear between bin centres.
+    // Trilinear between bin centres.
     Trilinear,
 }
 
@@ -27,12 +29,14 @@ impl From<InterpArg> for Interpolation {
 
 /// `--optimizer`.
 #[derive(Clone, Copy, Debug, ValueEnum)]
+// Variants carry no doc comments: clap would show them in `--help`, which stays as it was.
+#[allow(missing_docs)]
 pub enum OptimizerArg {
-    /// Multi-start L-BFGS on the analytic gradient.
+    // Multi-start L-BFGS on the analytic gradient.
     Lbfgs,
-    /// The paper's pattern search.
+    // The paper's pattern search.
     HookeJeeves,
-    /// Keep the PCA start.
+    // Keep the PCA start.
     None,
 }
 
@@ -48,12 +52,14 @@ impl From<OptimizerArg> for Optimizer {
 
 /// `--placement-weight`.
 #[derive(Clone, Copy, Debug, ValueEnum)]
+// Variants carry no doc comments: clap would show them in `--help`, which stays as it was.
+#[allow(missing_docs)]
 pub enum PlacementArg {
-    /// The raw physical data.
+    // The raw physical data.
     None,
-    /// Values weighted by √(cosθi cosθo).
+    // Values weighted by √(cosθi cosθo).
     Cosine,
-    /// ln(1 + value).
+    // ln(1 + value).
     Log,
 }
 
@@ -69,10 +75,12 @@ impl From<PlacementArg> for PlacementWeight {
 
 /// `--precision`.
 #[derive(Clone, Copy, Debug, ValueEnum)]
+// Variants carry no doc comments: clap would show them in `--help`, which stays as it was.
+#[allow(missing_docs)]
 pub enum PrecisionArg {
-    /// 32-bit floats.
+    // 32-bit floats.
     F32,
-    /// 16-bit floats with per-row power-of-two scales.
+    // 16-bit floats with per-row power-of-two scales.
     F16,
 }
 
@@ -87,10 +95,12 @@ impl From<PrecisionArg> for Precision {
 
 /// `--layout`.
 #[derive(Clone, Copy, Debug, ValueEnum)]
+// Variants carry no doc comments: clap would show them in `--help`, which stays as it was.
+#[allow(missing_docs)]
 pub enum LayoutArg {
-    /// One row per material.
+    // One row per material.
     RowMajor,
-    /// All materials of a bin together.
+    // All materials of a bin together.
     BinMajor,
 }
 

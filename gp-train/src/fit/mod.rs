@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::error::Result;
-use crate::fit::gram::gram_pass;
+use crate::fit::gram::{gram_pass, GramPass};
 use crate::io::inputs::InputSet;
 use crate::model_file::{write_model, ModelContents, RowSource};
 use crate::progress::Progress;
@@ -59,15 +59,36 @@ pub fn fit_to_file(
     let placement = place(&pass, opts, progress)?;
     let optimize_seconds = t1.elapsed().as_secs_f64();
     let t2 = Instant::now();
+    let model_bytes = write_fitted(out, &set, &pass, &placement, opts)?;
+    Ok(FitSummary {
+        valid_bins: pass.valid_bins,
+        inputs: set,
+        placement,
+        gram_seconds,
+        optimize_seconds,
+        write_seconds: t2.elapsed().as_secs_f64(),
+        model_bytes,
+    })
+}
+
+/// Writes the model of a finished placement to `out`: rows from memory when the Gram pass kept
+/// them, else read from the inputs again. Returns the file's size.
+pub fn write_fitted(
+    out: &Path,
+    set: &InputSet,
+    pass: &GramPass,
+    placement: &Placement,
+    opts: &FitOptions,
+) -> Result<u64> {
     let rows = match &pass.rows {
         Some(rows) => RowSource::Memory(rows),
-        None => RowSource::Inputs(&set),
+        None => RowSource::Inputs(set),
     };
     let deviation_norms = pass.deviation_norms();
     let contents = ModelContents {
         names: &set.names,
         shape: pass.shape,
-        latent_dim: opts.dim,
+        latent_dim: placement.latent.len() / pass.n.max(1),
         latent: &placement.latent,
         factor: &placement.factor,
         nugget: placement.nugget,
@@ -78,14 +99,5 @@ pub fn fit_to_file(
         deviation_max: &pass.deviation_max,
         value_max: &pass.value_max,
     };
-    let model_bytes = write_model(out, &contents, &rows, opts.precision, opts.layout)?;
-    Ok(FitSummary {
-        valid_bins: pass.valid_bins,
-        inputs: set,
-        placement,
-        gram_seconds,
-        optimize_seconds,
-        write_seconds: t2.elapsed().as_secs_f64(),
-        model_bytes,
-    })
+    write_model(out, &contents, &rows, opts.precision, opts.layout)
 }

@@ -2,7 +2,7 @@
 
 use std::f64::consts::PI;
 
-use gp_core::Vec3;
+use gp_core::{Brdf, Vec3};
 use serde::{Deserialize, Serialize};
 
 use super::lobes::{conductor, oren_nayar, schlick, Distribution};
@@ -161,6 +161,18 @@ fn metal_lobe(rng: &mut SplitMix64, alpha_lo: f64, alpha_hi: f64) -> SpecularLob
     }
 }
 
+/// An analytic material is a BRDF: its f64 [`MaterialParams::eval`], rounded for `eval`.
+impl Brdf for MaterialParams {
+    fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3] {
+        self.eval_f64(wi.map(f64::from), wo.map(f64::from))
+            .map(|v| v as f32)
+    }
+
+    fn eval_f64(&self, wi: Vec3, wo: Vec3) -> [f64; 3] {
+        MaterialParams::eval(self, wi, wo)
+    }
+}
+
 impl MaterialParams {
     /// Draws the material `index` of the database with seed `seed`, energy-normalised.
     /// Materials depend only on (seed, index), never on how many are drawn or in what order.
@@ -221,11 +233,7 @@ impl MaterialParams {
                 p.lobes.push(dielectric_lobe(&mut rng, 0.05, 0.4, false));
             }
         }
-        let max = max_albedo(
-            |wi, wo| p.eval(wi, wo),
-            &check_angles(),
-            Quadrature::STANDARD,
-        );
+        let max = max_albedo(&p, &check_angles(), Quadrature::STANDARD);
         if max > MAX_ALBEDO {
             p.energy_scale = MAX_ALBEDO / max;
         }

@@ -202,3 +202,61 @@ fn every_header_byte_flip_and_truncation_is_a_clear_error() {
     assert_eq!(m.verify_payload(), Err(gp_core::Error::PayloadChecksum));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `--low-memory` reads the inputs again while the model is written: an input that fails then is
+/// reported as that input, with its byte offset, not as a failure of the output; the output is
+/// not created and no temporary is left beside it.
+#[test]
+fn an_input_failing_while_the_model_is_written_keeps_its_path_and_offset() {
+    use gp_train::fit::write_fitted;
+    use gp_train::Error;
+    let (dir, _) = database("fit-origin", 5, "8x8x16");
+    let set = InputSet::open(&[dir.join("db")]).unwrap();
+    let pass = gram_pass(&set, PlacementWeight::None, false, &Progress::hidden()).unwrap();
+    let opts = FitOptions {
+        max_evals: 50,
+        ..FitOptions::default()
+    };
+    let placement = place(&pass, &opts, &Progress::hidden()).unwrap();
+    // The third input is cut short after the Gram pass read it.
+    let victim = set.paths[2].clone();
+    let len = std::fs::metadata(&victim).unwrap().len();
+    let f = std::fs::OpenOptions::new()
+        .write(true)
+        .open(&victim)
+        .unwrap();
+    f.set_len(len - 100).unwrap();
+    for layout in [Layout::BinMajor, Layout::RowMajor] {
+        let out = dir.join("m.gpb");
+        let opts = FitOptions { layout, ..opts };
+        let err = write_fitted(&out, &set, &pass, &placement, &opts).unwrap_err();
+        match &err {
+            Error::Format { path, offset, .. } => {
+                assert_eq!(path, &victim, "{layout:?}: {err}");
+                assert!(
+                    *offset > 12 && *offset <= len,
+                    "{layout:?}: offset {offset}"
+                );
+            }
+            other => panic!("{layout:?}: expected the input's format error, got {other:?}"),
+        }
+        assert!(
+            err.to_string().contains(&*victim.to_string_lossy()),
+            "{err}"
+        );
+        assert!(
+            !out.exists(),
+            "{layout:?}: a failed write created the output"
+        );
+        let litter: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+            .collect();
+        assert!(
+            litter.is_empty(),
+            "{layout:?}: temporaries left: {litter:?}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -2,7 +2,9 @@
 //! the MERL file it was fitted from; the cosine law on a white diffuse sphere; a near-mirror
 //! highlight where the reflection law puts it.
 
-use gp_core::{FnBrdf, Interpolation, Material, MaterialOptions, Model, MERL_SHAPE};
+use gp_core::{
+    Brdf, FnBrdf, Interpolation, Material, MaterialOptions, MerlTable, Model, MERL_SHAPE,
+};
 use gp_train::brdf::tabulate::tabulate;
 use gp_train::fit::FitOptions;
 use gp_train::io::merl::MerlFile;
@@ -10,6 +12,17 @@ use gp_train::picture::render::{render, sphere_normal, Environment, Light, View}
 use gp_train::synth::lobes::Distribution;
 use gp_train::synth::material::{Diffuse, Fresnel, MaterialParams, SpecularLobe};
 use gpbrdf_tests::{fitted, latent_of};
+
+/// A table looked up in f64 at the f32-rounded directions that a material sees.
+fn seen_as_f32<'a>(t: &'a MerlTable<'a, f64>, interp: Interpolation) -> impl Brdf + Sync + 'a {
+    FnBrdf::new(move |wi: [f64; 3], wo: [f64; 3]| {
+        t.eval(
+            wi.map(|v| v as f32 as f64),
+            wo.map(|v| v as f32 as f64),
+            interp,
+        )
+    })
+}
 
 #[test]
 fn a_training_material_renders_the_same_through_the_model_and_its_file() {
@@ -37,16 +50,7 @@ fn a_training_material_renders_the_same_through_the_model_and_its_file() {
             }),
         );
         // The file lookup sees the same f32-rounded directions the material does.
-        let via_file = render(
-            &view,
-            &FnBrdf::new(|wi, wo| {
-                t.eval(
-                    wi.map(|v| v as f32 as f64),
-                    wo.map(|v| v as f32 as f64),
-                    Interpolation::Nearest,
-                )
-            }),
-        );
+        let via_file = render(&view, &seen_as_f32(&t, Interpolation::Nearest));
         let worst = via_model
             .iter()
             .zip(&via_file)
@@ -182,16 +186,7 @@ fn a_path_strip_starts_and_ends_at_its_materials() {
     for (k, i) in [(0, 0), (4, 2)] {
         let file = MerlFile::read(&paths[i]).unwrap();
         let t = file.table();
-        let want = render(
-            &view,
-            &FnBrdf::new(|wi, wo| {
-                t.eval(
-                    wi.map(|v| v as f32 as f64),
-                    wo.map(|v| v as f32 as f64),
-                    Interpolation::Trilinear,
-                )
-            }),
-        );
+        let want = render(&view, &seen_as_f32(&t, Interpolation::Trilinear));
         let worst = report.renders[k]
             .iter()
             .zip(&want)
@@ -339,13 +334,7 @@ fn the_latent_map_shows_each_training_material_at_its_latent_position() {
         let t = t.table();
         let want = gp_train::picture::render::tone_map(&render(
             &view,
-            &FnBrdf::new(|wi, wo| {
-                t.eval(
-                    wi.map(|v| v as f32 as f64),
-                    wo.map(|v| v as f32 as f64),
-                    Interpolation::Trilinear,
-                )
-            }),
+            &seen_as_f32(&t, Interpolation::Trilinear),
         ));
         let corner = |x: f64| (x - s as f64 / 2.0).round() as usize;
         let (x0, y0) = (corner(c[0]), corner(c[1]));

@@ -3,7 +3,7 @@
 //! a coarser quadrature of the analytic BRDF; here the written tables are integrated), and the
 //! files are deterministic for a seed.
 
-use gp_core::{Interpolation, TableShape};
+use gp_core::{Interpolation, TableBrdf, TableShape};
 use gp_train::brdf::albedo::{directional_albedo, Quadrature};
 use gp_train::io::merl::MerlFile;
 use gp_train::progress::Progress;
@@ -48,18 +48,14 @@ fn every_family_is_reciprocal_and_non_negative() {
 /// Albedo of a written table (nearest lookups), integrated over half vectors at 4x the
 /// generator's resolution, for ωo from 0° to 85°.
 fn table_max_albedo(m: &MerlFile) -> f64 {
-    let t = m.table();
+    let t = TableBrdf::new(m.table(), Interpolation::Trilinear);
     let q = Quadrature {
         theta_steps: 4 * Quadrature::STANDARD.theta_steps,
         phi_steps: 2 * Quadrature::STANDARD.phi_steps,
     };
     (0..18)
         .map(|k| {
-            let a = directional_albedo(
-                |wi, wo| t.eval(wi, wo, Interpolation::Trilinear),
-                (5.0 * k as f64).to_radians(),
-                q,
-            );
+            let a = directional_albedo(&t, (5.0 * k as f64).to_radians(), q);
             a.into_iter().fold(0.0, f64::max)
         })
         .fold(0.0, f64::max)
@@ -115,11 +111,7 @@ fn analytic_albedo_is_bounded_and_normalised_materials_sit_at_the_bound() {
         let p = MaterialParams::draw(11, index);
         let albedo = angles
             .iter()
-            .map(|&t| {
-                directional_albedo(|wi, wo| p.eval(wi, wo), t, q)
-                    .into_iter()
-                    .fold(0.0, f64::max)
-            })
+            .map(|&t| directional_albedo(&p, t, q).into_iter().fold(0.0, f64::max))
             .fold(0.0, f64::max);
         assert!(albedo <= 1.0, "{}: albedo {albedo}", p.label());
         assert!(p.energy_scale > 0.0 && p.energy_scale <= 1.0);

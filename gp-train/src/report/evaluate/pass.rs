@@ -1,6 +1,8 @@
 //! The streaming passes of `evaluate` over the inputs: the evaluation pass (every dimension's
 //! training and random points over every bin) and the inputs' directional albedos.
 
+use gp_core::TableBrdf;
+
 use crate::brdf::albedo::{check_angles, directional_albedo, Quadrature};
 use crate::error::Result;
 use crate::fit::gram::cosine_weight;
@@ -129,16 +131,10 @@ pub(super) fn input_albedos(inputs: &InputSet, progress: &Progress) -> Result<Ve
         .par_iter()
         .map(|p| {
             let m = MerlFile::read(p)?;
-            let t = m.table();
+            let t = TableBrdf::new(m.table(), gp_core::Interpolation::Trilinear);
             let a = angles
                 .iter()
-                .map(|&theta| {
-                    directional_albedo(
-                        |wi, wo| t.eval(wi, wo, gp_core::Interpolation::Trilinear),
-                        theta,
-                        Quadrature::STANDARD,
-                    )
-                })
+                .map(|&theta| directional_albedo(&t, theta, Quadrature::STANDARD))
                 .collect();
             bar.inc(1);
             Ok(a)
