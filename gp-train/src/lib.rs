@@ -1,14 +1,16 @@
 //! `gp-train`: everything that builds a gpbrdf material manifold, as a library; the `gp-train`
 //! binary is a thin front end over [`cli`].
 //!
-//! The folders follow the data flow (`docs/DESIGN.md`, "Layout"): MERL/NBRDF files → Gram →
-//! optimiser → model file → `Model` → `Material` → lookup. A module only uses modules to its
-//! left (and the shared [`error`], [`progress`] and [`random`]):
+//! The folders follow the data flow (`docs/DESIGN.md` §8): MERL/NBRDF files → Gram → optimiser →
+//! model file → `Model` → `Material` → lookup. A stage uses only the stages listed before it and
+//! the shared [`error`], [`progress`] and [`random`]; `model_file` comes before `fit` because it
+//! describes a model without knowing how it was fitted, and `fit_to_file` hands its result to it
+//! (`tests/layout.rs` checks the order):
 //! - [`io`]: MERL `.binary` read/write, a fit's inputs, `.npy` arrays, atomic writes.
 //! - [`brdf`]: BRDFs as functions (NBRDF networks) and tables of them, albedo;
 //!   [`synth`]: the built-in analytic material database.
-//! - [`fit`]: the Gram pass, the likelihood, the optimisers, placement, the whole fit.
 //! - [`model_file`]: what a model holds, where its rows come from, the writer, convert.
+//! - [`fit`]: the Gram pass, the likelihood, the optimisers, placement, the whole fit.
 //! - [`report`]: `bench` and `evaluate`, with their shared sampling and statistics.
 //! - [`picture`]: sphere renders, the latent map, charts, PNG canvases.
 //! - [`cli`]: one module per command: its arguments, what it runs, what it prints.
