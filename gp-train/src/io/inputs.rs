@@ -8,12 +8,12 @@
 use std::fs::File;
 use std::io::{Read, Seek, SeekFrom};
 use std::ops::Range;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use gp_core::{TableShape, MERL_SCALES};
 
 use crate::error::{Error, Result};
-use crate::io::merl::{MerlFile, HEADER_BYTES};
+use crate::io::merl::{decode_values, MerlFile, HEADER_BYTES};
 
 /// Bins per chunk when the inputs are streamed: N · 3 · 16384 f64 ≈ 39 MB for N = 100. The
 /// Gram matrix sums chunk by chunk, so this also fixes its summation order.
@@ -128,13 +128,15 @@ impl InputSet {
         let n = bins.len();
         let total = self.shape.bins();
         let mut buf = vec![0u8; 8 * n];
+        let mut stored = vec![0.0f64; n];
         self.paths
             .iter()
             .map(|path| {
                 let mut file = File::open(path).map_err(|e| Error::read(path, e))?;
                 let mut values = Vec::with_capacity(3 * n);
                 for c in 0..3 {
-                    let offset = HEADER_BYTES + 8 * (c * total + bins.start) as u64;
+                    let first = c * total + bins.start;
+                    let offset = HEADER_BYTES + 8 * first as u64;
                     file.seek(SeekFrom::Start(offset))
                         .map_err(|e| Error::read(path, e))?;
                     file.read_exact(&mut buf).map_err(|e| {
@@ -144,35 +146,11 @@ impl InputSet {
                             format!("file ended early ({e}); was it changed during the fit?"),
                         )
                     })?;
-                    for (k, b) in buf.chunks_exact(8).enumerate() {
-                        let v = f64::from_le_bytes(b.try_into().expect("8 bytes"));
-                        if !v.is_finite() {
-                            return Err(Error::format(
-                                path,
-                                offset + 8 * k as u64,
-                                format!("value {v} is not finite"),
-                            ));
-                        }
-                        values.push(v * MERL_SCALES[c]);
-                    }
+                    decode_values(&buf, first, self.shape, &mut stored, path)?;
+                    values.extend(stored.iter().map(|v| v * MERL_SCALES[c]));
                 }
                 Ok(values)
             })
             .collect()
-    }
-}
-
-impl MerlFile {
-    /// Reads and validates only the header (shape and file size) of a `.binary` file.
-    pub fn read_shape(path: &Path) -> Result<TableShape> {
-        let mut file = File::open(path).map_err(|e| Error::read(path, e))?;
-        let len = file.metadata().map_err(|e| Error::read(path, e))?.len();
-        let mut header = [0u8; 12];
-        if len < HEADER_BYTES {
-            return Err(crate::io::merl::truncated_header(path, len));
-        }
-        file.read_exact(&mut header)
-            .map_err(|e| Error::read(path, e))?;
-        crate::io::merl::shape_from_header(&header, len, path)
     }
 }

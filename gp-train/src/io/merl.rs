@@ -122,6 +122,19 @@ impl MerlFile {
         Ok(MerlFile { shape, values })
     }
 
+    /// Reads and validates only the header (shape and file size) of a `.binary` file.
+    pub fn read_shape(path: &Path) -> Result<TableShape> {
+        let mut file = File::open(path).map_err(|e| Error::read(path, e))?;
+        let len = file.metadata().map_err(|e| Error::read(path, e))?.len();
+        let mut header = [0u8; 12];
+        if len < HEADER_BYTES {
+            return Err(truncated_header(path, len));
+        }
+        file.read_exact(&mut header)
+            .map_err(|e| Error::read(path, e))?;
+        shape_from_header(&header, len, path)
+    }
+
     /// Reads a `.binary` file.
     pub fn read(path: &Path) -> Result<Self> {
         let mut file = File::open(path).map_err(|e| Error::read(path, e))?;
@@ -154,7 +167,7 @@ impl MerlFile {
     }
 }
 
-pub(crate) fn truncated_header(path: &Path, len: u64) -> Error {
+fn truncated_header(path: &Path, len: u64) -> Error {
     Error::format(
         path,
         len,
@@ -163,11 +176,7 @@ pub(crate) fn truncated_header(path: &Path, len: u64) -> Error {
 }
 
 /// Validates the header against the file length and returns the table shape.
-pub(crate) fn shape_from_header(
-    header: &[u8; 12],
-    file_len: u64,
-    path: &Path,
-) -> Result<TableShape> {
+fn shape_from_header(header: &[u8; 12], file_len: u64, path: &Path) -> Result<TableShape> {
     use gp_core::Error as Core;
     gp_core::merl::parse_header(header, file_len).map_err(|e| match e {
         Core::MerlDimension { axis, .. } => Error::format(path, 4 * axis as u64, e.to_string()),
@@ -184,7 +193,7 @@ pub(crate) fn shape_from_header(
 
 /// Decodes stored values into `out` (the first has index `first`), rejecting non-finite ones
 /// with the channel, bin and byte offset.
-fn decode_values(
+pub(crate) fn decode_values(
     chunk: &[u8],
     first: usize,
     shape: TableShape,
