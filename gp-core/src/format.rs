@@ -18,18 +18,23 @@
 //! points (f64, N × d, row-major); the lower Cholesky factor of K (f64, N × N, row-major); the
 //! valid-bin bit mask (bit b of byte b/8, LSB first); the mean material and the N data rows, in
 //! physical units (sr⁻¹), f32 or f16, laid out as [`Layout`] says; per material, the norm and
-//! the largest magnitude of its deviation from the mean (f64), for truncation error bounds. Rows hold the raw inputs Z
-//! (not centred), so a training material is reproduced without cancellation:
-//! `m(x) = μ · (1 − Σ wᵢ) + Σ wᵢ Zᵢ`.
+//! the largest magnitude of its deviation from the mean (f64), for truncation error bounds; and,
+//! for spaces that have them, the data space's scale per value (f32). Rows hold the inputs Z in
+//! the model's data space (not centred), so a training material is reproduced without
+//! cancellation: `m(x) = T⁻¹(μ · (1 − Σ wᵢ) + Σ wᵢ Zᵢ)`.
+//!
+//! Version 2 added the data space (`space`, `space_scales`); version 1 files are refused with
+//! [`crate::Error::UnsupportedVersion`].
 
 use serde::{Deserialize, Serialize};
 
+use crate::space::DataSpace;
 use crate::table::TableShape;
 
 /// File magic.
 pub const MAGIC: [u8; 8] = *b"GPBMODEL";
 /// The format version this crate reads and writes.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 /// Bytes before the header.
 pub const PREAMBLE_BYTES: usize = 32;
 /// Alignment of every array.
@@ -212,6 +217,11 @@ pub struct Header {
     /// the mean's). 1 for f32; for f16 chosen so that no stored value exceeds 32768, which keeps
     /// f16's relative precision whatever the data's range.
     pub row_scales: ArrayRef,
+    /// The space the mean and rows are in (format version 2).
+    pub space: DataSpace,
+    /// The space's scale per value (F32, bins × 3, channel-interleaved; empty when the space
+    /// has none).
+    pub space_scales: ArrayRef,
 }
 
 /// FNV-1a, 64-bit: a small, fully specified hash for corruption checks (not for security).

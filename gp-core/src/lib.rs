@@ -11,6 +11,7 @@
 //! - [`brdf`] is the one lookup interface ([`Brdf`]) of tables, materials and closures.
 //! - [`material`] makes a [`Material`] at a latent point (top-M rows, error bounds) and
 //!   evaluates or bakes it; [`kernel`] computes the kriging weights.
+//! - [`space`] maps values between physical units and a model's data space.
 //! - [`model`] is a validated, zero-copy view of a `.gpb` model file ([`Model`]); [`format`]
 //!   describes the file's bytes.
 //! - [`merl`] is the MERL `.binary` byte layout (parse and encode over byte slices).
@@ -47,6 +48,7 @@ pub mod kernel;
 pub mod material;
 pub mod merl;
 pub mod model;
+pub mod space;
 pub mod table;
 
 pub use brdf::{Brdf, FnBrdf, TableBrdf};
@@ -54,4 +56,5 @@ pub use error::Error;
 pub use geometry::{HalfDiff, Vec3};
 pub use material::{BakedMaterial, Material, MaterialOptions};
 pub use model::{LatentPoint, Model};
+pub use space::{DataSpace, ScaleScope};
 pub use table::{BinIndex, Interpolation, MerlTable, Sample, TableShape, MERL_SCALES, MERL_SHAPE};

@@ -28,6 +28,7 @@ use crate::error::Error;
 use crate::geometry::HalfDiff;
 use crate::kernel::kriging_weights;
 use crate::model::Model;
+use crate::space::DataSpace;
 use crate::table::{trilinear_blend, Interpolation, MerlTable};
 
 /// A capacity that keeps every row of any model with up to 256 materials: the default of the
@@ -221,7 +222,8 @@ impl<'a, const M: usize> Material<'a, M> {
         &self.model
     }
 
-    /// Physical RGB at bin `b` (within-channel offset), `None` where the model has no data.
+    /// Physical RGB at bin `b` (within-channel offset), `None` where the model has no data:
+    /// interpolated in the model's data space and mapped back, not clamped.
     #[inline]
     pub fn bin_value(&self, b: usize) -> Option<[f64; 3]> {
         if !self.model.is_valid_bin(b) {
@@ -238,6 +240,12 @@ impl<'a, const M: usize> Material<'a, M> {
                 s += r.coefficient * self.model.row_value(r.index as usize, c, b) as f64;
             }
             *v = s;
+        }
+        let space = self.model.space();
+        if space != DataSpace::Linear {
+            for (c, v) in rgb.iter_mut().enumerate() {
+                *v = space.to_physical(*v, self.model.space_scale(c, b));
+            }
         }
         Some(rgb)
     }
@@ -346,6 +354,14 @@ impl<'a, const M: usize> Material<'a, M> {
             for r in &self.rows {
                 self.model
                     .accumulate_block(r.index as usize, r.coefficient, start, acc);
+            }
+            let space = self.model.space();
+            if space != DataSpace::Linear {
+                for (k, group) in acc.chunks_exact_mut(3).enumerate() {
+                    for (c, v) in group.iter_mut().enumerate() {
+                        *v = space.to_physical(*v, self.model.space_scale(c, start + k));
+                    }
+                }
             }
             for b in start..end {
                 let valid = self.model.is_valid_bin(b);

@@ -23,6 +23,7 @@ use crate::format::{
     FORMAT_VERSION, MAGIC, MAX_HEADER_BYTES, MAX_LATENT_DIM, MAX_MATERIALS, MAX_NAME_BYTES,
     PREAMBLE_BYTES,
 };
+use crate::space::DataSpace;
 use crate::table::TableShape;
 
 /// A latent point held by value, without allocation (at most `MAX_LATENT_DIM` coordinates).
@@ -169,6 +170,13 @@ impl<'a> Model<'a> {
         self.check_array("deviation_norms", h.deviation_norms, DType::F64, n)?;
         self.check_array("deviation_max", h.deviation_max, DType::F64, n)?;
         self.check_array("row_scales", h.row_scales, DType::F64, n + 1)?;
+        if !h.space.is_valid() {
+            return bad("space");
+        }
+        let scales = if h.space.has_scales() { values } else { 0 };
+        if scales > 0 || h.space_scales.len > 0 {
+            self.check_array("space_scales", h.space_scales, DType::F32, scales)?;
+        }
         for (array, a, len) in [
             ("deviation_norms", h.deviation_norms, n),
             ("deviation_max", h.deviation_max, n),
@@ -431,6 +439,23 @@ impl<'a> Model<'a> {
             return 1.0;
         }
         f64_at(self.bytes, self.header.row_scales.offset as usize + 8 * i)
+    }
+
+    /// The data space the mean and rows are in.
+    pub fn space(&self) -> DataSpace {
+        self.header.space
+    }
+
+    /// The data space's scale of channel `c`, bin `b` (1 for spaces without scales).
+    #[inline]
+    pub fn space_scale(&self, c: usize, b: usize) -> f64 {
+        if !self.header.space.has_scales() {
+            return 1.0;
+        }
+        f32::from_le_bytes(le::<4>(
+            self.bytes,
+            self.header.space_scales.offset as usize + 4 * (b * 3 + c),
+        )) as f64
     }
 
     /// Whether bin `b` (within-channel offset) was valid in every input.

@@ -8,8 +8,10 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use std::path::PathBuf;
 
 use common::*;
-use gp_core::{BinIndex, HalfDiff, Model};
+use gp_core::{BinIndex, DataSpace, HalfDiff, Model, ScaleScope};
+use gp_train::fit::{fit_to_file, FitOptions};
 use gp_train::io::merl::MerlFile;
+use gp_train::progress::Progress;
 
 /// Per material: the centre of every bin the model has data for, and the table's value there.
 fn write_vectors(model_path: &std::path::Path, tables: &[PathBuf], out: &std::path::Path) {
@@ -77,7 +79,7 @@ fn c_program_exercises_every_entry_point() {
     std::fs::write(&truncated, &good[..good.len() - 100]).unwrap();
     let wrong_version = dir.join("version.gpb");
     let mut v = good.clone();
-    v[8..12].copy_from_slice(&2u32.to_le_bytes());
+    v[8..12].copy_from_slice(&(gp_core::format::FORMAT_VERSION + 1).to_le_bytes());
     std::fs::write(&wrong_version, v).unwrap();
     let vectors = dir.join("vectors.bin");
     write_vectors(&model, &tables, &vectors);
@@ -101,7 +103,7 @@ fn c_program_exercises_every_entry_point() {
         model,
         truncated,
         wrong_version,
-        vectors,
+        vectors.clone(),
         dir.join("baked.binary"),
     ];
     let output = std::process::Command::new(&exe)
@@ -123,6 +125,41 @@ fn c_program_exercises_every_entry_point() {
         );
     } else {
         eprintln!("SKIPPED: valgrind not installed; memcheck not run");
+    }
+    // Every data space reproduces every training table through the C API, within 1e-6
+    // relative (the C program's tolerance) — the log space only where ρ ≫ ε, so it is left out.
+    for space in [
+        DataSpace::Softplus {
+            fraction: 0.1,
+            scope: ScaleScope::Value,
+        },
+        DataSpace::Softplus {
+            fraction: 1.0,
+            scope: ScaleScope::Bin,
+        },
+        DataSpace::Power { exponent: 0.25 },
+    ] {
+        let spaced = dir.join("spaced.gpb");
+        let opts = FitOptions {
+            dim: 2,
+            max_evals: 300,
+            space,
+            ..FitOptions::default()
+        };
+        fit_to_file(&[dir.join("db")], &spaced, &opts, &Progress::hidden()).unwrap();
+        write_vectors(&spaced, &tables, &vectors);
+        let mut args = args.clone();
+        args[0] = spaced;
+        let output = std::process::Command::new(&exe)
+            .args(&args)
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&output.stdout);
+        assert!(
+            output.status.success() && stdout.contains(" passed, 0 failed"),
+            "{space:?}: {stdout}{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -328,10 +328,12 @@ fn fingerprint(path: &std::path::Path) -> String {
     format!("{h:016x}")
 }
 
-/// What `synth`, `fit` (every precision, layout, placement and `--low-memory`), `convert`, `bake`
-/// and `gram` write, as fingerprints of files made by the commit before the stage-folder refactor
-/// (issue 10). A change to any byte of any output fails here; when a change is meant to alter
-/// the files, the fingerprints are updated in the same commit and the commit says why.
+/// What `synth`, `fit` (every precision, layout, placement, data space and `--low-memory`),
+/// `convert`, `bake` and `gram` write, as fingerprints. They were recorded by the commit before
+/// the stage-folder refactor (issue 10), and the `.gpb` ones again when format version 2 added
+/// the data space to the header (the baked tables, which read those models, kept theirs). A
+/// change to any byte of any output fails here; when a change is meant to alter the files, the
+/// fingerprints are updated in the same commit and the commit says why.
 #[test]
 fn outputs_are_byte_identical_to_the_recorded_ones() {
     let dir = tempdir("identity");
@@ -398,6 +400,44 @@ fn outputs_are_byte_identical_to_the_recorded_ones() {
             "hooke-jeeves",
         ],
     );
+    fit(&p("s.gpb"), &["--space", "softplus"]);
+    fit(
+        &p("s-low.gpb"),
+        &[
+            "--space",
+            "softplus",
+            "--low-memory",
+            "--layout",
+            "row-major",
+        ],
+    );
+    fit(
+        &p("s-bin.gpb"),
+        &[
+            "--space",
+            "softplus",
+            "--space-scope",
+            "bin",
+            "--space-fraction",
+            "0.5",
+        ],
+    );
+    fit(&p("p.gpb"), &["--space", "power", "--precision", "f16"]);
+    run(&[
+        "convert",
+        &p("s-low.gpb"),
+        "--out",
+        &p("s-low-bin.gpb"),
+        "--precision",
+        "f32",
+    ]);
+    run(&[
+        "bake",
+        &p("s.gpb"),
+        "--latent=0.1,-0.2",
+        "--out",
+        &p("baked-softplus.binary"),
+    ]);
     run(&[
         "convert",
         &p("a.gpb"),
@@ -450,6 +490,11 @@ fn outputs_are_byte_identical_to_the_recorded_ones() {
             "baked.binary",
             "baked-f16.binary",
             "gram.npy",
+            "s.gpb",
+            "s-low-bin.gpb",
+            "s-bin.gpb",
+            "p.gpb",
+            "baked-softplus.binary",
         ]
         .map(|n| dir.join(n)),
     );
@@ -472,7 +517,7 @@ fn outputs_are_byte_identical_to_the_recorded_ones() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// Recorded by `outputs_are_byte_identical_to_the_recorded_ones` at the commit before issue 10.
+/// Recorded by `outputs_are_byte_identical_to_the_recorded_ones`: see there for when.
 const RECORDED_FINGERPRINTS: &str = "
 synth-000-plastic-beckmann.binary 0a12f02f44ec7fa6
 synth-001-metal-gold-ggx.binary fe9b36b02c538ffa
@@ -480,15 +525,20 @@ synth-002-matte-beckmann.binary b5df50d89e785349
 synth-003-coated-gold-ggx.binary 6d21f882d4e8974e
 synth-004-fabric-ggx.binary cec28be89d9548fe
 synth-005-retro-beckmann.binary 48c1d48a876d47a1
-a.gpb bb8c48887b29b649
-a-low.gpb bb8c48887b29b649
-b.gpb 6352ddbfb327868f
-c.gpb 21f718d26b8a8a7a
-a-f16-row.gpb 2603ae7799d7da82
-b-f32-bin.gpb 8f26a76c97d8a3f3
+a.gpb e71de7c5be074fcd
+a-low.gpb e71de7c5be074fcd
+b.gpb bb16508a1973d9d9
+c.gpb a069a97ac97fbe9a
+a-f16-row.gpb 031cf5b8ea247f93
+b-f32-bin.gpb ae5e06a2a4f1af2b
 baked.binary 347ecf79d80e6628
 baked-f16.binary b32086395df1a639
 gram.npy 80ffb722f99bd3dd
+s.gpb 90c11e10a42cf66f
+s-low-bin.gpb 90c11e10a42cf66f
+s-bin.gpb 923771acc90a562c
+p.gpb 513d7b9af0bf1214
+baked-softplus.binary f765141f2e42c4f6
 ";
 
 /// The commands the other tests here do not run through the binary: `import-nbrdf`, `map`,

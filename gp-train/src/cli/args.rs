@@ -3,7 +3,7 @@
 
 use clap::ValueEnum;
 use gp_core::format::{Layout, Optimizer, PlacementWeight, Precision};
-use gp_core::{Interpolation, TableShape, Vec3};
+use gp_core::{DataSpace, Interpolation, ScaleScope, TableShape, Vec3};
 
 use crate::error::{Error, Result};
 
@@ -109,6 +109,67 @@ impl From<LayoutArg> for Layout {
         match l {
             LayoutArg::RowMajor => Self::RowMajor,
             LayoutArg::BinMajor => Self::BinMajor,
+        }
+    }
+}
+
+/// `--space`.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+// Variants carry no doc comments: clap would show them in `--help` as a list.
+#[allow(missing_docs)]
+pub enum SpaceArg {
+    Linear,
+    Softplus,
+    Power,
+    Log,
+}
+
+/// `--space-scope`.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+#[allow(missing_docs)]
+pub enum ScopeArg {
+    Value,
+    Bin,
+}
+
+/// The data-space flags shared by `fit` and `evaluate`.
+#[derive(Clone, Copy, Debug, clap::Args)]
+pub struct SpaceArgs {
+    /// Data space the values are interpolated in (docs/DESIGN.md §2): linear (the paper),
+    /// softplus, power or log.
+    #[arg(long, value_enum, default_value = "linear")]
+    pub space: SpaceArg,
+    /// softplus: τ, and log: ε, as a fraction of the median over the materials.
+    #[arg(long, default_value_t = 0.1)]
+    pub space_fraction: f64,
+    /// power: the exponent p (y = ρ^p), in (0, 1].
+    #[arg(long, default_value_t = 1.0 / 3.0)]
+    pub space_exponent: f64,
+    /// What the median is taken over: each value, or each bin's three channels.
+    #[arg(long, value_enum, default_value = "value")]
+    pub space_scope: ScopeArg,
+}
+
+impl SpaceArgs {
+    /// The space these flags describe.
+    pub fn space(&self) -> DataSpace {
+        let scope = match self.space_scope {
+            ScopeArg::Value => ScaleScope::Value,
+            ScopeArg::Bin => ScaleScope::Bin,
+        };
+        match self.space {
+            SpaceArg::Linear => DataSpace::Linear,
+            SpaceArg::Softplus => DataSpace::Softplus {
+                fraction: self.space_fraction,
+                scope,
+            },
+            SpaceArg::Power => DataSpace::Power {
+                exponent: self.space_exponent,
+            },
+            SpaceArg::Log => DataSpace::Log {
+                fraction: self.space_fraction,
+                scope,
+            },
         }
     }
 }

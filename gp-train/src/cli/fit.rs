@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::cli::args::{LayoutArg, OptimizerArg, PlacementArg, PrecisionArg};
+use crate::cli::args::{LayoutArg, OptimizerArg, PlacementArg, PrecisionArg, SpaceArgs};
 use crate::cli::output::report;
 use crate::error::Result;
 use crate::fit::{fit_to_file, FitOptions, FitSummary};
@@ -45,6 +45,9 @@ pub struct Args {
     /// Stream the input files twice instead of holding the rows in memory.
     #[arg(long)]
     pub low_memory: bool,
+    /// The data space.
+    #[command(flatten)]
+    pub space: SpaceArgs,
 }
 
 /// Runs `gp-train fit`.
@@ -59,6 +62,7 @@ pub fn run(a: Args, progress: &Progress, out: &mut dyn Write) -> Result<()> {
         precision: a.precision.into(),
         layout: a.layout.into(),
         low_memory: a.low_memory,
+        space: a.space.space(),
     };
     fit(&a.inputs, &a.out, &opts, progress, out).map(drop)
 }
@@ -77,7 +81,7 @@ pub fn fit(
     report(
         out,
         format_args!(
-            "fit {} materials ({}x{}x{}, {} valid bins, D = {}), d = {}, {:?}, placement {:?}\n\
+            "fit {} materials ({}x{}x{}, {} valid bins, D = {}), d = {}, {:?}, placement {:?}, space {:?}\n\
              log-likelihood: PCA start {:.9e} -> final {:.9e} ({} evaluations)\n\
              cond(K) = {:.3e}, jitter = {:e}\n\
              time: reading + Gram {:.2} s, optimising {:.2} s, writing {:.2} s\n\
@@ -91,6 +95,7 @@ pub fn fit(
             opts.dim,
             r.optimizer,
             r.placement_weight,
+            opts.space,
             r.initial_log_likelihood,
             r.log_likelihood,
             r.evaluations,

@@ -5,6 +5,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use gp_core::format::PlacementWeight;
+use gp_core::DataSpace;
 
 use crate::cli::output::report;
 use crate::error::Result;
@@ -36,7 +37,13 @@ pub fn gram(
     out: &mut dyn Write,
 ) -> Result<(usize, usize)> {
     let set = InputSet::open(inputs)?;
-    let pass = gram_pass(&set, PlacementWeight::None, false, progress)?;
+    let pass = gram_pass(
+        &set,
+        PlacementWeight::None,
+        DataSpace::Linear,
+        false,
+        progress,
+    )?;
     let bytes = crate::io::npy::encode_npy_f64(&[pass.n, pass.n], &pass.gram);
     crate::io::atomic::write_bytes_atomically(out_path, &bytes)?;
     report(

@@ -57,6 +57,7 @@ fn print(
         "placement_log_likelihood": h.fit.placement_log_likelihood,
         "optimizer": format!("{:?}", h.fit.optimizer),
         "placement_weight": format!("{:?}", h.fit.placement_weight),
+        "space": format!("{:?}", h.space),
         "evaluations": h.fit.evaluations,
         "cond_k": h.fit.cond_k,
         "jitter": h.fit.jitter,
@@ -83,7 +84,7 @@ fn print(
         out,
         format_args!(
             "{}\nformat version {}, {} bytes{}\nlatent dim {}, {} materials, table {}x{}x{}x{}, {} valid bins\n\
-             precision {:?}, layout {:?}, kernel {:?}, nugget {:e}, jitter {:e}\n\
+             precision {:?}, layout {:?}, kernel {:?}, nugget {:e}, jitter {:e}, space {:?}\n\
              log-likelihood {:.9e} (PCA start {:.9e}), optimizer {:?}, {} evaluations, placement {:?}, seed {}\n\
              cond(K) {:.3e}\nmaterials:\n",
             path.display(),
@@ -102,6 +103,7 @@ fn print(
             h.kernel,
             h.nugget,
             h.fit.jitter,
+            h.space,
             h.fit.log_likelihood,
             h.fit.initial_log_likelihood,
             h.fit.optimizer,

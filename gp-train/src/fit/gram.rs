@@ -11,6 +11,7 @@
 use std::ops::Range;
 
 use gp_core::format::PlacementWeight;
+use gp_core::space::{DataSpace, ScaleScope};
 use gp_core::TableShape;
 use rayon::prelude::*;
 
@@ -41,6 +42,11 @@ pub struct GramPass {
     pub deviation_max: Vec<f64>,
     /// max |Z_i| over valid values, per material, then the mean's (N + 1).
     pub value_max: Vec<f64>,
+    /// The data space Z is in (its values are `space.from_physical(ρ, scale)`).
+    pub space: DataSpace,
+    /// The space's scale per value, channel-planar (3 · bins; 1 at invalid bins), already rounded
+    /// to the f32 the model stores; empty for spaces without scales.
+    pub space_scales: Vec<f32>,
 }
 
 impl GramPass {
@@ -63,6 +69,7 @@ impl GramPass {
 }
 
 struct Chunk {
+    space_scales: Vec<f32>,
     valid: Vec<bool>,
     mean: Vec<f64>,
     gram: Vec<f64>,
@@ -173,24 +180,101 @@ pub fn cosine_weight(shape: TableShape, b: usize) -> f64 {
     (wi[2] * wo[2]).max(0.0)
 }
 
+/// The scale of every value of a chunk (channel-planar, `3 · len`): the space's scale of the
+/// median over the materials of the value, or of the bin's three channels, at valid bins; 1
+/// elsewhere. Rounded to f32, as the model stores it.
+pub fn chunk_scales(space: DataSpace, data: &[Vec<f64>], valid: &[bool]) -> Vec<f32> {
+    let len = valid.len();
+    let mut scales = vec![1.0f32; 3 * len];
+    let Some(scope) = space.scope() else {
+        return Vec::new();
+    };
+    let mut column = Vec::with_capacity(3 * data.len());
+    let scale_of = |column: &mut Vec<f64>| space.scale_for(median_in_place(column)) as f32;
+    for k in (0..len).filter(|&k| valid[k]) {
+        match scope {
+            ScaleScope::Value => {
+                for c in 0..3 {
+                    column.clear();
+                    column.extend(data.iter().map(|r| r[c * len + k]));
+                    scales[c * len + k] = scale_of(&mut column);
+                }
+            }
+            ScaleScope::Bin => {
+                column.clear();
+                column.extend((0..3).flat_map(|c| data.iter().map(move |r| r[c * len + k])));
+                let scale = scale_of(&mut column);
+                for c in 0..3 {
+                    scales[c * len + k] = scale;
+                }
+            }
+        }
+    }
+    scales
+}
+
+/// The median of `v` (reordered; NaN for none): the mean of the two middle values when even.
+fn median_in_place(v: &mut [f64]) -> f64 {
+    let n = v.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    let (_, hi, _) = v.select_nth_unstable_by(n / 2, f64::total_cmp);
+    let hi = *hi;
+    if n % 2 == 1 {
+        return hi;
+    }
+    let lo = v[..n / 2].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    0.5 * (lo + hi)
+}
+
+/// The values of one material's chunk (channel-planar, physical, `3 · len`) in `space`, with
+/// the chunk's `scales`; values at invalid bins are kept as they are.
+pub fn to_space(space: DataSpace, row: &[f64], scales: &[f32], valid: &[bool]) -> Vec<f64> {
+    let len = valid.len();
+    row.iter()
+        .enumerate()
+        .map(|(ck, &rho)| {
+            if !valid[ck % len] {
+                return rho;
+            }
+            let scale = scales.get(ck).map_or(1.0, |s| *s as f64);
+            space.from_physical(rho, scale)
+        })
+        .collect()
+}
+
 fn process_chunk(
     inputs: &InputSet,
     bins: Range<usize>,
     placement: PlacementWeight,
+    space: DataSpace,
     keep_rows: bool,
 ) -> Result<Chunk> {
-    let data = inputs.read_chunk(bins.clone())?;
+    let physical = inputs.read_chunk(bins.clone())?;
     let len = bins.len();
     // Every pass below walks each row sequentially (rows are ~400 KB; column-first loops across
     // 100 of them miss the cache on nearly every access).
     let mut valid = vec![true; len];
-    for row in &data {
+    for row in &physical {
         for c in 0..3 {
             for (v, x) in valid.iter_mut().zip(&row[c * len..(c + 1) * len]) {
                 *v &= *x >= 0.0;
             }
         }
     }
+    let space_scales = chunk_scales(space, &physical, &valid);
+    // The linear space uses the physical values as they are (no copy).
+    let transformed: Vec<Vec<f64>>;
+    let data: &[Vec<f64>] = if space == DataSpace::Linear {
+        &physical
+    } else {
+        transformed = physical
+            .iter()
+            .map(|r| to_space(space, r, &space_scales, &valid))
+            .collect();
+        &transformed
+    };
     // Z's columns in this chunk: the valid bins of each channel, channel-major.
     let columns: Vec<usize> = (0..3)
         .flat_map(|c| (0..len).filter(|&k| valid[k]).map(move |k| c * len + k))
@@ -255,6 +339,7 @@ fn process_chunk(
     });
     let deviation_max = centred.iter().map(|r| abs_max(r)).collect();
     Ok(Chunk {
+        space_scales,
         valid,
         mean,
         deviation_max,
@@ -269,6 +354,12 @@ fn merge(pass: &mut GramPass, chunk: Chunk, r: &Range<usize>) {
     let bins = pass.shape.bins();
     let len = r.len();
     pass.valid.extend_from_slice(&chunk.valid);
+    if !pass.space_scales.is_empty() {
+        for c in 0..3 {
+            pass.space_scales[c * bins + r.start..c * bins + r.end]
+                .copy_from_slice(&chunk.space_scales[c * len..(c + 1) * len]);
+        }
+    }
     for (m, c) in pass.deviation_max.iter_mut().zip(&chunk.deviation_max) {
         *m = m.max(*c);
     }
@@ -302,6 +393,7 @@ fn merge(pass: &mut GramPass, chunk: Chunk, r: &Range<usize>) {
 pub fn gram_pass(
     inputs: &InputSet,
     placement: PlacementWeight,
+    space: DataSpace,
     keep_rows: bool,
     progress: &Progress,
 ) -> Result<GramPass> {
@@ -321,6 +413,12 @@ pub fn gram_pass(
         rows: keep_rows.then(|| vec![vec![0.0f32; 3 * bins]; n]),
         deviation_max: vec![0.0; n],
         value_max: vec![0.0; n + 1],
+        space,
+        space_scales: if space.has_scales() {
+            vec![1.0; 3 * bins]
+        } else {
+            Vec::new()
+        },
     };
     // Batches of chunks run in parallel and are merged in order as each batch ends, so peak
     // memory is the kept rows plus one batch, and the sums do not depend on the thread count.
@@ -329,7 +427,7 @@ pub fn gram_pass(
         let chunks: Vec<Chunk> = group
             .par_iter()
             .map(|r| {
-                let c = process_chunk(inputs, r.clone(), placement, keep_rows);
+                let c = process_chunk(inputs, r.clone(), placement, space, keep_rows);
                 bar.inc(1);
                 c
             })

@@ -53,7 +53,7 @@ pub fn fit_to_file(
     opts.check()?;
     let set = InputSet::open(inputs)?;
     let t0 = Instant::now();
-    let pass = gram_pass(&set, opts.placement, !opts.low_memory, progress)?;
+    let pass = gram_pass(&set, opts.placement, opts.space, !opts.low_memory, progress)?;
     let gram_seconds = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let placement = place(&pass, opts, progress)?;
@@ -85,6 +85,7 @@ pub fn write_fitted(
         None => RowSource::Inputs(set),
     };
     let deviation_norms = pass.deviation_norms();
+    let space_scales = interleave(&pass.space_scales, pass.shape.bins());
     let contents = ModelContents {
         names: &set.names,
         shape: pass.shape,
@@ -98,6 +99,18 @@ pub fn write_fitted(
         deviation_norms: &deviation_norms,
         deviation_max: &pass.deviation_max,
         value_max: &pass.value_max,
+        space: pass.space,
+        space_scales: &space_scales,
     };
     write_model(out, &contents, &rows, opts.precision, opts.layout)
+}
+
+/// Channel-planar values (3 · bins, or none) interleaved per bin (`b · 3 + c`).
+fn interleave(planar: &[f32], bins: usize) -> Vec<f32> {
+    if planar.is_empty() {
+        return Vec::new();
+    }
+    (0..3 * bins)
+        .map(|bc| planar[(bc % 3) * bins + bc / 3])
+        .collect()
 }

@@ -1,6 +1,7 @@
 //! What a fit can be told, and the checks that keep it in range.
 
 use gp_core::format::{Layout, Optimizer, PlacementWeight, Precision};
+use gp_core::DataSpace;
 
 use crate::error::{Error, Result};
 
@@ -25,6 +26,8 @@ pub struct FitOptions {
     pub layout: Layout,
     /// Stream the files twice instead of holding the rows.
     pub low_memory: bool,
+    /// The data space the values are interpolated in.
+    pub space: DataSpace,
 }
 
 impl Default for FitOptions {
@@ -40,6 +43,7 @@ impl Default for FitOptions {
             // Measured: bin-major point queries are faster at every capacity (README, Performance).
             layout: Layout::BinMajor,
             low_memory: false,
+            space: DataSpace::Linear,
         }
     }
 }
@@ -57,6 +61,17 @@ impl FitOptions {
                 "--nugget {} is not in (0, 1]",
                 self.nugget
             )));
+        }
+        if !self.space.is_valid() {
+            return Err(Error::InvalidArgument(format!(
+                "--space {:?}: --space-fraction must be in (0, 1e6] and --space-exponent in (0, 1]",
+                self.space
+            )));
+        }
+        if self.space != DataSpace::Linear && self.placement == PlacementWeight::Log {
+            return Err(Error::InvalidArgument(
+                "--placement-weight log maps linear values; use it with --space linear".into(),
+            ));
         }
         if self.max_evals == 0 {
             return Err(Error::InvalidArgument(

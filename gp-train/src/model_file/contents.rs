@@ -5,7 +5,7 @@ use std::borrow::Cow;
 use std::ops::Range;
 
 use gp_core::format::FitReport;
-use gp_core::{Model, TableShape};
+use gp_core::{DataSpace, Model, TableShape};
 
 use crate::error::{Error, Result};
 use crate::io::inputs::InputSet;
@@ -38,9 +38,24 @@ pub struct ModelContents<'a> {
     pub deviation_max: &'a [f64],
     /// max |Z_i| per material, then the mean's (N + 1): they set the f16 row scales.
     pub value_max: &'a [f64],
+    /// The data space the mean and rows are in.
+    pub space: DataSpace,
+    /// Its scale per value, channel-interleaved (3 · bins), or empty when it has none.
+    pub space_scales: &'a [f32],
 }
 
 impl ModelContents<'_> {
+    /// A physical value of channel `c`, bin `b` in the contents' data space.
+    pub(crate) fn to_space(&self, rho: f64, c: usize, b: usize) -> f64 {
+        match self.space {
+            DataSpace::Linear => rho,
+            space => {
+                let scale = self.space_scales.get(b * 3 + c).map_or(1.0, |s| *s as f64);
+                space.from_physical(rho, scale)
+            }
+        }
+    }
+
     /// Checks that every array has the length N, d and the shape imply.
     pub(crate) fn check(&self) -> Result<()> {
         let (n, d, bins) = (self.names.len(), self.latent_dim, self.shape.bins());
@@ -52,6 +67,11 @@ impl ModelContents<'_> {
             ("deviation_norms", self.deviation_norms.len(), n),
             ("deviation_max", self.deviation_max.len(), n),
             ("value_max", self.value_max.len(), n + 1),
+            (
+                "space_scales",
+                self.space_scales.len(),
+                if self.space.has_scales() { 3 * bins } else { 0 },
+            ),
         ];
         for (what, got, want) in lengths {
             if got != want {
@@ -89,7 +109,8 @@ impl RowSource<'_> {
                         .map(|cb| {
                             let (c, b) = (cb / bins, cb % bins);
                             if contents.valid[b] {
-                                (m.values[cb] * gp_core::MERL_SCALES[c]) as f32
+                                let rho = m.values[cb] * gp_core::MERL_SCALES[c];
+                                contents.to_space(rho, c, b) as f32
                             } else {
                                 0.0
                             }
@@ -132,8 +153,9 @@ impl RowSource<'_> {
                 .map(|r| {
                     (0..3 * len)
                         .map(|ck| {
-                            if contents.valid[range.start + ck % len] {
-                                r[ck] as f32
+                            let (c, b) = (ck / len, range.start + ck % len);
+                            if contents.valid[b] {
+                                contents.to_space(r[ck], c, b) as f32
                             } else {
                                 0.0
                             }

@@ -21,6 +21,7 @@ struct Owned {
     deviation_norms: Vec<f64>,
     deviation_max: Vec<f64>,
     value_max: Vec<f64>,
+    space_scales: Vec<f32>,
 }
 
 fn owned(model: &Model<'_>) -> Owned {
@@ -49,6 +50,13 @@ fn owned(model: &Model<'_>) -> Owned {
         deviation_norms: (0..n).map(|i| model.deviation_norm(i)).collect(),
         deviation_max: (0..n).map(|i| model.deviation_max(i)).collect(),
         value_max: (0..=n).map(abs_max).collect(),
+        space_scales: if model.space().has_scales() {
+            (0..3 * bins)
+                .map(|bc| model.space_scale(bc % 3, bc / 3) as f32)
+                .collect()
+        } else {
+            Vec::new()
+        },
     }
 }
 
@@ -66,6 +74,8 @@ fn contents<'a>(model: &Model<'_>, o: &'a Owned) -> ModelContents<'a> {
         deviation_norms: &o.deviation_norms,
         deviation_max: &o.deviation_max,
         value_max: &o.value_max,
+        space: model.space(),
+        space_scales: &o.space_scales,
     }
 }
 

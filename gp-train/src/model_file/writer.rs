@@ -88,6 +88,7 @@ fn layout_arrays(
     d: u64,
     bins: u64,
     precision: Precision,
+    space_scales: u64,
 ) {
     let mut at = start;
     let mut next = |len: u64, dtype: DType| {
@@ -109,6 +110,7 @@ fn layout_arrays(
     header.deviation_norms = next(n, DType::F64);
     header.deviation_max = next(n, DType::F64);
     header.row_scales = next(n + 1, DType::F64);
+    header.space_scales = next(space_scales, DType::F32);
 }
 
 /// Writes the model to `path` atomically; returns its size in bytes.
@@ -191,6 +193,8 @@ fn encode_model<W: Write + Seek>(
         deviation_norms: empty,
         deviation_max: empty,
         row_scales: empty,
+        space: contents.space,
+        space_scales: empty,
     };
     header.nugget = contents.nugget;
     // Offsets depend on the header length, which depends (postcard varints) on the offsets:
@@ -205,6 +209,7 @@ fn encode_model<W: Write + Seek>(
             dim as u64,
             bins as u64,
             precision,
+            contents.space_scales.len() as u64,
         );
         let bytes = postcard::to_stdvec(&header)
             .map_err(|e| Error::Internal(format!("model header: {e}")))?;
@@ -291,6 +296,12 @@ fn encode_model<W: Write + Seek>(
         w.pad_to(header.row_scales.offset)?;
         for v in &scales {
             w.put(&v.to_le_bytes())?;
+        }
+        if !contents.space_scales.is_empty() {
+            w.pad_to(header.space_scales.offset)?;
+            for v in contents.space_scales {
+                w.put(&v.to_le_bytes())?;
+            }
         }
         let total = w.written;
         let payload_hash = w.hash.finish();

@@ -160,7 +160,10 @@ pub fn reference(
             for (i, wi) in w.iter().enumerate() {
                 s += wi * model.row_value(i, c, b) as f64 * model.row_scale(i);
             }
-            *v = s.max(0.0);
+            *v = model
+                .space()
+                .to_physical(s, model.space_scale(c, b))
+                .max(0.0);
         }
         rgb.map(Some)
     };

@@ -20,7 +20,14 @@ fn streaming_gram_equals_dense_and_reported_likelihood_is_recomputable() {
     let (n, d) = (z.len(), z[0].len());
     let g = dense_gram(&z);
     let set = InputSet::open(&[dir.join("db")]).unwrap();
-    let pass = gram_pass(&set, PlacementWeight::None, false, &Progress::hidden()).unwrap();
+    let pass = gram_pass(
+        &set,
+        PlacementWeight::None,
+        gp_core::DataSpace::Linear,
+        false,
+        &Progress::hidden(),
+    )
+    .unwrap();
     assert_eq!(pass.d(), d);
     for i in 0..n {
         for j in 0..n {
@@ -65,7 +72,14 @@ fn streaming_gram_equals_dense_and_reported_likelihood_is_recomputable() {
 fn optimisers_raise_the_likelihood_and_lbfgs_needs_fewer_evaluations() {
     let (dir, _) = database("fit-optimisers", 24, "quarter");
     let set = InputSet::open(&[dir.join("db")]).unwrap();
-    let pass = gram_pass(&set, PlacementWeight::None, false, &Progress::hidden()).unwrap();
+    let pass = gram_pass(
+        &set,
+        PlacementWeight::None,
+        gp_core::DataSpace::Linear,
+        false,
+        &Progress::hidden(),
+    )
+    .unwrap();
     let run = |optimizer| {
         let opts = FitOptions {
             dim: 2,
@@ -212,7 +226,14 @@ fn an_input_failing_while_the_model_is_written_keeps_its_path_and_offset() {
     use gp_train::Error;
     let (dir, _) = database("fit-origin", 5, "8x8x16");
     let set = InputSet::open(&[dir.join("db")]).unwrap();
-    let pass = gram_pass(&set, PlacementWeight::None, false, &Progress::hidden()).unwrap();
+    let pass = gram_pass(
+        &set,
+        PlacementWeight::None,
+        gp_core::DataSpace::Linear,
+        false,
+        &Progress::hidden(),
+    )
+    .unwrap();
     let opts = FitOptions {
         max_evals: 50,
         ..FitOptions::default()

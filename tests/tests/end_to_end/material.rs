@@ -372,3 +372,123 @@ fn f16_models_keep_their_relative_precision_beyond_the_f16_range() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The softplus data space against a dense f64 recomputation from the input files: the test's
+/// own medians, τ, forward map, mean, kernel solve and inverse map, compared value by value
+/// with `Material` at points between materials. Values are never negative there.
+#[test]
+fn softplus_space_matches_a_dense_recomputation_between_materials() {
+    use gp_core::{DataSpace, ScaleScope};
+    use gpbrdf_tests::dense::dense_z_and_bins;
+    let fraction = 0.1;
+    let (dir, paths, bytes) = fitted(
+        "mat-softplus",
+        10,
+        "8x8x16",
+        FitOptions {
+            dim: 2,
+            max_evals: 500,
+            space: DataSpace::Softplus {
+                fraction,
+                scope: ScaleScope::Value,
+            },
+            ..FitOptions::default()
+        },
+    );
+    let model = Model::from_bytes(&bytes).unwrap();
+    let (z, bins) = dense_z_and_bins(&paths);
+    let (n, d, nb) = (z.len(), z[0].len(), bins.len());
+    // τ per value: the median over the materials, as the f32 the model stores.
+    let tau: Vec<f64> = (0..d)
+        .map(|k| {
+            let mut col: Vec<f64> = z.iter().map(|r| r[k]).collect();
+            col.sort_by(f64::total_cmp);
+            let median = if n % 2 == 1 {
+                col[n / 2]
+            } else {
+                0.5 * (col[n / 2 - 1] + col[n / 2])
+            };
+            (fraction * median).max(1e-9) as f32 as f64
+        })
+        .collect();
+    let floor = |t: f64| t / (1u64 << 20) as f64;
+    let forward = |r: f64, t: f64| {
+        let r = r.max(floor(t));
+        if r / t > 30.0 {
+            r
+        } else {
+            t * ((r / t).exp() - 1.0).ln()
+        }
+    };
+    let inverse = |y: f64, t: f64| {
+        let r = if y / t > 30.0 {
+            y
+        } else {
+            t * (1.0 + (y / t).exp()).ln()
+        };
+        if r <= floor(t) * (1.0 + 1.0 / 1024.0) {
+            0.0
+        } else {
+            r
+        }
+    };
+    let y: Vec<Vec<f64>> = z
+        .iter()
+        .map(|r| r.iter().zip(&tau).map(|(v, t)| forward(*v, *t)).collect())
+        .collect();
+    let mu: Vec<f64> = (0..d)
+        .map(|k| y.iter().map(|r| r[k]).sum::<f64>() / n as f64)
+        .collect();
+    let h = model.header();
+    let x: Vec<Vec<f64>> = (0..n).map(|i| latent_of(&model, i)).collect();
+    let kernel = |a: &[f64], b: &[f64]| {
+        (-a.iter().zip(b).map(|(p, q)| (p - q).powi(2)).sum::<f64>() / 2.0).exp()
+    };
+    let k_matrix: Vec<f64> = (0..n * n)
+        .map(|ij| {
+            let (i, j) = (ij / n, ij % n);
+            kernel(&x[i], &x[j]) + if i == j { h.nugget + h.fit.jitter } else { 0.0 }
+        })
+        .collect();
+    let options = MaterialOptions {
+        clamp_negative: false,
+        threshold: 0.0,
+        ..MaterialOptions::default()
+    };
+    let mut worst = 0.0f64;
+    for (a, b, t) in [
+        (0, 1, 0.5),
+        (2, 7, 0.3),
+        (4, 9, 0.7),
+        (3, 5, 0.5),
+        (8, 6, 0.4),
+    ] {
+        let q: Vec<f64> = x[a]
+            .iter()
+            .zip(&x[b])
+            .map(|(p, r)| p + t * (r - p))
+            .collect();
+        let k: Vec<f64> = x.iter().map(|xi| kernel(xi, &q)).collect();
+        let (_, w) = lu_logdet_solve(&k_matrix, &k, n, 1);
+        let m: Material<'_, 16> = Material::new(&model, &q, options).unwrap();
+        for (kb, &bin) in bins.iter().enumerate() {
+            let got = m.bin_value(bin).unwrap();
+            for c in 0..3 {
+                let col = c * nb + kb;
+                let my = mu[col] + (0..n).map(|i| w[i] * (y[i][col] - mu[col])).sum::<f64>();
+                let want = inverse(my, tau[col]);
+                let err = (got[c] - want).abs();
+                assert!(got[c] >= 0.0, "negative value {} at bin {bin}", got[c]);
+                assert!(
+                    err <= 1e-5 * want + 1e-6 * tau[col],
+                    "bin {bin} channel {c}: {} vs {want} (τ {})",
+                    got[c],
+                    tau[col]
+                );
+                worst = worst.max(err / (want + tau[col]));
+            }
+        }
+    }
+    eprintln!("softplus space: worst error {worst:.2e} of (value + τ)");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -31,6 +31,7 @@ pub use options::EvaluateOptions;
 use std::time::Instant;
 
 use gp_core::format::{Optimizer, PlacementWeight};
+use gp_core::DataSpace;
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -151,7 +152,13 @@ pub fn evaluate(
     }
     let mut seconds = [0.0; 5];
     let start = Instant::now();
-    let mut pass = gram_pass(inputs, PlacementWeight::Cosine, false, progress)?;
+    let mut pass = gram_pass(
+        inputs,
+        PlacementWeight::Cosine,
+        DataSpace::Linear,
+        false,
+        progress,
+    )?;
     // The raw Gram places the points (as `fit` does by default); the cosine-weighted one measures.
     let gw = pass
         .placement_gram
