@@ -534,11 +534,11 @@ b-f32-bin.gpb ae5e06a2a4f1af2b
 baked.binary 347ecf79d80e6628
 baked-f16.binary b32086395df1a639
 gram.npy 80ffb722f99bd3dd
-s.gpb 90c11e10a42cf66f
-s-low-bin.gpb 90c11e10a42cf66f
-s-bin.gpb 923771acc90a562c
+s.gpb 0510059eed01c2c5
+s-low-bin.gpb 0510059eed01c2c5
+s-bin.gpb b7578241ceb1a14a
 p.gpb 513d7b9af0bf1214
-baked-softplus.binary f765141f2e42c4f6
+baked-softplus.binary 36797c722ccd7233
 ";
 
 /// The commands the other tests here do not run through the binary: `import-nbrdf`, `map`,

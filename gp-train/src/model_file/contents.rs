@@ -46,7 +46,7 @@ pub struct ModelContents<'a> {
 
 impl ModelContents<'_> {
     /// A physical value of channel `c`, bin `b` in the contents' data space.
-    pub(crate) fn to_space(&self, rho: f64, c: usize, b: usize) -> f64 {
+    pub(crate) fn in_space(&self, rho: f64, c: usize, b: usize) -> f64 {
         match self.space {
             DataSpace::Linear => rho,
             space => {
@@ -110,7 +110,7 @@ impl RowSource<'_> {
                             let (c, b) = (cb / bins, cb % bins);
                             if contents.valid[b] {
                                 let rho = m.values[cb] * gp_core::MERL_SCALES[c];
-                                contents.to_space(rho, c, b) as f32
+                                contents.in_space(rho, c, b) as f32
                             } else {
                                 0.0
                             }
@@ -155,7 +155,7 @@ impl RowSource<'_> {
                         .map(|ck| {
                             let (c, b) = (ck / len, range.start + ck % len);
                             if contents.valid[b] {
-                                contents.to_space(r[ck], c, b) as f32
+                                contents.in_space(r[ck], c, b) as f32
                             } else {
                                 0.0
                             }

@@ -84,12 +84,12 @@ fn layout_arrays(
     header: &mut Header,
     start: u64,
     names_len: u64,
-    n: u64,
-    d: u64,
-    bins: u64,
+    contents: &ModelContents<'_>,
     precision: Precision,
-    space_scales: u64,
 ) {
+    let n = contents.names.len() as u64;
+    let d = contents.latent_dim as u64;
+    let bins = contents.shape.bins() as u64;
     let mut at = start;
     let mut next = |len: u64, dtype: DType| {
         let a = ArrayRef {
@@ -110,7 +110,7 @@ fn layout_arrays(
     header.deviation_norms = next(n, DType::F64);
     header.deviation_max = next(n, DType::F64);
     header.row_scales = next(n + 1, DType::F64);
-    header.space_scales = next(space_scales, DType::F32);
+    header.space_scales = next(contents.space_scales.len() as u64, DType::F32);
 }
 
 /// Writes the model to `path` atomically; returns its size in bytes.
@@ -201,16 +201,7 @@ fn encode_model<W: Write + Seek>(
     // iterate until the encoded length is stable.
     let mut start = align_up(PREAMBLE_BYTES as u64);
     let encoded = loop {
-        layout_arrays(
-            &mut header,
-            start,
-            names.len() as u64,
-            n as u64,
-            dim as u64,
-            bins as u64,
-            precision,
-            contents.space_scales.len() as u64,
-        );
+        layout_arrays(&mut header, start, names.len() as u64, contents, precision);
         let bytes = postcard::to_stdvec(&header)
             .map_err(|e| Error::Internal(format!("model header: {e}")))?;
         let needed = align_up((PREAMBLE_BYTES + bytes.len()) as u64);
