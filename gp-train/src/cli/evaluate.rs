@@ -4,7 +4,7 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use crate::cli::args::PlacementArg;
+use crate::cli::args::{PlacementArg, SpaceArgs};
 use crate::cli::output::{report, write_json, ReportOutputs};
 use crate::error::Result;
 use crate::io::inputs::InputSet;
@@ -41,6 +41,9 @@ pub struct Args {
     /// Seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// The data space.
+    #[command(flatten)]
+    pub space: SpaceArgs,
     /// Write the report as JSON.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -59,6 +62,7 @@ pub fn run(a: Args, progress: &Progress, out: &mut dyn Write) -> Result<()> {
         nugget: a.nugget,
         seed: a.seed,
         placement: a.placement_weight.into(),
+        space: a.space.space(),
         ..Default::default()
     };
     let outputs = ReportOutputs {
@@ -82,9 +86,9 @@ pub fn evaluate(
         out,
         format_args!(
             "{} materials, table {}x{}x{}, {} valid bins; inputs' largest albedo {:.3}\n\
-             placement on the {} data; errors: cosine-weighted relative RMSE; leave-one-out refits with {} L-BFGS evaluations\n\
+             placement on the {} data, space {:?}; errors: cosine-weighted relative RMSE; leave-one-out refits with {} L-BFGS evaluations\n\
              time: Gram {:.1} s, albedo {:.1} s, fits {:.1} s, evaluation pass {:.1} s, leave-one-out {:.1} s\n\n\
-             {:>2} {:>12} {:>9} {:>9} {:>9} {:>19} {:>19} {:>15} {:>7}\n",
+             {:>2} {:>12} {:>9} {:>9} {:>9} {:>19} {:>19} {:>15} {:>7} {:>17} {:>13} {:>7}\n",
             set.len(),
             r.table[0],
             r.table[1],
@@ -96,6 +100,7 @@ pub fn evaluate(
                 gp_core::format::PlacementWeight::Cosine => "cosine-weighted",
                 gp_core::format::PlacementWeight::Log => "log",
             },
+            options.space,
             options.loo_evals,
             r.seconds[0],
             r.seconds[1],
@@ -110,14 +115,17 @@ pub fn evaluate(
             "GP LOO mean/median",
             "PCA LOO mean/med.",
             "negative mean/max",
-            "albedo"
+            "albedo",
+            "neg. energy mean/max",
+            "albedo/bright.",
+            "outside"
         ),
     )?;
     for d in &r.dims {
         report(
             out,
             format_args!(
-                "{:>2} {:>12.4e} {:>9.2e} {:>9.1e} {:>9.2e} {:>9.3e}/{:<9.3e} {:>9.3e}/{:<9.3e} {:>7.4}/{:<7.4} {:>7.3}\n",
+                "{:>2} {:>12.4e} {:>9.2e} {:>9.1e} {:>9.2e} {:>9.3e}/{:<9.3e} {:>9.3e}/{:<9.3e} {:>7.4}/{:<7.4} {:>7.3} {:>8.2e}/{:<8.2e} {:>13.3} {:>7.3}\n",
                 d.dim,
                 d.log_likelihood,
                 d.cond_k,
@@ -129,7 +137,32 @@ pub fn evaluate(
                 d.pca_summary.median,
                 d.negative_fraction.mean,
                 d.negative_fraction.max,
-                d.max_albedo
+                d.max_albedo,
+                d.plausibility.negative_energy.mean,
+                d.plausibility.negative_energy.max,
+                d.plausibility.albedo_ratio.max,
+                d.plausibility.outside_endpoints
+            ),
+        )?;
+    }
+    report(
+        out,
+        format_args!(
+            "\n{:>2} {:>23} {:>19} {:>12}\n",
+            "d", "LOO physical mean/med.", "LOO log mean/med.", "limit median"
+        ),
+    )?;
+    for d in &r.dims {
+        report(
+            out,
+            format_args!(
+                "{:>2} {:>11.3e}/{:<11.3e} {:>9.3e}/{:<9.3e} {:>12.3e}\n",
+                d.dim,
+                d.loo_physical.mean,
+                d.loo_physical.median,
+                d.loo_log.mean,
+                d.loo_log.median,
+                d.limit.median
             ),
         )?;
     }
@@ -137,7 +170,11 @@ pub fn evaluate(
         out,
         format_args!(
             "exact: largest |m(xi) - Zi| / max(|Zi|, 1e-4) with f64-solved weights (gp-core snaps to ei: 0)\n\
-             limit: mean error of lim x->xi m(x) (the nugget leaves the kernel vector)\n"
+             limit: mean error of lim x->xi m(x) (the nugget leaves the kernel vector)\n\
+             negative, albedo: interpolated in the model's space; neg. energy, albedo/bright., outside: through gp-core,\n\
+             physical: negative share of cosine-weighted energy, largest albedo / brightest material with |w| >= 0.05,\n\
+             share of points outside [0.9 x darker, 1.1 x brighter] endpoint albedo\n\
+             LOO physical: the leave-one-out reconstruction mapped back to sr^-1; LOO log: RMS of ln((r+0.01)/(r*+0.01))\n"
         ),
     )?;
     if let Some(path) = &outputs.json {

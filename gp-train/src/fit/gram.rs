@@ -44,22 +44,17 @@ pub struct GramPass {
     pub value_max: Vec<f64>,
     /// The data space Z is in (its values are `space.from_physical(ρ, scale)`).
     pub space: DataSpace,
-    /// The space's scale per value, channel-planar (3 · bins; 1 at invalid bins), already rounded
-    /// to the f32 the model stores; empty for spaces without scales.
+    /// The space's scale per value, channel-interleaved (`b · 3 + c`; 1 at invalid bins), already
+    /// rounded to the f32 the model stores; empty for spaces without scales.
     pub space_scales: Vec<f32>,
+    /// ‖Zc_i‖₂ = sqrt(G_ii), per material.
+    pub deviation_norms: Vec<f64>,
 }
 
 impl GramPass {
     /// D: valid bins × 3 channels.
     pub fn d(&self) -> usize {
         3 * self.valid_bins
-    }
-
-    /// ‖Zc_i‖₂ = sqrt(G_ii), per material.
-    pub fn deviation_norms(&self) -> Vec<f64> {
-        (0..self.n)
-            .map(|i| self.gram[i * self.n + i].max(0.0).sqrt())
-            .collect()
     }
 
     /// The Gram matrix the latent points are optimised on.
@@ -356,8 +351,9 @@ fn merge(pass: &mut GramPass, chunk: Chunk, r: &Range<usize>) {
     pass.valid.extend_from_slice(&chunk.valid);
     if !pass.space_scales.is_empty() {
         for c in 0..3 {
-            pass.space_scales[c * bins + r.start..c * bins + r.end]
-                .copy_from_slice(&chunk.space_scales[c * len..(c + 1) * len]);
+            for k in 0..len {
+                pass.space_scales[(r.start + k) * 3 + c] = chunk.space_scales[c * len + k];
+            }
         }
     }
     for (m, c) in pass.deviation_max.iter_mut().zip(&chunk.deviation_max) {
@@ -414,6 +410,7 @@ pub fn gram_pass(
         deviation_max: vec![0.0; n],
         value_max: vec![0.0; n + 1],
         space,
+        deviation_norms: Vec::new(),
         space_scales: if space.has_scales() {
             vec![1.0; 3 * bins]
         } else {
@@ -438,5 +435,8 @@ pub fn gram_pass(
     }
     bar.finish_and_clear();
     pass.valid_bins = pass.valid.iter().filter(|v| **v).count();
+    pass.deviation_norms = (0..n)
+        .map(|i| pass.gram[i * n + i].max(0.0).sqrt())
+        .collect();
     Ok(pass)
 }

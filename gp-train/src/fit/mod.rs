@@ -80,13 +80,22 @@ pub fn write_fitted(
     placement: &Placement,
     opts: &FitOptions,
 ) -> Result<u64> {
-    let rows = match &pass.rows {
-        Some(rows) => RowSource::Memory(rows),
-        None => RowSource::Inputs(set),
-    };
-    let deviation_norms = pass.deviation_norms();
-    let space_scales = interleave(&pass.space_scales, pass.shape.bins());
-    let contents = ModelContents {
+    write_model(
+        out,
+        &contents(set, pass, placement),
+        &rows(set, pass),
+        opts.precision,
+        opts.layout,
+    )
+}
+
+/// What the model of a finished placement holds besides its rows.
+pub fn contents<'a>(
+    set: &'a InputSet,
+    pass: &'a GramPass,
+    placement: &'a Placement,
+) -> ModelContents<'a> {
+    ModelContents {
         names: &set.names,
         shape: pass.shape,
         latent_dim: placement.latent.len() / pass.n.max(1),
@@ -96,21 +105,18 @@ pub fn write_fitted(
         report: placement.report,
         valid: &pass.valid,
         mean: &pass.mean,
-        deviation_norms: &deviation_norms,
+        deviation_norms: &pass.deviation_norms,
         deviation_max: &pass.deviation_max,
         value_max: &pass.value_max,
         space: pass.space,
-        space_scales: &space_scales,
-    };
-    write_model(out, &contents, &rows, opts.precision, opts.layout)
+        space_scales: &pass.space_scales,
+    }
 }
 
-/// Channel-planar values (3 · bins, or none) interleaved per bin (`b · 3 + c`).
-fn interleave(planar: &[f32], bins: usize) -> Vec<f32> {
-    if planar.is_empty() {
-        return Vec::new();
+/// Where its rows come from: memory when the Gram pass kept them, else the inputs again.
+pub fn rows<'a>(set: &'a InputSet, pass: &'a GramPass) -> RowSource<'a> {
+    match &pass.rows {
+        Some(rows) => RowSource::Memory(rows),
+        None => RowSource::Inputs(set),
     }
-    (0..3 * bins)
-        .map(|bc| planar[(bc % 3) * bins + bc / 3])
-        .collect()
 }

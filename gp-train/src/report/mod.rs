@@ -5,5 +5,6 @@
 
 pub mod bench;
 pub mod evaluate;
+pub mod plausibility;
 pub mod sampling;
 pub mod statistics;

@@ -41,6 +41,15 @@ pub fn points_between(
     count: usize,
     seed: u64,
 ) -> Vec<Vec<f64>> {
+    pairs_between(n, count, seed)
+        .into_iter()
+        .map(|(i, j, t)| point_between(latent, dim, i, j, t))
+        .collect()
+}
+
+/// The (i, j, t) behind [`points_between`]: a random pair of distinct materials and t uniform in
+/// [0.25, 0.75], `count` times.
+pub fn pairs_between(n: usize, count: usize, seed: u64) -> Vec<(usize, usize, f64)> {
     let mut r = SplitMix64::new(seed, 0x1A7E);
     (0..count)
         .map(|_| {
@@ -50,10 +59,14 @@ pub fn points_between(
             } else {
                 i
             };
-            let t = r.uniform(0.25, 0.75);
-            (0..dim)
-                .map(|k| latent[i * dim + k] + t * (latent[j * dim + k] - latent[i * dim + k]))
-                .collect()
+            (i, j, r.uniform(0.25, 0.75))
         })
+        .collect()
+}
+
+/// `x_i + t (x_j − x_i)` for latent points given as an N × d row-major array.
+pub fn point_between(latent: &[f64], dim: usize, i: usize, j: usize, t: f64) -> Vec<f64> {
+    (0..dim)
+        .map(|k| latent[i * dim + k] + t * (latent[j * dim + k] - latent[i * dim + k]))
         .collect()
 }

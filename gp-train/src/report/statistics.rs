@@ -1,5 +1,7 @@
-//! Statistics the reports share: medians and the cosine-weighted relative RMSE of docs/DESIGN.md's
+//! Statistics the reports share: medians, summaries and the cosine-weighted relative RMSE of docs/DESIGN.md's
 //! accuracy section.
+
+use serde::Serialize;
 
 /// The median (NaN for no values).
 pub fn median(mut v: Vec<f64>) -> f64 {
@@ -31,5 +33,30 @@ pub fn cosine_weighted_error(
         (num / den).sqrt()
     } else {
         num.sqrt()
+    }
+}
+
+/// Mean, median and largest of a list of figures.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct Summary {
+    /// Arithmetic mean.
+    pub mean: f64,
+    /// Median.
+    pub median: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+impl Summary {
+    /// The summary of `v` (NaN for an empty list).
+    pub fn of(v: &[f64]) -> Summary {
+        let mut s = v.to_vec();
+        s.sort_by(f64::total_cmp);
+        let k = s.len();
+        Summary {
+            mean: s.iter().sum::<f64>() / k.max(1) as f64,
+            median: median(s.clone()),
+            max: s.last().copied().unwrap_or(f64::NAN),
+        }
     }
 }

@@ -177,6 +177,116 @@ fn evaluate_matches_a_dense_recomputation() {
         "{} vs {mean}",
         d.negative_fraction.mean
     );
+    // Plausibility, measured through gp-core on the model, at the same points: the negative
+    // share of values and of cosine-weighted energy of the dense prediction.
+    let pl = &d.plausibility;
+    assert_eq!(pl.points.len(), d.random_latents.len());
+    for (p, (point, q)) in pl.points.iter().zip(&d.random_latents).enumerate() {
+        let between: Vec<f64> = latents[point.from]
+            .iter()
+            .zip(&latents[point.to])
+            .map(|(a, b)| a + point.t * (b - a))
+            .collect();
+        assert!(between.iter().zip(q).all(|(a, b)| (a - b).abs() < 1e-12));
+        let m = predict(&all, &latents, q, None);
+        let negative = m.iter().filter(|v| **v < 0.0).count() as f64 / m.len() as f64;
+        let (neg, tot) = m.iter().zip(&w).fold((0.0, 0.0), |(n, t), (v, w)| {
+            (n + if *v < 0.0 { w * v * v } else { 0.0 }, t + w * v * v)
+        });
+        assert!(
+            (point.negative_values - negative).abs() <= 2.0 / m.len() as f64,
+            "point {p}: {} vs {negative}",
+            point.negative_values
+        );
+        assert!(
+            (point.negative_energy - neg / tot).abs() <= 1e-5 * (neg / tot) + 1e-9,
+            "point {p}: {} vs {}",
+            point.negative_energy,
+            neg / tot
+        );
+        assert!(point.albedo > 0.0 && point.brightest_contributing > 0.0);
+    }
+    // The physical leave-one-out pass is a second, streamed computation of the same errors in
+    // the linear space.
+    let loo_mean = d.loo.iter().sum::<f64>() / n as f64;
+    assert!(
+        (d.loo_physical.mean - loo_mean).abs() <= 1e-6 * loo_mean,
+        "{} vs {loo_mean}",
+        d.loo_physical.mean
+    );
+    assert!((d.loo_physical.max - d.loo_summary.max).abs() <= 1e-6 * d.loo_summary.max);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Plausibility in closed form: Lambertian materials of albedo aᵢ (ρ = aᵢ/π everywhere), whose
+/// interpolant is Lambertian with albedo ā + Σ wᵢ (aᵢ − ā) at every point, in the linear space.
+#[test]
+fn plausibility_of_lambertian_materials_has_its_closed_form() {
+    use gp_train::io::merl::MerlFile;
+    use gp_train::report::plausibility::CONTRIBUTING_WEIGHT;
+    let dir = gpbrdf_tests::scratch_dir("evaluate-lambert");
+    let db = dir.join("db");
+    std::fs::create_dir_all(&db).unwrap();
+    let shape = TableShape::new(8, 8, 16, 3).unwrap();
+    let albedo = [0.15, 0.3, 0.45, 0.9, 0.6];
+    for (i, a) in albedo.iter().enumerate() {
+        // Channels differ a little, so that no two tables are proportional.
+        let values = (0..shape.values())
+            .map(|k| {
+                let c = k / shape.bins();
+                a * (1.0 - 0.1 * c as f64 * (i as f64 / 5.0))
+                    / std::f64::consts::PI
+                    / gp_core::MERL_SCALES[c]
+            })
+            .collect();
+        MerlFile::new(shape, values)
+            .unwrap()
+            .write(&db.join(format!("lambert-{i}.binary")))
+            .unwrap();
+    }
+    let set = InputSet::open(&[db]).unwrap();
+    let options = EvaluateOptions {
+        dims: vec![2],
+        max_evals: 300,
+        loo_evals: 0,
+        random_points: 12,
+        ..EvaluateOptions::default()
+    };
+    let r = evaluate(&set, &options, &Progress::hidden()).unwrap();
+    let pl = &r.dims[0].plausibility;
+    // The brightest channel (red) carries each material's albedo aᵢ.
+    let a_bar = albedo.iter().sum::<f64>() / albedo.len() as f64;
+    let close = |a: f64, b: f64| (a - b).abs() < 3e-3;
+    let mut outside = 0;
+    assert_eq!(pl.points.len(), 12);
+    for point in &pl.points {
+        assert_eq!(point.negative_values, 0.0);
+        assert_eq!(point.negative_energy, 0.0);
+        assert!(close(point.endpoints[0], albedo[point.from]), "{point:?}");
+        assert!(close(point.endpoints[1], albedo[point.to]), "{point:?}");
+        // albedo(x) = ā + Σ wᵢ (aᵢ − ā), to the quadrature's accuracy.
+        let w = &point.weights;
+        let want = a_bar
+            + w.iter()
+                .zip(&albedo)
+                .map(|(w, a)| w * (a - a_bar))
+                .sum::<f64>();
+        assert!(close(point.albedo, want), "{} vs {want}", point.albedo);
+        let brightest = w
+            .iter()
+            .zip(&albedo)
+            .filter(|(w, _)| w.abs() >= CONTRIBUTING_WEIGHT)
+            .map(|(_, a)| *a)
+            .fold(0.0, f64::max);
+        assert!(close(point.brightest_contributing, brightest), "{point:?}");
+        let [a, b] = point.endpoints;
+        let (lo, hi) = (a.min(b), a.max(b));
+        outside += usize::from(point.albedo < 0.9 * lo || point.albedo > 1.1 * hi);
+    }
+    assert_eq!(
+        pl.outside_endpoints,
+        outside as f64 / pl.points.len() as f64
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

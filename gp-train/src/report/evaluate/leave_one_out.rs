@@ -50,8 +50,8 @@ fn pca_residual(b: &DMatrix<f64>, by: &DVector<f64>, yy: f64, dim: usize) -> f64
     (yy - explained).max(0.0)
 }
 
-/// Squared leave-one-out residuals of material j (GP, PCA), in the weighted norm, and the
-/// latent point j was projected to.
+/// Squared leave-one-out residuals of material j (GP, PCA), in the weighted norm, the latent
+/// point j was projected to, and the kriging weights there (over the other materials, in order).
 pub(super) fn leave_one_out(
     pass: &crate::fit::gram::GramPass,
     gw: &[f64],
@@ -59,7 +59,7 @@ pub(super) fn leave_one_out(
     dim: usize,
     j: usize,
     options: &EvaluateOptions,
-) -> Result<(f64, f64, Vec<f64>)> {
+) -> Result<(f64, f64, Vec<f64>, Vec<f64>)> {
     let n = pass.n;
     // The leave-one-out fit optimises the same data the full fit did.
     let (b_raw, _, _) = leave_out(pass.placement(), n, j);
@@ -112,5 +112,9 @@ pub(super) fn leave_one_out(
             best = (-v, q);
         }
     }
-    Ok((best.0, pca, best.1))
+    let weights = crate::fit::likelihood::weights_with(&chol, &x, dim, &best.1)
+        .iter()
+        .copied()
+        .collect();
+    Ok((best.0, pca, best.1, weights))
 }

@@ -30,8 +30,7 @@ pub use options::EvaluateOptions;
 
 use std::time::Instant;
 
-use gp_core::format::{Optimizer, PlacementWeight};
-use gp_core::DataSpace;
+use gp_core::format::{Layout, Optimizer, PlacementWeight, Precision};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -41,34 +40,14 @@ use crate::fit::gram::gram_pass;
 use crate::fit::likelihood::factor_with_ladder;
 use crate::fit::FitOptions;
 use crate::io::inputs::InputSet;
+use crate::model_file::model_bytes;
 use crate::progress::Progress;
+use crate::report::plausibility::{self, Plausibility};
+use crate::report::sampling::pairs_between;
+pub use crate::report::statistics::Summary;
 
 use leave_one_out::leave_one_out;
-use pass::{evaluation_pass, input_albedos};
-
-/// Mean, median and largest of a list of errors.
-#[derive(Clone, Copy, Debug, Default, Serialize)]
-pub struct Summary {
-    /// Arithmetic mean.
-    pub mean: f64,
-    /// Median.
-    pub median: f64,
-    /// Largest.
-    pub max: f64,
-}
-
-impl Summary {
-    fn of(v: &[f64]) -> Summary {
-        let mut s = v.to_vec();
-        s.sort_by(f64::total_cmp);
-        let k = s.len();
-        Summary {
-            mean: s.iter().sum::<f64>() / k.max(1) as f64,
-            median: crate::report::statistics::median(s.clone()),
-            max: s.last().copied().unwrap_or(f64::NAN),
-        }
-    }
-}
+use pass::{evaluation_pass, input_albedos, physical_loo};
 
 /// The report of one latent dimension.
 #[derive(Clone, Debug, Serialize)]
@@ -101,6 +80,15 @@ pub struct DimensionReport {
     pub negative_fraction: Summary,
     /// Largest directional albedo at the random points (any channel, angle and point).
     pub max_albedo: f64,
+    /// Plausibility at the random points, through gp-core in the model's space.
+    pub plausibility: Plausibility,
+    /// Leave-one-out error in physical units (cosine-weighted relative RMSE of the
+    /// reconstruction mapped back from the model's space); equals `loo_summary` in the linear
+    /// space.
+    pub loo_physical: Summary,
+    /// Leave-one-out error in a log metric: cosine-weighted RMS of ln((ρ̂ + κ)/(ρ + κ)),
+    /// κ = 0.01 sr⁻¹ (reconstructions clamped at 0).
+    pub loo_log: Summary,
 }
 
 /// The whole report.
@@ -155,7 +143,7 @@ pub fn evaluate(
     let mut pass = gram_pass(
         inputs,
         PlacementWeight::Cosine,
-        DataSpace::Linear,
+        options.space,
         false,
         progress,
     )?;
@@ -179,6 +167,14 @@ pub fn evaluate(
         .flatten()
         .flat_map(|a| a.iter().copied())
         .fold(0.0f64, f64::max);
+    let input_albedo: Vec<f64> = albedos
+        .iter()
+        .map(|a| {
+            a.iter()
+                .flat_map(|v| v.iter().copied())
+                .fold(0.0f64, f64::max)
+        })
+        .collect();
     seconds[1] = start.elapsed().as_secs_f64();
 
     // Full fits, and the weights of every evaluation point.
@@ -256,6 +252,7 @@ pub fn evaluate(
     let start = Instant::now();
     let bar = progress.bar((n * fits.len()) as u64, "leave-one-out");
     let mut dims = Vec::new();
+    let mut loo_weights = Vec::new();
     for (k, (fit, &dim)) in fits.iter().zip(&options.dims).enumerate() {
         let limit: Vec<f64> = (0..n)
             .map(|i| {
@@ -264,16 +261,18 @@ pub fn evaluate(
                 r / norms[i].max(f64::MIN_POSITIVE)
             })
             .collect();
-        let per_material: Vec<(f64, f64, Vec<f64>)> = (0..n)
+        type Held = (f64, f64, Vec<f64>, Vec<f64>);
+        let per_material: Vec<Held> = (0..n)
             .into_par_iter()
-            .map(|j| -> Result<(f64, f64, Vec<f64>)> {
+            .map(|j| -> Result<Held> {
                 let r = leave_one_out(&pass, &gw, fit, dim, j, options)?;
                 bar.inc(1);
-                Ok((r.0.sqrt() / norms[j], r.1.sqrt() / norms[j], r.2))
+                Ok((r.0.sqrt() / norms[j], r.1.sqrt() / norms[j], r.2, r.3))
             })
             .collect::<Result<_>>()?;
         let loo: Vec<f64> = per_material.iter().map(|m| m.0).collect();
         let pca: Vec<f64> = per_material.iter().map(|m| m.1).collect();
+        loo_weights.push(per_material.iter().map(|m| m.3.clone()).collect());
         let loo_latent: Vec<Vec<f64>> = per_material.into_iter().map(|m| m.2).collect();
         let negative: Vec<f64> = totals.negatives[k]
             .iter()
@@ -307,6 +306,17 @@ pub fn evaluate(
                 })
             })
             .fold(f64::NEG_INFINITY, f64::max);
+        // Plausibility through gp-core, on the model this fit writes (held in memory).
+        let bytes = model_bytes(
+            &crate::fit::contents(inputs, &pass, fit),
+            &crate::fit::rows(inputs, &pass),
+            Precision::F32,
+            Layout::BinMajor,
+        )?;
+        let model = gp_core::Model::from_bytes(&bytes).map_err(|e| Error::core("evaluate", e))?;
+        let pairs = pairs_between(n, options.random_points, options.seed);
+        let plausibility = plausibility::measure(&model, &pairs, &input_albedo)
+            .map_err(|e| Error::core("evaluate", e))?;
         dims.push(DimensionReport {
             dim,
             log_likelihood: fit.report.log_likelihood,
@@ -322,9 +332,17 @@ pub fn evaluate(
             random_latents: random_latents[k].clone(),
             negative_fraction: Summary::of(&negative),
             max_albedo,
+            plausibility,
+            loo_physical: Summary::default(),
+            loo_log: Summary::default(),
         });
     }
     bar.finish_and_clear();
+    let physical = physical_loo(inputs, &pass, &loo_weights, progress)?;
+    for (d, errors) in dims.iter_mut().zip(physical) {
+        d.loo_physical = Summary::of(&errors.iter().map(|e| e.0).collect::<Vec<_>>());
+        d.loo_log = Summary::of(&errors.iter().map(|e| e.1).collect::<Vec<_>>());
+    }
     seconds[4] = start.elapsed().as_secs_f64();
     Ok(EvaluationReport {
         names: inputs.names.clone(),

@@ -1,6 +1,7 @@
 //! What `evaluate` can be told.
 
 use gp_core::format::PlacementWeight;
+use gp_core::DataSpace;
 
 /// What to evaluate.
 #[derive(Clone, Debug)]
@@ -22,6 +23,9 @@ pub struct EvaluateOptions {
     /// What the latent points are placed on: the raw data (`None`, as `fit` by default) or the
     /// cosine-weighted data (`Cosine`). `Log` is not offered here.
     pub placement: PlacementWeight,
+    /// The data space the fits interpolate in; the Gram-based figures (exactness, limit,
+    /// leave-one-out, PCA) are then measured on its values, plausibility in physical units.
+    pub space: DataSpace,
 }
 
 impl Default for EvaluateOptions {
@@ -35,6 +39,7 @@ impl Default for EvaluateOptions {
             nugget: 1e-4,
             seed: 1,
             placement: PlacementWeight::None,
+            space: DataSpace::Linear,
         }
     }
 }

@@ -5,7 +5,7 @@ use gp_core::TableBrdf;
 
 use crate::brdf::albedo::{check_angles, directional_albedo, Quadrature};
 use crate::error::Result;
-use crate::fit::gram::cosine_weight;
+use crate::fit::gram::{cosine_weight, GramPass};
 use crate::io::inputs::InputSet;
 use crate::io::merl::MerlFile;
 use crate::progress::Progress;
@@ -142,4 +142,110 @@ pub(super) fn input_albedos(inputs: &InputSet, progress: &Progress) -> Result<Ve
         .collect::<Result<Vec<_>>>();
     bar.finish_and_clear();
     out
+}
+
+/// The κ of the log metric: errors of ln((ρ̂ + κ) / (ρ + κ)), κ in sr⁻¹.
+pub const LOG_METRIC_KAPPA: f64 = 0.01;
+
+/// Leave-one-out errors in physical units, streamed from the inputs: for each dimension and
+/// held-out material j, the reconstruction `T⁻¹(μ₋ⱼ + Σ_{i≠j} wᵢ (Zᵢ − μ₋ⱼ))` in the pass's data
+/// space from `weights[k][j]` (over the other materials, in order), against j's input. Returns
+/// per dimension and material (cosine-weighted relative RMSE, cosine-weighted RMS of
+/// ln((ρ̂ + κ)/(ρ + κ))).
+pub(super) fn physical_loo(
+    inputs: &InputSet,
+    pass: &GramPass,
+    weights: &[Vec<Vec<f64>>],
+    progress: &Progress,
+) -> Result<Vec<Vec<(f64, f64)>>> {
+    let n = inputs.len();
+    let shape = pass.shape;
+    let bins = shape.bins();
+    let ranges: Vec<std::ops::Range<usize>> = crate::io::inputs::bin_chunks(bins).collect();
+    let bar = progress.bar(ranges.len() as u64, "leave-one-out, physical");
+    // Per dimension, per material: Σ cc (ρ̂ − ρ)², Σ cc ρ², Σ cc (log error)², Σ cc.
+    let mut sums = vec![vec![[0.0f64; 4]; n]; weights.len()];
+    for r in ranges {
+        let len = r.len();
+        let physical = inputs.read_chunk(r.clone())?;
+        let valid: Vec<bool> = (0..len).map(|k| pass.valid[r.start + k]).collect();
+        let scale = |c: usize, k: usize| -> f64 {
+            pass.space_scales
+                .get((r.start + k) * 3 + c)
+                .map_or(1.0, |s| *s as f64)
+        };
+        let y: Vec<Vec<f64>> = physical
+            .iter()
+            .map(|row| {
+                (0..3 * len)
+                    .map(|ck| {
+                        let (c, k) = (ck / len, ck % len);
+                        if valid[k] {
+                            pass.space.from_physical(row[ck], scale(c, k))
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let total: Vec<f64> = (0..3 * len)
+            .map(|ck| y.iter().map(|r| r[ck]).sum())
+            .collect();
+        let cc: Vec<f64> = (0..len)
+            .map(|k| cosine_weight(shape, r.start + k))
+            .collect();
+        for (dim_sums, dim_weights) in sums.iter_mut().zip(weights) {
+            let part: Vec<[f64; 4]> = (0..n)
+                .into_par_iter()
+                .map(|j| {
+                    let w = &dim_weights[j];
+                    let others = (0..n).filter(|&i| i != j);
+                    let kept: f64 = w.iter().sum();
+                    let mut acc = [0.0f64; 4];
+                    for ck in 0..3 * len {
+                        let (c, k) = (ck / len, ck % len);
+                        if !valid[k] {
+                            continue;
+                        }
+                        let mu = (total[ck] - y[j][ck]) / (n - 1) as f64;
+                        let mut m = mu * (1.0 - kept);
+                        for (wi, i) in w.iter().zip(others.clone()) {
+                            m += wi * y[i][ck];
+                        }
+                        let got = pass.space.to_physical(m, scale(c, k));
+                        let want = physical[j][ck];
+                        let log =
+                            ((got.max(0.0) + LOG_METRIC_KAPPA) / (want + LOG_METRIC_KAPPA)).ln();
+                        acc[0] += cc[k] * (got - want).powi(2);
+                        acc[1] += cc[k] * want * want;
+                        acc[2] += cc[k] * log * log;
+                        acc[3] += cc[k];
+                    }
+                    acc
+                })
+                .collect();
+            for (s, p) in dim_sums.iter_mut().zip(part) {
+                for q in 0..4 {
+                    s[q] += p[q];
+                }
+            }
+        }
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(sums
+        .into_iter()
+        .map(|dim_sums| {
+            dim_sums
+                .into_iter()
+                .map(|s| {
+                    (
+                        (s[0] / s[1].max(f64::MIN_POSITIVE)).sqrt(),
+                        (s[2] / s[3].max(f64::MIN_POSITIVE)).sqrt(),
+                    )
+                })
+                .collect()
+        })
+        .collect())
 }
