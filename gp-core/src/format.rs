@@ -147,6 +147,9 @@ pub enum PlacementWeight {
     Cosine,
     /// Values mapped by ln(1 + z).
     Log,
+    /// Physical values weighted by sqrt(cos θi cos θo), whatever the data space: points placed
+    /// as the linear space's cosine placement would, values interpolated in the model's space.
+    CosineLinear,
 }
 
 /// What the fit did and reached.

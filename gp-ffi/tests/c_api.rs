@@ -144,7 +144,7 @@ fn c_program_exercises_every_entry_point() {
             dim: 2,
             max_evals: 300,
             space,
-            ..FitOptions::default()
+            ..FitOptions::paper()
         };
         fit_to_file(&[dir.join("db")], &spaced, &opts, &Progress::hidden()).unwrap();
         write_vectors(&spaced, &tables, &vectors);

@@ -48,7 +48,7 @@ fn ensure_data() -> (PathBuf, Vec<(Layout, PathBuf)>) {
                     dim: 5,
                     optimizer: Optimizer::None,
                     layout,
-                    ..FitOptions::default()
+                    ..FitOptions::paper()
                 };
                 fit_to_file(
                     std::slice::from_ref(&db),

@@ -360,6 +360,7 @@ fn outputs_are_byte_identical_to_the_recorded_ones() {
         "8x8x16",
     ]);
     let p = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    // The paper's construction unless `extra` says otherwise; `d.gpb` takes every default.
     let fit = |out: &str, extra: &[&str]| {
         let mut args = vec![
             "--quiet",
@@ -372,9 +373,27 @@ fn outputs_are_byte_identical_to_the_recorded_ones() {
             "--max-evals",
             "300",
         ];
+        for (flag, value) in [
+            ("--space", "linear"),
+            ("--placement-weight", "none"),
+            ("--space-fraction", "0.1"),
+        ] {
+            if !extra.contains(&flag) {
+                args.extend([flag, value]);
+            }
+        }
         args.extend_from_slice(extra);
         run(&args);
     };
+    run(&[
+        "--quiet",
+        "fit",
+        d,
+        "--out",
+        &p("d.gpb"),
+        "--max-evals",
+        "300",
+    ]);
     fit(&p("a.gpb"), &[]);
     fit(&p("a-low.gpb"), &["--low-memory"]);
     fit(
@@ -490,6 +509,7 @@ fn outputs_are_byte_identical_to_the_recorded_ones() {
             "baked.binary",
             "baked-f16.binary",
             "gram.npy",
+            "d.gpb",
             "s.gpb",
             "s-low-bin.gpb",
             "s-bin.gpb",
@@ -534,6 +554,7 @@ b-f32-bin.gpb ae5e06a2a4f1af2b
 baked.binary 347ecf79d80e6628
 baked-f16.binary b32086395df1a639
 gram.npy 80ffb722f99bd3dd
+d.gpb 6ad72ad23d68c69b
 s.gpb 0510059eed01c2c5
 s-low-bin.gpb 0510059eed01c2c5
 s-bin.gpb b7578241ceb1a14a

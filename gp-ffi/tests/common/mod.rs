@@ -51,7 +51,7 @@ pub fn small_model(dir: &Path, count: usize, dim: usize) -> (PathBuf, Vec<PathBu
         dim,
         optimizer: Optimizer::Lbfgs,
         max_evals: 500,
-        ..FitOptions::default()
+        ..FitOptions::paper()
     };
     fit_to_file(&[dir.join("db")], &model, &opts, &Progress::hidden()).unwrap();
     (model, tables)

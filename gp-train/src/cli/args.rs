@@ -61,6 +61,8 @@ pub enum PlacementArg {
     Cosine,
     // ln(1 + value).
     Log,
+    // Cosine-weighted physical values, whatever the space.
+    CosineLinear,
 }
 
 impl From<PlacementArg> for PlacementWeight {
@@ -69,6 +71,7 @@ impl From<PlacementArg> for PlacementWeight {
             PlacementArg::None => PlacementWeight::None,
             PlacementArg::Cosine => PlacementWeight::Cosine,
             PlacementArg::Log => PlacementWeight::Log,
+            PlacementArg::CosineLinear => PlacementWeight::CosineLinear,
         }
     }
 }
@@ -137,10 +140,10 @@ pub enum ScopeArg {
 pub struct SpaceArgs {
     /// Data space the values are interpolated in (docs/DESIGN.md §2): linear (the paper),
     /// softplus, power or log.
-    #[arg(long, value_enum, default_value = "linear")]
+    #[arg(long, value_enum, default_value = "softplus")]
     pub space: SpaceArg,
     /// softplus: τ, and log: ε, as a fraction of the median over the materials.
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 1.0)]
     pub space_fraction: f64,
     /// power: the exponent p (y = ρ^p), in (0, 1].
     #[arg(long, default_value_t = 1.0 / 3.0)]

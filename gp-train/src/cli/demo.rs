@@ -86,20 +86,66 @@ pub fn demo(out_dir: &Path, progress: &Progress, out: &mut dyn Write) -> Result<
         max_evals: 5000,
         ..Default::default()
     };
-    fit(&[tables], &model_path, &opts, progress, out)?;
-    with_model(&model_path, true, |model| {
+    fit(std::slice::from_ref(&tables), &model_path, &opts, progress, out)?;
+    let far = with_model(&model_path, true, |model| {
         pictures(out_dir, &model_path, model, (wi, wo), out)
-    })
+    })?;
+    // The paper's construction beside it: the same materials, the same path.
+    let linear_path = out_dir.join("demo-linear.gpb");
+    let linear = crate::fit::FitOptions {
+        dim: 2,
+        max_evals: 5000,
+        ..crate::fit::FitOptions::paper()
+    };
+    fit(&[tables], &linear_path, &linear, progress, out)?;
+    map_and_path(out_dir, &linear_path, &far, "-linear", out)?;
+    report(
+        out,
+        format_args!(
+            "everything is in {}: tables/ (with materials.json), demo.gpb (the default softplus space), \
+             halfway.binary, map.png, path.png, and demo-linear.gpb, map-linear.png, path-linear.png \
+             (the paper's linear space)\n",
+            out_dir.display()
+        ),
+    )
 }
 
-/// The demo's second half: materials from the model, a bake, the map and a path.
+/// The latent map and the path between two materials (by name) of the model at `model_path`,
+/// as `map{suffix}.png` and `path{suffix}.png`.
+fn map_and_path(
+    out_dir: &Path,
+    model_path: &Path,
+    (from, to): &(String, String),
+    suffix: &str,
+    out: &mut dyn Write,
+) -> Result<()> {
+    map(
+        model_path,
+        MapOptions::default(),
+        &out_dir.join(format!("map{suffix}.png")),
+        out,
+    )?;
+    path(
+        model_path,
+        from,
+        to,
+        8,
+        80,
+        &out_dir.join(format!("path{suffix}.png")),
+        out,
+    )
+    .map(drop)
+}
+
+/// The demo's second half: materials from the model, a bake, the map and a path from the first
+/// material to the one farthest from it, whose names it returns.
 fn pictures(
     out_dir: &Path,
     model_path: &Path,
     model: &gp_core::Model<'_>,
     (wi, wo): ([f64; 3], [f64; 3]),
     out: &mut dyn Write,
-) -> Result<()> {
+) -> Result<(String, String)> {
     let point = |i: usize| model.latent_point(i).unwrap_or_default().to_vec();
     let (a, b) = (point(0), point(1));
     let mid: Vec<f64> = a.iter().zip(&b).map(|(x, y)| 0.5 * (x + y)).collect();
@@ -130,12 +176,6 @@ fn pictures(
     bake(model_path, &mid_text, &baked, 32, out)?;
 
     // Pictures: the latent map, and a path from the first material to the one farthest from it.
-    map(
-        model_path,
-        MapOptions::default(),
-        &out_dir.join("map.png"),
-        out,
-    )?;
     let distance = |i: usize| {
         let p = point(i);
         p.iter().zip(&a).map(|(x, y)| (x - y).powi(2)).sum::<f64>()
@@ -144,21 +184,7 @@ fn pictures(
         .max_by(|&i, &j| distance(i).total_cmp(&distance(j)))
         .unwrap_or(0);
     let name = |i: usize| model.material_name(i).unwrap_or("?").to_string();
-    path(
-        model_path,
-        &name(0),
-        &name(far),
-        8,
-        80,
-        &out_dir.join("path.png"),
-        out,
-    )?;
-    report(
-        out,
-        format_args!(
-            "everything is in {}: tables/ (with materials.json), demo.gpb, halfway.binary, map.png, path.png\n",
-            out_dir.display()
-        ),
-    )?;
-    Ok(())
+    let ends = (name(0), name(far));
+    map_and_path(out_dir, model_path, &ends, "", out)?;
+    Ok(ends)
 }

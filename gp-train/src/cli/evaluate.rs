@@ -33,7 +33,7 @@ pub struct Args {
     #[arg(long, default_value_t = 16)]
     pub random_points: usize,
     /// Data the latent points are placed on.
-    #[arg(long, value_enum, default_value = "none")]
+    #[arg(long, value_enum, default_value = "cosine")]
     pub placement_weight: PlacementArg,
     /// Nugget.
     #[arg(long, default_value_t = 1e-4)]
@@ -98,6 +98,7 @@ pub fn evaluate(
             match options.placement {
                 gp_core::format::PlacementWeight::None => "raw",
                 gp_core::format::PlacementWeight::Cosine => "cosine-weighted",
+                gp_core::format::PlacementWeight::CosineLinear => "cosine-weighted physical",
                 gp_core::format::PlacementWeight::Log => "log",
             },
             options.space,

@@ -34,7 +34,7 @@ pub struct Args {
     #[arg(long, default_value_t = 20_000)]
     pub max_evals: usize,
     /// Data transform the latent points are optimised on (the model stays linear in the raw data).
-    #[arg(long, value_enum, default_value = "none")]
+    #[arg(long, value_enum, default_value = "cosine")]
     pub placement_weight: PlacementArg,
     /// Payload precision.
     #[arg(long, value_enum, default_value = "f32")]

@@ -80,7 +80,8 @@ pub enum Command {
     Convert(convert::Args),
     /// Print a model's header and materials.
     Inspect(inspect::Args),
-    /// The main job on the built-in synthetic database: synthesise, fit d = 2, evaluate, bake, draw the map and a path.
+    /// The main job on the built-in synthetic database: synthesise, fit d = 2, evaluate, bake, draw
+    /// the map and a path, in the default space and in the paper's linear space.
     Demo(demo::Args),
 }
 

@@ -285,7 +285,7 @@ fn process_chunk(
     }
     let transformed = match placement {
         PlacementWeight::None => None,
-        PlacementWeight::Cosine => {
+        PlacementWeight::Cosine | PlacementWeight::CosineLinear => {
             let per_bin: Vec<f64> = (0..len)
                 .map(|k| {
                     if valid[k] {
@@ -296,7 +296,14 @@ fn process_chunk(
                 })
                 .collect();
             let w: Vec<f64> = columns.iter().map(|&ck| per_bin[ck % len]).collect();
-            let mut m = raw.clone();
+            let mut m = if placement == PlacementWeight::CosineLinear {
+                physical
+                    .iter()
+                    .map(|r| columns.iter().map(|&ck| r[ck]).collect())
+                    .collect()
+            } else {
+                raw.clone()
+            };
             centre(&mut m);
             for r in &mut m {
                 for (x, w) in r.iter_mut().zip(&w) {

@@ -1,7 +1,7 @@
 //! What a fit can be told, and the checks that keep it in range.
 
 use gp_core::format::{Layout, Optimizer, PlacementWeight, Precision};
-use gp_core::DataSpace;
+use gp_core::{DataSpace, ScaleScope};
 
 use crate::error::{Error, Result};
 
@@ -38,17 +38,34 @@ impl Default for FitOptions {
             seed: 1,
             optimizer: Optimizer::Lbfgs,
             max_evals: 20_000,
-            placement: PlacementWeight::None,
+            // Measured (README, "Plausibility and data spaces"): the plausible construction
+            // with the lowest leave-one-out error.
+            placement: PlacementWeight::Cosine,
             precision: Precision::F32,
             // Measured: bin-major point queries are faster at every capacity (README, Performance).
             layout: Layout::BinMajor,
             low_memory: false,
-            space: DataSpace::Linear,
+            space: DEFAULT_SPACE,
         }
     }
 }
 
+/// The default data space: softplus with τ the median of each value.
+pub const DEFAULT_SPACE: DataSpace = DataSpace::Softplus {
+    fraction: 1.0,
+    scope: ScaleScope::Value,
+};
+
 impl FitOptions {
+    /// The paper's construction: the linear space, latent points placed on the raw data.
+    pub fn paper() -> Self {
+        FitOptions {
+            placement: PlacementWeight::None,
+            space: DataSpace::Linear,
+            ..FitOptions::default()
+        }
+    }
+
     pub(crate) fn check(&self) -> Result<()> {
         if !(1..=gp_core::format::MAX_LATENT_DIM as usize).contains(&self.dim) {
             return Err(Error::InvalidArgument(format!(

@@ -19,7 +19,7 @@ use gpbrdf_tests::{fitted, latent_of};
 fn small_fit(tag: &str) -> (std::path::PathBuf, Vec<std::path::PathBuf>, Vec<u8>) {
     let opts = FitOptions {
         max_evals: 300,
-        ..FitOptions::default()
+        ..FitOptions::paper()
     };
     fitted(tag, 6, "16x16x32", opts)
 }
@@ -183,7 +183,7 @@ fn converted_models_are_the_bytes_a_direct_fit_writes() {
     let opts = FitOptions {
         max_evals: 300,
         precision: Precision::F16,
-        ..FitOptions::default()
+        ..FitOptions::paper()
     };
     fit_to_file(
         &[dir.join("db")],

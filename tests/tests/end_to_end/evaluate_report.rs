@@ -61,7 +61,7 @@ fn evaluate_matches_a_dense_recomputation() {
     let fit = FitOptions {
         dim: 2,
         max_evals: 300,
-        ..FitOptions::default()
+        ..FitOptions::paper()
     };
     fit_to_file(
         &[dir.join("db")],
@@ -77,7 +77,7 @@ fn evaluate_matches_a_dense_recomputation() {
         max_evals: 300,
         loo_evals: 0,
         random_points: 5,
-        ..EvaluateOptions::default()
+        ..EvaluateOptions::paper()
     };
     let set = InputSet::open(&[dir.join("db")]).unwrap();
     let r = evaluate(&set, &options, &Progress::hidden()).unwrap();
@@ -250,7 +250,7 @@ fn plausibility_of_lambertian_materials_has_its_closed_form() {
         max_evals: 300,
         loo_evals: 0,
         random_points: 12,
-        ..EvaluateOptions::default()
+        ..EvaluateOptions::paper()
     };
     let r = evaluate(&set, &options, &Progress::hidden()).unwrap();
     let pl = &r.dims[0].plausibility;
@@ -299,7 +299,7 @@ fn refitting_without_the_material_and_more_dimensions_do_not_hurt_the_gp() {
         max_evals: 400,
         loo_evals: 50,
         random_points: 4,
-        ..EvaluateOptions::default()
+        ..EvaluateOptions::paper()
     };
     let r = evaluate(&set, &options, &Progress::hidden()).unwrap();
     for d in &r.dims {

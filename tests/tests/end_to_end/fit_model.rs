@@ -42,7 +42,7 @@ fn streaming_gram_equals_dense_and_reported_likelihood_is_recomputable() {
             dim: 3,
             optimizer,
             max_evals: 3000,
-            ..FitOptions::default()
+            ..FitOptions::paper()
         };
         fit_to_file(&[dir.join("db")], &model_path, &opts, &Progress::hidden()).unwrap();
         let bytes = std::fs::read(&model_path).unwrap();
@@ -85,7 +85,7 @@ fn optimisers_raise_the_likelihood_and_lbfgs_needs_fewer_evaluations() {
             dim: 2,
             optimizer,
             max_evals: 20_000,
-            ..FitOptions::default()
+            ..FitOptions::paper()
         };
         place(&pass, &opts, &Progress::hidden()).unwrap().report
     };
@@ -131,7 +131,7 @@ fn models_are_byte_identical_across_runs_memory_modes_and_layouts() {
                 placement,
                 low_memory,
                 max_evals: 500,
-                ..FitOptions::default()
+                ..FitOptions::paper()
             };
             fit_to_file(&inputs, &path, &opts, &Progress::hidden()).unwrap();
             files.push(std::fs::read(&path).unwrap());
@@ -164,7 +164,7 @@ fn every_header_byte_flip_and_truncation_is_a_clear_error() {
         &path,
         &FitOptions {
             max_evals: 50,
-            ..FitOptions::default()
+            ..FitOptions::paper()
         },
         &Progress::hidden(),
     )
@@ -236,7 +236,7 @@ fn an_input_failing_while_the_model_is_written_keeps_its_path_and_offset() {
     .unwrap();
     let opts = FitOptions {
         max_evals: 50,
-        ..FitOptions::default()
+        ..FitOptions::paper()
     };
     let placement = place(&pass, &opts, &Progress::hidden()).unwrap();
     // The third input is cut short after the Gram pass read it.

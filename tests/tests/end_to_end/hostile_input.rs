@@ -126,7 +126,7 @@ impl Mutator {
 fn run(mutations: usize) {
     let opts = FitOptions {
         max_evals: 100,
-        ..FitOptions::default()
+        ..FitOptions::paper()
     };
     let (dir, paths, good_model) = fitted("hostile", 5, "8x8x16", opts);
     let good_merl = std::fs::read(&paths[0]).unwrap();
@@ -202,7 +202,7 @@ fn mutated_files_full() {
 fn a_corrupted_payload_never_yields_non_finite_values() {
     let opts = FitOptions {
         max_evals: 100,
-        ..FitOptions::default()
+        ..FitOptions::paper()
     };
     let (dir, _, good) = fitted("hostile-payload", 4, "8x8x16", opts);
     let rows = Model::from_bytes(&good).unwrap().header().rows;

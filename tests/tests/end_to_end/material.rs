@@ -34,7 +34,7 @@ fn weights_match_a_dense_solve() {
         FitOptions {
             dim: 3,
             max_evals: 2000,
-            ..FitOptions::default()
+            ..FitOptions::paper()
         },
     );
     let model = Model::from_bytes(&bytes).unwrap();
@@ -80,7 +80,7 @@ fn every_training_point_reproduces_its_table() {
         FitOptions {
             dim: 2,
             max_evals: 2000,
-            ..FitOptions::default()
+            ..FitOptions::paper()
         },
     );
     let model = Model::from_bytes(&bytes).unwrap();
@@ -135,7 +135,7 @@ fn truncation_bounds_hold_at_random_latent_points() {
         FitOptions {
             dim: 2,
             max_evals: 2000,
-            ..FitOptions::default()
+            ..FitOptions::paper()
         },
     );
     let model = Model::from_bytes(&bytes).unwrap();
@@ -227,7 +227,7 @@ fn bake_concurrency_and_bad_input() {
         FitOptions {
             dim: 2,
             max_evals: 2000,
-            ..FitOptions::default()
+            ..FitOptions::paper()
         },
     );
     let model = Model::from_bytes(&bytes).unwrap();
@@ -334,7 +334,7 @@ fn f16_models_keep_their_relative_precision_beyond_the_f16_range() {
             precision: Precision::F16,
             layout,
             max_evals: 200,
-            ..FitOptions::default()
+            ..FitOptions::paper()
         };
         fit_to_file(
             std::slice::from_ref(&dir),
@@ -392,7 +392,7 @@ fn softplus_space_matches_a_dense_recomputation_between_materials() {
                 fraction,
                 scope: ScaleScope::Value,
             },
-            ..FitOptions::default()
+            ..FitOptions::paper()
         },
     );
     let model = Model::from_bytes(&bytes).unwrap();

@@ -46,7 +46,7 @@ fn fit_and_check(
         dim: 2,
         nugget,
         max_evals: 400,
-        ..FitOptions::default()
+        ..FitOptions::paper()
     };
     fit_to_file(std::slice::from_ref(&db), &path, &opts, &Progress::hidden()).unwrap();
     let bytes = std::fs::read(&path).unwrap();

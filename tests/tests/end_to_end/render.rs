@@ -28,7 +28,7 @@ fn seen_as_f32<'a>(t: &'a MerlTable<'a, f64>, interp: Interpolation) -> impl Brd
 fn a_training_material_renders_the_same_through_the_model_and_its_file() {
     let opts = FitOptions {
         max_evals: 300,
-        ..FitOptions::default()
+        ..FitOptions::paper()
     };
     let (dir, paths, bytes) = fitted("render-same", 6, "24x24x48", opts);
     let model = Model::from_bytes(&bytes).unwrap();
@@ -161,7 +161,7 @@ fn a_near_mirror_highlight_sits_where_the_reflection_law_puts_it() {
 fn a_path_strip_starts_and_ends_at_its_materials() {
     let opts = FitOptions {
         max_evals: 300,
-        ..FitOptions::default()
+        ..FitOptions::paper()
     };
     let (dir, paths, _) = fitted("render-path", 5, "16x16x32", opts);
     let model_path = dir.join("m.gpb");
@@ -305,7 +305,7 @@ fn an_environment_png_decodes_to_linear_radiance_and_bad_files_are_errors() {
 fn the_latent_map_shows_each_training_material_at_its_latent_position() {
     let opts = FitOptions {
         max_evals: 300,
-        ..FitOptions::default()
+        ..FitOptions::paper()
     };
     let (dir, paths, _) = fitted("render-map", 5, "16x16x32", opts);
     let model_path = dir.join("m.gpb");
@@ -397,7 +397,7 @@ fn the_readme_images_are_what_demo_draws() {
     )
     .unwrap();
     let docs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/images");
-    for name in ["map.png", "path.png"] {
+    for name in ["map.png", "path.png", "map-linear.png", "path-linear.png"] {
         let (made, committed) = (dir.join(name), docs.join(name));
         if std::env::var_os("GPBRDF_BLESS").is_some() {
             std::fs::create_dir_all(&docs).unwrap();

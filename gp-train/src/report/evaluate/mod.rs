@@ -142,7 +142,11 @@ pub fn evaluate(
     let start = Instant::now();
     let mut pass = gram_pass(
         inputs,
-        PlacementWeight::Cosine,
+        if options.placement == PlacementWeight::CosineLinear {
+            PlacementWeight::CosineLinear
+        } else {
+            PlacementWeight::Cosine
+        },
         options.space,
         false,
         progress,
@@ -152,7 +156,10 @@ pub fn evaluate(
         .placement_gram
         .take()
         .unwrap_or_else(|| pass.gram.clone());
-    if options.placement == PlacementWeight::Cosine {
+    if matches!(
+        options.placement,
+        PlacementWeight::Cosine | PlacementWeight::CosineLinear
+    ) {
         pass.placement_gram = Some(gw.clone());
     }
     seconds[0] = start.elapsed().as_secs_f64();
@@ -188,6 +195,7 @@ pub fn evaluate(
             optimizer: Optimizer::Lbfgs,
             max_evals: options.max_evals,
             placement: options.placement,
+            space: options.space,
             ..FitOptions::default()
         };
         fits.push(crate::fit::place(&pass, &opts, progress)?);

@@ -38,8 +38,19 @@ impl Default for EvaluateOptions {
             random_points: 16,
             nugget: 1e-4,
             seed: 1,
+            placement: PlacementWeight::Cosine,
+            space: crate::fit::options::DEFAULT_SPACE,
+        }
+    }
+}
+
+impl EvaluateOptions {
+    /// The paper's construction: the linear space, latent points placed on the raw data.
+    pub fn paper() -> Self {
+        EvaluateOptions {
             placement: PlacementWeight::None,
             space: DataSpace::Linear,
+            ..EvaluateOptions::default()
         }
     }
 }
