@@ -86,7 +86,13 @@ pub fn demo(out_dir: &Path, progress: &Progress, out: &mut dyn Write) -> Result<
         max_evals: 5000,
         ..Default::default()
     };
-    fit(std::slice::from_ref(&tables), &model_path, &opts, progress, out)?;
+    fit(
+        std::slice::from_ref(&tables),
+        &model_path,
+        &opts,
+        progress,
+        out,
+    )?;
     let far = with_model(&model_path, true, |model| {
         pictures(out_dir, &model_path, model, (wi, wo), out)
     })?;

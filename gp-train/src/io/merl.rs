@@ -124,29 +124,13 @@ impl MerlFile {
 
     /// Reads and validates only the header (shape and file size) of a `.binary` file.
     pub fn read_shape(path: &Path) -> Result<TableShape> {
-        let mut file = File::open(path).map_err(|e| Error::read(path, e))?;
-        let len = file.metadata().map_err(|e| Error::read(path, e))?.len();
-        let mut header = [0u8; 12];
-        if len < HEADER_BYTES {
-            return Err(truncated_header(path, len));
-        }
-        file.read_exact(&mut header)
-            .map_err(|e| Error::read(path, e))?;
-        shape_from_header(&header, len, path)
+        open_header(path).map(|(_, shape)| shape)
     }
 
     /// Reads a `.binary` file.
     pub fn read(path: &Path) -> Result<Self> {
-        let mut file = File::open(path).map_err(|e| Error::read(path, e))?;
-        let len = file.metadata().map_err(|e| Error::read(path, e))?.len();
-        let mut header = [0u8; 12];
-        if len < HEADER_BYTES {
-            return Err(truncated_header(path, len));
-        }
-        file.read_exact(&mut header)
-            .map_err(|e| Error::read(path, e))?;
         // The size check comes before any allocation: `values` is bounded by the file's size.
-        let shape = shape_from_header(&header, len, path)?;
+        let (mut file, shape) = open_header(path)?;
         let mut values = vec![0.0; shape.values()];
         let mut buf = vec![0u8; 8 << 16];
         let mut done = 0usize;
@@ -165,6 +149,20 @@ impl MerlFile {
         }
         Ok(MerlFile { shape, values })
     }
+}
+
+/// Opens a `.binary` file and validates its header against its size; the file is left just
+/// after the header.
+fn open_header(path: &Path) -> Result<(File, TableShape)> {
+    let mut file = File::open(path).map_err(|e| Error::read(path, e))?;
+    let len = file.metadata().map_err(|e| Error::read(path, e))?.len();
+    let mut header = [0u8; 12];
+    if len < HEADER_BYTES {
+        return Err(truncated_header(path, len));
+    }
+    file.read_exact(&mut header)
+        .map_err(|e| Error::read(path, e))?;
+    Ok((file, shape_from_header(&header, len, path)?))
 }
 
 fn truncated_header(path: &Path, len: u64) -> Error {
