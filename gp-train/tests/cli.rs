@@ -210,9 +210,17 @@ fn fit_inspect_eval_and_bake_through_the_binary() {
         "log_likelihood",
         "table",
         "materials",
+        "space",
     ] {
         assert!(json.get(key).is_some(), "inspect --json lacks {key}");
     }
+    // The default construction is recorded: the softplus space, cosine placement.
+    assert!(
+        json["space"].as_str().unwrap().starts_with("Softplus"),
+        "{}",
+        json["space"]
+    );
+    assert_eq!(json["placement_weight"], "Cosine");
     assert_eq!(json["table"]["theta_h"], 8);
     let first = &json["materials"][0];
     let latent: Vec<String> = first["latent"]

@@ -200,24 +200,54 @@ fn mutated_files_full() {
 /// `verify_payload` reports the corruption. Found by the `model_from_bytes` fuzz target.
 #[test]
 fn a_corrupted_payload_never_yields_non_finite_values() {
-    let opts = FitOptions {
-        max_evals: 100,
-        ..FitOptions::paper()
+    // The paper's construction, with corrupted rows; the default softplus space, with corrupted
+    // rows and, separately, corrupted scales.
+    for (tag, opts, array) in [
+        ("hostile-payload", FitOptions::paper(), "rows"),
+        ("hostile-payload-soft", FitOptions::default(), "rows"),
+        (
+            "hostile-payload-scales",
+            FitOptions::default(),
+            "space_scales",
+        ),
+    ] {
+        let opts = FitOptions {
+            max_evals: 100,
+            ..opts
+        };
+        corrupt_and_look_up(tag, opts, array);
+    }
+}
+
+fn corrupt_and_look_up(tag: &str, opts: FitOptions, array: &str) {
+    let (dir, _, good) = fitted(tag, 4, "8x8x16", opts);
+    let header = *Model::from_bytes(&good).unwrap().header();
+    let target = if array == "rows" {
+        header.rows
+    } else {
+        header.space_scales
     };
-    let (dir, _, good) = fitted("hostile-payload", 4, "8x8x16", opts);
-    let rows = Model::from_bytes(&good).unwrap().header().rows;
-    let start = rows.offset as usize;
-    let n = Model::from_bytes(&good).unwrap().material_count();
-    let bads = [f32::NAN, f32::INFINITY, -f32::INFINITY, f32::MAX, -f32::MAX];
+    assert!(target.len > 0, "{tag}: no {array}");
+    let start = target.offset as usize;
+    let n = header.materials as usize;
+    let bads = [
+        f32::NAN,
+        f32::INFINITY,
+        -f32::INFINITY,
+        f32::MAX,
+        -f32::MAX,
+        0.0,
+        -1.0,
+    ];
     for bad in bads {
         let mut bytes = good.clone();
-        // Every value of material 0 (bin-major: value (b·N + 0)·3 + c), whose weight is large
-        // next to its latent point.
-        for (k, v) in bytes[start..start + 4 * rows.len as usize]
+        // Rows: every value of material 0 (bin-major: value (b·N + 0)·3 + c), whose weight is
+        // large next to its latent point. Scales: every one.
+        for (k, v) in bytes[start..start + 4 * target.len as usize]
             .chunks_exact_mut(4)
             .enumerate()
         {
-            if (k / 3) % n == 0 {
+            if array != "rows" || (k / 3) % n == 0 {
                 v.copy_from_slice(&bad.to_le_bytes());
             }
         }
@@ -236,11 +266,14 @@ fn a_corrupted_payload_never_yields_non_finite_values() {
             for hd in gpbrdf_tests::spread_half_diffs(500, 1.5) {
                 let (wi, wo) = hd.to_directions();
                 let v = m.eval(wi.map(|x| x as f32), wo.map(|x| x as f32));
-                assert!(v.iter().all(|x| x.is_finite() && *x >= 0.0), "{bad}: {v:?}");
+                assert!(
+                    v.iter().all(|x| x.is_finite() && *x >= 0.0),
+                    "{tag} {bad}: {v:?}"
+                );
             }
             let mut table = vec![0.0f32; m.baked_len()];
             m.bake(&mut table).unwrap();
-            assert!(table.iter().all(|x| x.is_finite()), "{bad}: bake");
+            assert!(table.iter().all(|x| x.is_finite()), "{tag} {bad}: bake");
         }
     }
     std::fs::remove_dir_all(&dir).unwrap();
