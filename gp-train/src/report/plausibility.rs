@@ -37,7 +37,8 @@ pub struct PointPlausibility {
     pub negative_energy: f64,
     /// Largest directional albedo (channels, outgoing angles) of the material as looked up.
     pub albedo: f64,
-    /// The same for the brightest training material with |wᵢ| ≥ 0.05 here.
+    /// The same for the brightest training material with |wᵢ| ≥ 0.05 here (the brighter endpoint
+    /// where none reaches 0.05).
     pub brightest_contributing: f64,
     /// The two endpoints' largest albedos.
     pub endpoints: [f64; 2],
@@ -87,12 +88,14 @@ pub fn measure(
     for &(from, to, t) in pairs {
         let x = point_between(&latent, dim, from, to, t);
         gp_core::kernel::kriging_weights(model, &x, &mut scratch)?;
+        // Where no material reaches the weight (spread weights at low d), the brighter endpoint.
         let brightest_contributing = scratch
             .iter()
             .zip(input_albedo)
             .filter(|(w, _)| w.abs() >= CONTRIBUTING_WEIGHT)
             .map(|(_, a)| *a)
-            .fold(0.0f64, f64::max);
+            .reduce(f64::max)
+            .unwrap_or(input_albedo[from].max(input_albedo[to]));
         let weights = scratch.clone();
         let m: Material<'_, EXACT_CAPACITY> =
             Material::new_with_scratch(model, &x, options, &mut scratch)?;

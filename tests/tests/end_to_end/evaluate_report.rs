@@ -277,7 +277,8 @@ fn plausibility_of_lambertian_materials_has_its_closed_form() {
             .zip(&albedo)
             .filter(|(w, _)| w.abs() >= CONTRIBUTING_WEIGHT)
             .map(|(_, a)| *a)
-            .fold(0.0, f64::max);
+            .reduce(f64::max)
+            .unwrap_or(albedo[point.from].max(albedo[point.to]));
         assert!(close(point.brightest_contributing, brightest), "{point:?}");
         let [a, b] = point.endpoints;
         let (lo, hi) = (a.min(b), a.max(b));
