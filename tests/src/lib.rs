@@ -43,6 +43,26 @@ pub fn database(tag: &str, count: usize, resolution: &str) -> (PathBuf, Vec<Path
     (dir, paths)
 }
 
+/// The inputs in `db` and their streaming pass in the paper's construction (linear space, raw
+/// placement), rows not kept.
+pub fn raw_pass(
+    db: &Path,
+) -> (
+    gp_train::io::inputs::InputSet,
+    gp_train::fit::gram::GramPass,
+) {
+    let set = gp_train::io::inputs::InputSet::open(&[db.to_path_buf()]).unwrap();
+    let pass = gp_train::fit::gram::gram_pass(
+        &set,
+        gp_core::format::PlacementWeight::None,
+        gp_core::DataSpace::Linear,
+        false,
+        &Progress::hidden(),
+    )
+    .unwrap();
+    (set, pass)
+}
+
 /// Dense f64 recomputations straight from the files, independent of gp-train's streaming code.
 pub mod dense {
     use std::path::PathBuf;

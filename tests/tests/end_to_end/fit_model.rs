@@ -6,12 +6,10 @@ use std::path::Path;
 
 use gp_core::format::{Layout, Optimizer, PlacementWeight, Precision};
 use gp_core::Model;
-use gp_train::fit::gram::gram_pass;
 use gp_train::fit::{fit_to_file, place, FitOptions};
-use gp_train::io::inputs::InputSet;
 use gp_train::progress::Progress;
-use gpbrdf_tests::database;
 use gpbrdf_tests::dense::{dense_gram, dense_log_likelihood, dense_z};
+use gpbrdf_tests::{database, raw_pass};
 
 #[test]
 fn streaming_gram_equals_dense_and_reported_likelihood_is_recomputable() {
@@ -19,15 +17,7 @@ fn streaming_gram_equals_dense_and_reported_likelihood_is_recomputable() {
     let z = dense_z(&paths);
     let (n, d) = (z.len(), z[0].len());
     let g = dense_gram(&z);
-    let set = InputSet::open(&[dir.join("db")]).unwrap();
-    let pass = gram_pass(
-        &set,
-        PlacementWeight::None,
-        gp_core::DataSpace::Linear,
-        false,
-        &Progress::hidden(),
-    )
-    .unwrap();
+    let (_, pass) = raw_pass(&dir.join("db"));
     assert_eq!(pass.d(), d);
     for i in 0..n {
         for j in 0..n {
@@ -71,15 +61,7 @@ fn streaming_gram_equals_dense_and_reported_likelihood_is_recomputable() {
 #[test]
 fn optimisers_raise_the_likelihood_and_lbfgs_needs_fewer_evaluations() {
     let (dir, _) = database("fit-optimisers", 24, "quarter");
-    let set = InputSet::open(&[dir.join("db")]).unwrap();
-    let pass = gram_pass(
-        &set,
-        PlacementWeight::None,
-        gp_core::DataSpace::Linear,
-        false,
-        &Progress::hidden(),
-    )
-    .unwrap();
+    let (_, pass) = raw_pass(&dir.join("db"));
     let run = |optimizer| {
         let opts = FitOptions {
             dim: 2,
@@ -225,15 +207,7 @@ fn an_input_failing_while_the_model_is_written_keeps_its_path_and_offset() {
     use gp_train::fit::write_fitted;
     use gp_train::Error;
     let (dir, _) = database("fit-origin", 5, "8x8x16");
-    let set = InputSet::open(&[dir.join("db")]).unwrap();
-    let pass = gram_pass(
-        &set,
-        PlacementWeight::None,
-        gp_core::DataSpace::Linear,
-        false,
-        &Progress::hidden(),
-    )
-    .unwrap();
+    let (set, pass) = raw_pass(&dir.join("db"));
     let opts = FitOptions {
         max_evals: 50,
         ..FitOptions::paper()
