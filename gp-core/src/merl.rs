@@ -133,6 +133,16 @@ pub fn stored_value(physical: f64, channel: usize) -> f64 {
     }
 }
 
+/// The stored values of a table of physical values (channel-planar, negative for "no data", as
+/// a bake makes them), in order: what [`encode`] writes for a baked material.
+pub fn stored_from_physical(shape: TableShape, physical: &[f32]) -> impl Iterator<Item = f64> + '_ {
+    let bins = shape.bins().max(1);
+    physical
+        .iter()
+        .enumerate()
+        .map(move |(k, v)| stored_value(*v as f64, k / bins))
+}
+
 /// The channel (0 = red) and bin of the value at `index` of a channel-planar table.
 pub fn value_position(shape: TableShape, index: usize) -> (usize, BinIndex) {
     let bins = shape.bins().max(1);

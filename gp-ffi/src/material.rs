@@ -308,13 +308,12 @@ fn write_merl(
     shape: gp_core::TableShape,
     values: &[f32],
 ) -> std::io::Result<()> {
-    let bins = shape.bins().max(1);
-    let stored = values
-        .iter()
-        .enumerate()
-        .map(|(k, v)| gp_core::merl::stored_value(*v as f64, k / bins));
     gp_core::atomic::write_atomically(path, |out| {
-        gp_core::merl::encode(shape, stored, |chunk| out.write_all(chunk))
+        gp_core::merl::encode(
+            shape,
+            gp_core::merl::stored_from_physical(shape, values),
+            |chunk| out.write_all(chunk),
+        )
     })
 }
 

@@ -179,11 +179,11 @@ pub fn cosine_weight(shape: TableShape, b: usize) -> f64 {
 /// median over the materials of the value, or of the bin's three channels, at valid bins; 1
 /// elsewhere. Rounded to f32, as the model stores it.
 pub fn chunk_scales(space: DataSpace, data: &[Vec<f64>], valid: &[bool]) -> Vec<f32> {
-    let len = valid.len();
-    let mut scales = vec![1.0f32; 3 * len];
     let Some(scope) = space.scope() else {
         return Vec::new();
     };
+    let len = valid.len();
+    let mut scales = vec![1.0f32; 3 * len];
     let mut column = Vec::with_capacity(3 * data.len());
     let scale_of = |column: &mut Vec<f64>| space.scale_for(median_in_place(column)) as f32;
     for k in (0..len).filter(|&k| valid[k]) {
@@ -209,7 +209,8 @@ pub fn chunk_scales(space: DataSpace, data: &[Vec<f64>], valid: &[bool]) -> Vec<
 }
 
 /// The median of `v` (reordered; NaN for none): the mean of the two middle values when even.
-fn median_in_place(v: &mut [f64]) -> f64 {
+/// The one median of gp-train: the scales of the data spaces and the reports' summaries.
+pub fn median_in_place(v: &mut [f64]) -> f64 {
     let n = v.len();
     if n == 0 {
         return f64::NAN;

@@ -101,13 +101,10 @@ impl MerlFile {
     /// A table of physical values (channel-planar, as [`gp_core::Material::bake`] makes them;
     /// negative means "no data") in stored units, missing bins as [`gp_core::merl::MISSING`].
     pub fn from_physical(shape: TableShape, physical: &[f32]) -> Result<Self> {
-        let bins = shape.bins().max(1);
-        let stored = physical
-            .iter()
-            .enumerate()
-            .map(|(k, v)| gp_core::merl::stored_value(*v as f64, k / bins))
-            .collect();
-        Self::new(shape, stored)
+        Self::new(
+            shape,
+            gp_core::merl::stored_from_physical(shape, physical).collect(),
+        )
     }
 
     /// Parses a `.binary` file held in memory; `path` is used in error messages only.

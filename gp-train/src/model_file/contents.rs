@@ -44,15 +44,18 @@ pub struct ModelContents<'a> {
     pub space_scales: &'a [f32],
 }
 
+/// The scale of channel `c`, bin `b` in channel-interleaved space scales (1 where there are
+/// none, as for spaces without scales).
+pub(crate) fn scale_at(scales: &[f32], c: usize, b: usize) -> f64 {
+    scales.get(b * 3 + c).map_or(1.0, |s| *s as f64)
+}
+
 impl ModelContents<'_> {
     /// A physical value of channel `c`, bin `b` in the contents' data space.
     pub(crate) fn in_space(&self, rho: f64, c: usize, b: usize) -> f64 {
         match self.space {
             DataSpace::Linear => rho,
-            space => {
-                let scale = self.space_scales.get(b * 3 + c).map_or(1.0, |s| *s as f64);
-                space.from_physical(rho, scale)
-            }
+            space => space.from_physical(rho, scale_at(self.space_scales, c, b)),
         }
     }
 

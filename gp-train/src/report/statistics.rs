@@ -3,14 +3,11 @@
 
 use serde::Serialize;
 
+use crate::fit::gram::median_in_place;
+
 /// The median (NaN for no values).
 pub fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    match v.len() {
-        0 => f64::NAN,
-        k if k % 2 == 1 => v[k / 2],
-        k => 0.5 * (v[k / 2 - 1] + v[k / 2]),
-    }
+    median_in_place(&mut v)
 }
 
 /// `sqrt(Σ (ρ−ρ*)² cosθi cosθo) / sqrt(Σ ρ*² cosθi cosθo)` over pairs and channels.

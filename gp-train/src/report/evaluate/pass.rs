@@ -8,6 +8,7 @@ use crate::error::Result;
 use crate::fit::gram::{cosine_weight, GramPass};
 use crate::io::inputs::InputSet;
 use crate::io::merl::MerlFile;
+use crate::model_file::contents::scale_at;
 use crate::progress::Progress;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
@@ -169,11 +170,7 @@ pub(super) fn physical_loo(
         let len = r.len();
         let physical = inputs.read_chunk(r.clone())?;
         let valid: Vec<bool> = (0..len).map(|k| pass.valid[r.start + k]).collect();
-        let scale = |c: usize, k: usize| -> f64 {
-            pass.space_scales
-                .get((r.start + k) * 3 + c)
-                .map_or(1.0, |s| *s as f64)
-        };
+        let scale = |c: usize, k: usize| scale_at(&pass.space_scales, c, r.start + k);
         let y: Vec<Vec<f64>> = physical
             .iter()
             .map(|row| {
