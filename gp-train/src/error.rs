@@ -105,12 +105,13 @@ impl Error {
 
     /// The error `into_io` carried, or `otherwise(e)` for a plain I/O error.
     pub fn from_io(e: std::io::Error, otherwise: impl FnOnce(std::io::Error) -> Error) -> Error {
-        if e.get_ref().is_some_and(|inner| inner.is::<Error>()) {
-            if let Some(Ok(carried)) = e.into_inner().map(|inner| inner.downcast::<Error>()) {
-                return *carried;
-            }
-            unreachable!("checked to carry an Error");
+        if !e.get_ref().is_some_and(|inner| inner.is::<Error>()) {
+            return otherwise(e);
         }
-        otherwise(e)
+        match e.into_inner().map(|inner| inner.downcast::<Error>()) {
+            Some(Ok(carried)) => *carried,
+            // Checked just above to carry an Error; kept as an error rather than a panic.
+            _ => Error::Internal("an I/O error lost the error it carried".into()),
+        }
     }
 }
