@@ -17,6 +17,16 @@
 // Trilinear lookup.
 #define GPB_INTERP_TRILINEAR 1
 
+// No bake: every lookup blends the kept model rows (the default; no extra memory).
+#define GPB_BAKE_NONE 0
+
+// Bake the whole table when the material is made (3 × bins f32; MERL-table lookup speed).
+#define GPB_BAKE_FULL 1
+
+// Bake block by block on first touch, lock-free from any number of threads (the same memory
+// as FULL, reserved at creation; a scene pays only for the bins it reads).
+#define GPB_BAKE_LAZY 2
+
 // A material (opaque to C). Holds a reference to its model.
 typedef struct GpbMaterial GpbMaterial;
 
@@ -34,6 +44,8 @@ typedef struct GpbMaterialOptions {
   uint32_t interpolation;
   // Clamp negative values to 0.
   bool clamp_negative;
+  // GPB_BAKE_NONE, GPB_BAKE_FULL or GPB_BAKE_LAZY. A baked table always clamps at 0.
+  uint32_t bake;
 } GpbMaterialOptions;
 
 // Result of a libgpbrdf call: `GPB_OK` or one of the error codes below.
@@ -125,6 +137,32 @@ GpbStatus gpb_material_eval_batch(const struct GpbMaterial *material,
                                   const float *wi,
                                   const float *wo,
                                   float *rgb);
+
+// Draws ωi for `wo` (3 floats, towards the viewer, local frame) from `u` (2 floats in [0, 1);
+// others are clamped, NaN read as 0), in proportion to the luminance of f·cos θi
+// (docs/DESIGN.md, "Importance sampling"). Writes ωi (3 floats, unit), its pdf over solid angle
+// and `weight` = f(ωi, ωo)·cos θi / pdf per channel (3 floats), what a path tracer multiplies
+// its throughput by. `wo` below the horizon, zero or non-finite gives GPB_OK with `*pdf` = 0,
+// zero `wi` and `weight`. The sampling table (270 KB) is built from the material's own
+// lookups on the first sample or pdf call; other calls never allocate or lock.
+//
+// # Safety
+// `material` is NULL or live; `wo`, `wi`, `weight` are NULL or valid for 3 floats, `u` for 2,
+// `pdf` for 1 (outputs writable).
+GpbStatus gpb_material_sample(const struct GpbMaterial *material,
+                              const float *wo,
+                              const float *u,
+                              float *wi,
+                              float *pdf,
+                              float *weight);
+
+// The density over solid angle with which `gpb_material_sample` draws `wi` for `wo` (3 floats
+// each, local frame). 0 for NULL pointers and for directions below the horizon, zero or
+// non-finite.
+//
+// # Safety
+// `material` is NULL or live; `wo` and `wi` are NULL or valid for 3 floats.
+float gpb_material_pdf(const struct GpbMaterial *material, const float *wo, const float *wi);
 
 // Bakes the material to a MERL `.binary` file at `merl_path` (written atomically: a temporary
 // file in the same folder, then renamed). Bins without data are written as missing (-1).

@@ -1,8 +1,11 @@
 // A small C++17 renderer on libgpbrdf: a row of spheres, one per material (latent points of
-// training materials and points between them), lit by directional lights, multithreaded,
-// tone-mapped and written as a binary PPM.
+// training materials and points between them), lit by directional lights and a sky with a
+// bright window, multithreaded, tone-mapped and written as a binary PPM. The sky is
+// path-traced (one bounce) with SPP samples per pixel, drawn by gpb_material_sample
+// ("importance", the default) or cosine-weighted ("cosine"), so the two can be compared at
+// equal samples. Materials are baked lazily (GPB_BAKE_LAZY): only the bins the image reads.
 //
-//   render MODEL.gpb OUT.ppm [WIDTH] [THREADS]
+//   render MODEL.gpb OUT.ppm [WIDTH] [THREADS] [SPP] [importance|cosine]
 //
 // Build (from the repository root, after `cargo build --release -p gp-ffi`):
 //   c++ -std=c++17 -O2 -pthread -Iinclude examples/cpp-render/render.cpp
@@ -51,6 +54,7 @@ Material make_material(const GpbModel *model, const std::vector<float> &latent) 
     GpbMaterial *raw = nullptr;
     GpbMaterialOptions options = gpb_material_options_default();
     options.interpolation = GPB_INTERP_TRILINEAR;
+    options.bake = GPB_BAKE_LAZY;
     check(gpb_material_new(model, latent.data(), static_cast<uint32_t>(latent.size()), &options, &raw),
           "gpb_material_new");
     return Material(raw);
@@ -77,17 +81,37 @@ struct Light {
     float intensity; // irradiance at normal incidence
 };
 
+// Sky radiance towards world direction w (+y up): a gradient and a bright window.
+float sky(const Vec3 &w) {
+    if (w[1] < 0.0f) return 0.05f;
+    const bool window = w[1] > 0.4f && w[1] < 0.8f && w[0] > 0.2f && w[0] < 0.7f;
+    return window ? 5.0f : 0.3f + 0.3f * w[1];
+}
+
+// A small per-pixel generator (xorshift), deterministic for a given pixel.
+struct Rng {
+    uint32_t state;
+    float next() {
+        state ^= state << 13;
+        state ^= state >> 17;
+        state ^= state << 5;
+        return static_cast<float>(state >> 8) / 16777216.0f;
+    }
+};
+
 }  // namespace
 
 int main(int argc, char **argv) {
     if (argc < 3) {
-        std::fprintf(stderr, "usage: %s MODEL.gpb OUT.ppm [WIDTH] [THREADS]\n", argv[0]);
+        std::fprintf(stderr, "usage: %s MODEL.gpb OUT.ppm [WIDTH] [THREADS] [SPP] [importance|cosine]\n", argv[0]);
         return 2;
     }
     try {
         const int width = argc > 3 ? std::atoi(argv[3]) : 640;
         const unsigned threads = argc > 4 ? static_cast<unsigned>(std::atoi(argv[4]))
                                           : std::max(1u, std::thread::hardware_concurrency());
+        const int spp = argc > 5 ? std::atoi(argv[5]) : 16;
+        const bool importance = argc <= 6 || std::string(argv[6]) != "cosine";
         Model model = open_model(argv[1]);
         const uint32_t dim = gpb_model_latent_dim(model.get());
         const uint32_t count = gpb_model_material_count(model.get());
@@ -142,6 +166,32 @@ int main(int argc, char **argv) {
                                 gpb_material_eval(materials[s].get(), wi.data(), wo.data(), f);
                                 for (int c = 0; c < 3; ++c) sum[c] += f[c] * wi[2] * light.intensity;
                             }
+                            // The sky: spp samples, weight = f cos / pdf.
+                            Rng rng{static_cast<uint32_t>((y * width + x) * 4 + sy * 2 + sx) * 2654435761u + 1u};
+                            for (int k = 0; k < spp; ++k) {
+                                const float u[2] = {rng.next(), rng.next()};
+                                float wi[3], pdf = 0.0f, weight[3];
+                                if (importance) {
+                                    // Only NULL pointers fail; a worker thread must not throw.
+                                    if (gpb_material_sample(materials[s].get(), wo.data(), u, wi, &pdf, weight) != GPB_OK)
+                                        pdf = 0.0f;
+                                } else {
+                                    const float r = std::sqrt(u[0]), phi = 6.2831853f * u[1];
+                                    wi[0] = r * std::cos(phi);
+                                    wi[1] = r * std::sin(phi);
+                                    wi[2] = std::sqrt(std::max(0.0f, 1.0f - u[0]));
+                                    pdf = wi[2] / 3.14159265f;
+                                    float f[3];
+                                    gpb_material_eval(materials[s].get(), wi, wo.data(), f);
+                                    for (int c = 0; c < 3; ++c) weight[c] = pdf > 0 ? f[c] * wi[2] / pdf : 0.0f;
+                                }
+                                if (!(pdf > 0.0f)) continue;
+                                const Vec3 world{wi[0] * t[0] + wi[1] * b[0] + wi[2] * n[0],
+                                                 wi[0] * t[1] + wi[1] * b[1] + wi[2] * n[1],
+                                                 wi[0] * t[2] + wi[1] * b[2] + wi[2] * n[2]};
+                                const float l = sky(world) / static_cast<float>(spp);
+                                for (int c = 0; c < 3; ++c) sum[c] += weight[c] * l;
+                            }
                         }
                     }
                     for (int c = 0; c < 3; ++c) radiance[(static_cast<size_t>(y) * width + x) * 3 + c] = sum[c] / 4.0f;
@@ -160,9 +210,9 @@ int main(int argc, char **argv) {
             out.put(static_cast<char>(static_cast<unsigned char>(std::lround(srgb * 255.0f))));
         }
         if (!out) throw std::runtime_error(std::string("cannot write ") + argv[2]);
-        std::printf("rendered %d spheres (%d training, %d between) at %dx%d with %u threads to %s\n", spheres,
-                    static_cast<int>(training), spheres - static_cast<int>(training), width, height, threads,
-                    argv[2]);
+        std::printf("rendered %d spheres (%d training, %d between) at %dx%d, %d %s sky samples, with %u threads to %s\n",
+                    spheres, static_cast<int>(training), spheres - static_cast<int>(training), width, height, spp,
+                    importance ? "importance" : "cosine", threads, argv[2]);
         return 0;
     } catch (const std::exception &e) {
         std::fprintf(stderr, "render: %s\n", e.what());

@@ -8,7 +8,7 @@
 //! - [`TableBrdf`] gives a [`MerlTable`] its lookup mode, [`FnBrdf`] makes a closure a BRDF.
 //!
 //! Implemented by [`crate::Material`], [`TableBrdf`] (and so [`crate::BakedMaterial`]) and
-//! [`FnBrdf`]. Room is left for `sample` and `pdf`.
+//! [`FnBrdf`]. Sampling any of them is [`crate::sampling`]'s.
 //!
 //! ```
 //! use gp_core::brdf::{Brdf, FnBrdf, TableBrdf};

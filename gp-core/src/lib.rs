@@ -11,6 +11,9 @@
 //! - [`brdf`] is the one lookup interface ([`Brdf`]) of tables, materials and closures.
 //! - [`material`] makes a [`Material`] at a latent point (top-M rows, error bounds) and
 //!   evaluates or bakes it; [`kernel`] computes the kriging weights.
+//! - [`lazy`] bakes a material block by block on first touch, lock-free ([`lazy::LazyBake`]).
+//! - [`sampling`] draws ωi in proportion to `f cos θi` for any [`Brdf`] ([`Sampler`]), from a
+//!   table in caller-provided storage, and gives its pdf.
 //! - [`space`] maps values between physical units and a model's data space.
 //! - [`model`] is a validated, zero-copy view of a `.gpb` model file ([`Model`]); [`format`]
 //!   describes the file's bytes.
@@ -45,9 +48,11 @@ pub mod error;
 pub mod format;
 pub mod geometry;
 pub mod kernel;
+pub mod lazy;
 pub mod material;
 pub mod merl;
 pub mod model;
+pub mod sampling;
 pub mod space;
 pub mod table;
 
@@ -56,5 +61,6 @@ pub use error::Error;
 pub use geometry::{HalfDiff, Vec3};
 pub use material::{BakedMaterial, Material, MaterialOptions};
 pub use model::{LatentPoint, Model};
+pub use sampling::{BrdfSample, Sampler, SamplerOptions};
 pub use space::{DataSpace, ScaleScope};
 pub use table::{BinIndex, Interpolation, MerlTable, Sample, TableShape, MERL_SCALES, MERL_SHAPE};

@@ -41,6 +41,9 @@ pub const EXACT_CAPACITY: usize = 256;
 /// need [`Material::new_with_scratch`].
 pub const STACK_SCRATCH: usize = 2048;
 
+/// Bins a bake computes at once (and a lazy bake fills on first touch).
+pub const BAKE_BLOCK: usize = 256;
+
 /// How a material is made and evaluated.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MaterialOptions {
@@ -104,6 +107,21 @@ pub struct Material<'a, const M: usize> {
     options: MaterialOptions,
 }
 
+impl MaterialOptions {
+    /// A finite threshold ≥ 0 and a capacity ≥ 1.
+    fn check(&self) -> Result<(), Error> {
+        if !(self.threshold.is_finite() && self.threshold >= 0.0) {
+            return Err(Error::InvalidOption {
+                option: "threshold",
+            });
+        }
+        if self.capacity == 0 {
+            return Err(Error::InvalidOption { option: "capacity" });
+        }
+        Ok(())
+    }
+}
+
 impl<'a, const M: usize> Material<'a, M> {
     /// A material at `latent` (length = the model's latent dimension, finite).
     pub fn new(model: &Model<'a>, latent: &[f64], options: MaterialOptions) -> Result<Self, Error> {
@@ -118,17 +136,34 @@ impl<'a, const M: usize> Material<'a, M> {
         options: MaterialOptions,
         scratch: &mut [f64],
     ) -> Result<Self, Error> {
-        if !(options.threshold.is_finite() && options.threshold >= 0.0) {
-            return Err(Error::InvalidOption {
-                option: "threshold",
-            });
-        }
-        if options.capacity == 0 {
-            return Err(Error::InvalidOption { option: "capacity" });
-        }
+        options.check()?;
         kriging_weights(model, latent, scratch)?;
         let n = model.material_count();
-        let weights = &scratch[..n];
+        Self::from_weights(model, &scratch[..n], options)
+    }
+
+    /// A material from explicit weights on the model's N training materials (`weights.len()` =
+    /// N, every weight finite): `μ (1 − Σ kept wᵢ) + Σ kept wᵢ Zᵢ` in the model's data space, the
+    /// mean taking the rest. [`new`](Self::new) is this with the kriging weights at a latent
+    /// point. Use it for materials the latent space does not name, such as a leave-one-out
+    /// reconstruction or a mix a user dials in; weights far outside [0, 1] extrapolate and need
+    /// not give a plausible BRDF. The options apply as in `new`.
+    pub fn from_weights(
+        model: &Model<'a>,
+        weights: &[f64],
+        options: MaterialOptions,
+    ) -> Result<Self, Error> {
+        options.check()?;
+        let n = model.material_count();
+        if weights.len() != n {
+            return Err(Error::LengthMismatch {
+                expected: n,
+                actual: weights.len(),
+            });
+        }
+        if !weights.iter().all(|w| w.is_finite()) {
+            return Err(Error::InvalidOption { option: "weights" });
+        }
         let limit = options.capacity.min(M);
         // Keep the `limit` largest |wᵢ| above the threshold, sorted by decreasing |wᵢ| (ties by index).
         let mut rows: Vec<WeightedRow, M> = Vec::new();
@@ -325,6 +360,50 @@ impl<'a, const M: usize> Material<'a, M> {
         self.model.shape().values()
     }
 
+    /// The baked values of bins `start .. start + acc.len() / 3` into `acc`, bin-interleaved
+    /// (`acc[(b − start)·3 + c]`): physical, clamped at 0 and finite at valid bins, −1 (missing,
+    /// as a MERL table reads it) at bins the model has no data for. Each bin's sum runs over the
+    /// mean and the kept rows in the same order whatever the block, so a block of one bin gives
+    /// the same bits as the same bin in any larger block. `bake` and
+    /// [`LazyBake`](crate::lazy::LazyBake) both fill their tables with it.
+    pub fn bake_block(&self, start: usize, acc: &mut [f64]) {
+        let len = acc.len() / 3;
+        let n = self.model.material_count();
+        let acc = &mut acc[..3 * len];
+        acc.fill(0.0);
+        if start
+            .checked_add(len)
+            .is_none_or(|end| end > self.model.shape().bins())
+        {
+            return;
+        }
+        // Each kept row (and the mean) is read sequentially within the block.
+        if self.mean_coefficient != 0.0 {
+            self.model
+                .accumulate_block(n, self.mean_coefficient, start, acc);
+        }
+        for r in &self.rows {
+            self.model
+                .accumulate_block(r.index as usize, r.coefficient, start, acc);
+        }
+        let space = self.model.space();
+        for (k, group) in acc.chunks_exact_mut(3).enumerate() {
+            let b = start + k;
+            let valid = self.model.is_valid_bin(b);
+            for (c, v) in group.iter_mut().enumerate() {
+                if !valid {
+                    *v = -1.0;
+                    continue;
+                }
+                if space != DataSpace::Linear {
+                    *v = space.to_physical(*v, self.model.space_scale(c, b));
+                }
+                // A MERL-layout table reads negative values as "missing", so a bake always clamps.
+                *v = finite_or_zero(libm::fmax(*v, 0.0)) as f64;
+            }
+        }
+    }
+
     /// Tabulates the material into `out` (physical values, MERL channel-planar layout; bins with
     /// no data are −1, "missing"; negative values are clamped to 0 whatever `clamp_negative`
     /// says, since the layout reads them as missing) and returns a table view of it.
@@ -337,38 +416,14 @@ impl<'a, const M: usize> Material<'a, M> {
                 actual: out.len(),
             });
         }
-        // Blocks of bins, accumulated in f64 on the stack: each kept row (and the mean) is read
-        // sequentially within a block, and the sums match `bin_value` to rounding.
-        const BLOCK: usize = 256;
-        let n = self.model.material_count();
-        let mut acc = [0.0f64; 3 * BLOCK];
-        for start in (0..bins).step_by(BLOCK) {
-            let end = (start + BLOCK).min(bins);
-            let len = end - start;
-            let acc = &mut acc[..3 * len];
-            acc.fill(0.0);
-            if self.mean_coefficient != 0.0 {
-                self.model
-                    .accumulate_block(n, self.mean_coefficient, start, acc);
-            }
-            for r in &self.rows {
-                self.model
-                    .accumulate_block(r.index as usize, r.coefficient, start, acc);
-            }
-            let space = self.model.space();
-            if space != DataSpace::Linear {
-                for (k, group) in acc.chunks_exact_mut(3).enumerate() {
-                    for (c, v) in group.iter_mut().enumerate() {
-                        *v = space.to_physical(*v, self.model.space_scale(c, start + k));
-                    }
-                }
-            }
+        let mut acc = [0.0f64; 3 * BAKE_BLOCK];
+        for start in (0..bins).step_by(BAKE_BLOCK) {
+            let end = (start + BAKE_BLOCK).min(bins);
+            let acc = &mut acc[..3 * (end - start)];
+            self.bake_block(start, acc);
             for b in start..end {
-                let valid = self.model.is_valid_bin(b);
                 for c in 0..3 {
-                    // A MERL-layout table reads negative values as "missing", so a bake always clamps.
-                    let v = finite_or_zero(libm::fmax(acc[(b - start) * 3 + c], 0.0));
-                    out[c * bins + b] = if valid { v } else { -1.0 };
+                    out[c * bins + b] = acc[(b - start) * 3 + c] as f32;
                 }
             }
         }

@@ -2,9 +2,12 @@
 
 use std::ffi::{c_char, CStr};
 use std::io::Write;
-use std::sync::Arc;
+use std::sync::atomic::{AtomicU32, AtomicU8};
+use std::sync::{Arc, OnceLock};
 
-use gp_core::{Interpolation, Material, MaterialOptions};
+use gp_core::lazy::{blocks_len, values_len, LazyBake};
+use gp_core::sampling::{Sampler, SamplerOptions};
+use gp_core::{Brdf, Interpolation, Material, MaterialOptions, MerlTable, TableBrdf};
 
 use crate::error::{
     fail, fail_core, GpbStatus, GPB_CAPACITY, GPB_DIMENSION, GPB_INVALID_ARGUMENT, GPB_IO,
@@ -20,6 +23,13 @@ pub const GPB_MAX_CAPACITY: u32 = 256;
 pub const GPB_INTERP_NEAREST: u32 = 0;
 /// Trilinear lookup.
 pub const GPB_INTERP_TRILINEAR: u32 = 1;
+/// No bake: every lookup blends the kept model rows (the default; no extra memory).
+pub const GPB_BAKE_NONE: u32 = 0;
+/// Bake the whole table when the material is made (3 × bins f32; MERL-table lookup speed).
+pub const GPB_BAKE_FULL: u32 = 1;
+/// Bake block by block on first touch, lock-free from any number of threads (the same memory
+/// as FULL, reserved at creation; a scene pays only for the bins it reads).
+pub const GPB_BAKE_LAZY: u32 = 2;
 
 /// How a material is made and evaluated. Start from `gpb_material_options_default()`.
 #[repr(C)]
@@ -33,6 +43,8 @@ pub struct GpbMaterialOptions {
     pub interpolation: u32,
     /// Clamp negative values to 0.
     pub clamp_negative: bool,
+    /// GPB_BAKE_NONE, GPB_BAKE_FULL or GPB_BAKE_LAZY. A baked table always clamps at 0.
+    pub bake: u32,
 }
 
 impl From<MaterialOptions> for GpbMaterialOptions {
@@ -45,15 +57,83 @@ impl From<MaterialOptions> for GpbMaterialOptions {
                 Interpolation::Trilinear => GPB_INTERP_TRILINEAR,
             },
             clamp_negative: o.clamp_negative,
+            bake: GPB_BAKE_NONE,
         }
     }
 }
 
+type CoreMaterial = Material<'static, { GPB_MAX_CAPACITY as usize }>;
+
+/// What a material's lookups read.
+enum Baked {
+    None,
+    /// Physical f32, MERL-planar, unit channel scales (what `Material::bake` writes).
+    Full(Box<[f32]>),
+    Lazy {
+        values: Box<[AtomicU32]>,
+        blocks: Box<[AtomicU8]>,
+    },
+}
+
 /// A material (opaque to C). Holds a reference to its model.
 pub struct GpbMaterial {
-    material: Material<'static, { GPB_MAX_CAPACITY as usize }>,
+    material: CoreMaterial,
+    baked: Baked,
+    /// The importance-sampling table, built on the first sample or pdf call.
+    sampler: OnceLock<Box<[f32]>>,
     /// Keeps the bytes `material` reads alive.
     _model: Arc<GpbModel>,
+}
+
+/// The sampling table's size: gp-core's defaults.
+const SAMPLER: SamplerOptions = SamplerOptions::DEFAULT;
+
+impl GpbMaterial {
+    /// Runs `f` on the BRDF the material's lookups read.
+    fn with_brdf<T>(&self, f: impl FnOnce(&dyn Brdf) -> T) -> T {
+        match &self.baked {
+            Baked::None => f(&self.material),
+            Baked::Full(values) => {
+                let shape = self.material.model().shape();
+                match MerlTable::new(shape, [1.0; 3], values) {
+                    Ok(t) => f(&TableBrdf::new(t, self.material.options().interpolation)),
+                    // Cannot happen: the table was made for this shape.
+                    Err(_) => f(&self.material),
+                }
+            }
+            Baked::Lazy { values, blocks } => match LazyBake::new(&self.material, values, blocks) {
+                Ok(lazy) => f(&lazy),
+                Err(_) => f(&self.material),
+            },
+        }
+    }
+
+    fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3] {
+        match &self.baked {
+            Baked::None => self.material.eval(wi, wo),
+            _ => self.with_brdf(|b| b.eval(wi, wo)),
+        }
+    }
+
+    /// The sampler, built from the material's lookups on first use (callers arriving while it
+    /// is built wait for it, once). None only if the table could not be built.
+    fn sampler(&self) -> Option<Sampler<'_>> {
+        let table = self.sampler.get_or_init(|| {
+            let mut storage = vec![0.0f32; SAMPLER.storage_len()].into_boxed_slice();
+            // A lazy material samples from its unbaked values, so that building the table does
+            // not fill the whole lazy bake.
+            let built = match &self.baked {
+                Baked::Lazy { .. } => Sampler::build(&self.material, SAMPLER, &mut storage).is_ok(),
+                _ => self.with_brdf(|b| Sampler::build(b, SAMPLER, &mut storage).is_ok()),
+            };
+            if built {
+                storage
+            } else {
+                Box::new([])
+            }
+        });
+        Sampler::from_table(SAMPLER, table).ok()
+    }
 }
 
 /// The default options: capacity GPB_MAX_CAPACITY (every row, so exact, for models of up to 256
@@ -87,6 +167,12 @@ fn options_from(o: &GpbMaterialOptions) -> Result<MaterialOptions, GpbStatus> {
             ))
         }
     };
+    if o.bake > GPB_BAKE_LAZY {
+        return Err(fail(
+            GPB_INVALID_ARGUMENT,
+            format!("bake {} is not GPB_BAKE_*", o.bake),
+        ));
+    }
     Ok(MaterialOptions {
         capacity: o.capacity as usize,
         threshold: o.threshold,
@@ -138,10 +224,10 @@ pub unsafe extern "C" fn gpb_material_new(
             );
         }
         // SAFETY: NULL or readable by the contract.
-        let options = match unsafe { opts.as_ref() } {
-            None => MaterialOptions::default(),
+        let (options, bake) = match unsafe { opts.as_ref() } {
+            None => (MaterialOptions::default(), GPB_BAKE_NONE),
             Some(o) => match options_from(o) {
-                Ok(o) => o,
+                Ok(parsed) => (parsed, o.bake),
                 Err(status) => return status,
             },
         };
@@ -150,8 +236,25 @@ pub unsafe extern "C" fn gpb_material_new(
             Ok(mat) => mat,
             Err(e) => return fail_core("gpb_material_new", &e),
         };
+        let bins = material.model().shape().bins();
+        let baked = match bake {
+            GPB_BAKE_FULL => {
+                let mut values = vec![0.0f32; material.baked_len()].into_boxed_slice();
+                if let Err(e) = material.bake(&mut values) {
+                    return fail_core("gpb_material_new", &e);
+                }
+                Baked::Full(values)
+            }
+            GPB_BAKE_LAZY => Baked::Lazy {
+                values: (0..values_len(bins)).map(|_| AtomicU32::new(0)).collect(),
+                blocks: (0..blocks_len(bins)).map(|_| AtomicU8::new(0)).collect(),
+            },
+            _ => Baked::None,
+        };
         let boxed = Box::new(GpbMaterial {
             material,
+            baked,
+            sampler: OnceLock::new(),
             _model: model,
         });
         // SAFETY: `out` is non-null and writable by the contract.
@@ -206,7 +309,7 @@ pub unsafe extern "C" fn gpb_material_eval(
         } else {
             // SAFETY: non-null and valid by the contract.
             let (m, a, b) = unsafe { (&*material, read3(wi), read3(wo)) };
-            m.material.eval(a, b)
+            m.eval(a, b)
         };
         // SAFETY: non-null and writable for 3 floats by the contract.
         unsafe {
@@ -257,10 +360,83 @@ pub unsafe extern "C" fn gpb_material_eval_batch(
             .zip(wo.chunks_exact(3))
             .zip(rgb.chunks_exact_mut(3))
         {
-            let v = m.material.eval([a[0], a[1], a[2]], [b[0], b[1], b[2]]);
+            let v = m.eval([a[0], a[1], a[2]], [b[0], b[1], b[2]]);
             out.copy_from_slice(&v);
         }
         GPB_OK
+    })
+}
+
+/// Draws ωi for `wo` (3 floats, towards the viewer, local frame) from `u` (2 floats in [0, 1);
+/// others are clamped, NaN read as 0), in proportion to the luminance of f·cos θi
+/// (docs/DESIGN.md, "Importance sampling"). Writes ωi (3 floats, unit), its pdf over solid angle
+/// and `weight` = f(ωi, ωo)·cos θi / pdf per channel (3 floats), what a path tracer multiplies
+/// its throughput by. `wo` below the horizon, zero or non-finite gives GPB_OK with `*pdf` = 0,
+/// zero `wi` and `weight`. The sampling table (270 KB) is built from the material's own
+/// lookups on the first sample or pdf call; other calls never allocate or lock.
+///
+/// # Safety
+/// `material` is NULL or live; `wo`, `wi`, `weight` are NULL or valid for 3 floats, `u` for 2,
+/// `pdf` for 1 (outputs writable).
+#[no_mangle]
+pub unsafe extern "C" fn gpb_material_sample(
+    material: *const GpbMaterial,
+    wo: *const f32,
+    u: *const f32,
+    wi: *mut f32,
+    pdf: *mut f32,
+    weight: *mut f32,
+) -> GpbStatus {
+    ffi_status(|| {
+        if material.is_null()
+            || wo.is_null()
+            || u.is_null()
+            || wi.is_null()
+            || pdf.is_null()
+            || weight.is_null()
+        {
+            return fail(
+                GPB_NULL_POINTER,
+                "gpb_material_sample: pointers must not be NULL",
+            );
+        }
+        // SAFETY: non-null and valid by the contract.
+        let (m, wo, u) = unsafe { (&*material, read3(wo), [*u, *u.add(1)]) };
+        let s = match m.sampler() {
+            Some(sampler) => m.with_brdf(|b| sampler.sample(b, wo, u)),
+            None => return fail(GPB_NUMERIC, "gpb_material_sample: no sampling table"),
+        };
+        // SAFETY: non-null and writable by the contract.
+        unsafe {
+            for k in 0..3 {
+                *wi.add(k) = s.wi[k];
+                *weight.add(k) = s.weight[k];
+            }
+            *pdf = s.pdf;
+        }
+        GPB_OK
+    })
+}
+
+/// The density over solid angle with which `gpb_material_sample` draws `wi` for `wo` (3 floats
+/// each, local frame). 0 for NULL pointers and for directions below the horizon, zero or
+/// non-finite.
+///
+/// # Safety
+/// `material` is NULL or live; `wo` and `wi` are NULL or valid for 3 floats.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_material_pdf(
+    material: *const GpbMaterial,
+    wo: *const f32,
+    wi: *const f32,
+) -> f32 {
+    ffi_boundary(0.0, || {
+        if material.is_null() || wo.is_null() || wi.is_null() {
+            return 0.0;
+        }
+        // SAFETY: non-null and valid by the contract.
+        let (m, wo, wi) = unsafe { (&*material, read3(wo), read3(wi)) };
+        m.sampler().map_or(0.0, |s| s.pdf(wo, wi))
     })
 }
 

@@ -117,7 +117,10 @@ fn c_program_exercises_every_entry_point() {
     // The baked file reads back as a MERL table.
     assert!(MerlFile::read(&dir.join("baked.binary")).is_ok());
     if valgrind_available() {
-        let out = run_under_valgrind(&exe, &args);
+        // "quick": fewer pairs and sampling tables under memcheck (each is 262,144 lookups).
+        let mut quick: Vec<PathBuf> = args.to_vec();
+        quick.push("quick".into());
+        let out = run_under_valgrind(&exe, &quick);
         assert!(
             out.status.success(),
             "under valgrind: {}",

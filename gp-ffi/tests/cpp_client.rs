@@ -71,9 +71,46 @@ fn cpp_renderer_builds_and_renders() {
             px(cx, 20)
         );
     }
+    // The sky at equal samples: importance sampling is closer to a 256-sample reference than
+    // cosine sampling (8-bit tone-mapped pixels, so a coarse but independent check).
+    let run = |name: &str, spp: &str, mode: &str| {
+        let path = dir.join(name);
+        let out = std::process::Command::new(&exe)
+            .arg(&model)
+            .arg(&path)
+            .args(["100", "2", spp, mode])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        read_ppm(&path).2
+    };
+    let reference = run("reference.ppm", "256", "importance");
+    let rmse = |img: &[u8]| {
+        let s: f64 = img
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (*a as f64 - *b as f64).powi(2))
+            .sum();
+        (s / img.len() as f64).sqrt()
+    };
+    let (importance, cosine) = (
+        rmse(&run("importance.ppm", "16", "importance")),
+        rmse(&run("cosine.ppm", "16", "cosine")),
+    );
+    eprintln!("16 spp against 256: importance RMSE {importance:.3}, cosine {cosine:.3}");
+    assert!(
+        importance < cosine,
+        "importance {importance} vs cosine {cosine}"
+    );
     if valgrind_available() {
         let small = dir.join("small.ppm");
-        let out = run_under_valgrind(&exe, &[model, small, "50".into(), "2".into()]);
+        // No sky samples: each material's first sample builds a 262,144-lookup table, which
+        // memcheck makes minutes long (the C test samples under memcheck).
+        let out = run_under_valgrind(&exe, &[model, small, "50".into(), "2".into(), "0".into()]);
         assert!(
             out.status.success(),
             "{}",

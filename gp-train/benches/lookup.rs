@@ -177,6 +177,71 @@ fn lookups(c: &mut Criterion) {
     group.finish();
 }
 
+/// Importance sampling: `sample` and `pdf` of the full-N material and of its bake, with the
+/// MERL baseline in the same group for the ratio.
+fn sampling(c: &mut Criterion) {
+    let (table_path, models) = ensure_data();
+    let dirs = directions(4096);
+    let mut group = c.benchmark_group("sampling");
+    group.throughput(Throughput::Elements(dirs.len() as u64));
+    group.measurement_time(Duration::from_secs(3));
+    let merl = MerlFile::read(&table_path).unwrap();
+    let table = merl.table();
+    group.bench_function("merl-nearest-baseline", |b| {
+        b.iter(|| {
+            let mut s = 0.0f64;
+            for (wi, wo) in &dirs {
+                let v = table.eval(
+                    wi.map(|x| x as f64),
+                    wo.map(|x| x as f64),
+                    Interpolation::Nearest,
+                );
+                s += v[0];
+            }
+            s
+        })
+    });
+    let bytes = std::fs::read(&models[0].1).unwrap();
+    let model = Model::from_bytes(&bytes).unwrap();
+    let q = latent_between(&model);
+    let opts = MaterialOptions {
+        capacity: 128,
+        threshold: 0.0,
+        ..Default::default()
+    };
+    let m: Material<'_, 128> = Material::new(&model, &q, opts).unwrap();
+    let mut buf = vec![0.0f32; m.baked_len()];
+    let baked = m.bake(&mut buf).unwrap();
+    let options = gp_core::SamplerOptions::default();
+    let us: Vec<[f32; 2]> = dirs
+        .iter()
+        .map(|(wi, _)| [wi[0].abs(), wi[1].abs()])
+        .collect();
+    for (name, brdf) in [("full-N", &m as &dyn Brdf), ("baked", &baked as &dyn Brdf)] {
+        let mut storage = vec![0.0f32; options.storage_len()];
+        let sampler = gp_core::Sampler::build(brdf, options, &mut storage).unwrap();
+        group.bench_function(format!("sample-{name}"), |b| {
+            b.iter(|| {
+                let mut s = 0.0f32;
+                for ((_, wo), u) in dirs.iter().zip(&us) {
+                    s += sampler.sample(brdf, *wo, *u).weight[0];
+                }
+                s
+            })
+        });
+        group.bench_function(format!("pdf-{name}"), |b| {
+            b.iter(|| {
+                let mut s = 0.0f32;
+                for (wi, wo) in &dirs {
+                    s += sampler.pdf(*wo, *wi);
+                }
+                s
+            })
+        });
+    }
+    group.finish();
+}
+
 fn setup_costs(c: &mut Criterion) {
     let (_, models) = ensure_data();
     let bytes = std::fs::read(&models[0].1).unwrap();
@@ -302,5 +367,5 @@ fn likelihood(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, lookups, setup_costs, pareto, likelihood);
+criterion_group!(benches, lookups, sampling, setup_costs, pareto, likelihood);
 criterion_main!(benches);

@@ -15,13 +15,10 @@ const STAGES: [&str; 8] = [
     "synth",
     "model_file",
     "fit",
-    "report",
     "picture",
+    "report",
     "cli",
 ];
-
-/// Stages that are not in line: pictures draw what reports never read, and the reverse.
-const UNRELATED: [(&str, &str); 1] = [("report", "picture")];
 
 fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
     for entry in std::fs::read_dir(dir).unwrap() {
@@ -183,10 +180,7 @@ fn modules_form_a_pipeline_of_short_files() {
                 problems.push(format!("{a} and {b} use each other"));
             }
             if let (Some(sa), Some(sb)) = (stage(a), stage(b)) {
-                let unrelated = UNRELATED.iter().any(|(x, y)| {
-                    (STAGES[sa], STAGES[sb]) == (*x, *y) || (STAGES[sb], STAGES[sa]) == (*x, *y)
-                });
-                if sb > sa || (unrelated && sa != sb) {
+                if sb > sa {
                     problems.push(format!("{a} (stage {}) uses the later {b}", STAGES[sa]));
                 }
             }

@@ -107,6 +107,96 @@ pub mod dense {
         (z, valid)
     }
 
+    fn distance(a: &[f64], b: &[f64]) -> f64 {
+        a.iter()
+            .zip(b)
+            .map(|(p, q)| (p - q) * (p - q))
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    /// K + diagonal·I over latent `points`, row-major, by the definition.
+    pub fn kernel_matrix(points: &[Vec<f64>], diagonal: f64) -> Vec<f64> {
+        let n = points.len();
+        (0..n * n)
+            .map(|ij| {
+                let (i, j) = (ij / n, ij % n);
+                (-distance(&points[i], &points[j]).powi(2) / 2.0).exp()
+                    + if i == j { diagonal } else { 0.0 }
+            })
+            .collect()
+    }
+
+    /// The kernel vector at `q` as docs/DESIGN.md §2 defines it: `exp(−|q − xᵢ|²/2)` plus
+    /// `diagonal · (1 − (|q − xᵢ|/rᵢ)²)³` where `|q − xᵢ| < rᵢ = ½ minⱼ≠ᵢ |xᵢ − xⱼ|`.
+    pub fn kernel_vector(points: &[Vec<f64>], q: &[f64], diagonal: f64) -> Vec<f64> {
+        (0..points.len())
+            .map(|i| {
+                let r = distance(&points[i], q);
+                let radius = 0.5
+                    * (0..points.len())
+                        .filter(|&j| j != i)
+                        .map(|j| distance(&points[i], &points[j]))
+                        .fold(f64::INFINITY, f64::min);
+                let bump = if r < radius {
+                    (1.0 - (r / radius).powi(2)).powi(3)
+                } else {
+                    0.0
+                };
+                (-r * r / 2.0).exp() + diagonal * bump
+            })
+            .collect()
+    }
+
+    /// The softplus data space written out from docs/DESIGN.md §2, independently of gp-core.
+    pub mod softplus {
+        /// τ per value of Z (physical rows): `fraction` × the median over the materials, as the
+        /// f32 a model stores.
+        pub fn scales(z: &[Vec<f64>], fraction: f64) -> Vec<f64> {
+            let n = z.len();
+            (0..z[0].len())
+                .map(|k| {
+                    let mut col: Vec<f64> = z.iter().map(|r| r[k]).collect();
+                    col.sort_by(f64::total_cmp);
+                    let median = if n % 2 == 1 {
+                        col[n / 2]
+                    } else {
+                        0.5 * (col[n / 2 - 1] + col[n / 2])
+                    };
+                    (fraction * median).max(1e-9) as f32 as f64
+                })
+                .collect()
+        }
+
+        fn floor(t: f64) -> f64 {
+            t / (1u64 << 20) as f64
+        }
+
+        /// ρ → y = τ ln(e^{ρ/τ} − 1), ρ floored at τ·2⁻²⁰.
+        pub fn forward(r: f64, t: f64) -> f64 {
+            let r = r.max(floor(t));
+            if r / t > 30.0 {
+                r
+            } else {
+                t * ((r / t).exp() - 1.0).ln()
+            }
+        }
+
+        /// y → ρ = τ ln(1 + e^{y/τ}), snapped to 0 at the floor.
+        pub fn inverse(y: f64, t: f64) -> f64 {
+            let r = if y / t > 30.0 {
+                y
+            } else {
+                t * (1.0 + (y / t).exp()).ln()
+            };
+            if r <= floor(t) * (1.0 + 1.0 / 1024.0) {
+                0.0
+            } else {
+                r
+            }
+        }
+    }
+
     /// G = Zc Zcᵀ by the definition.
     pub fn dense_gram(z: &[Vec<f64>]) -> Vec<f64> {
         let n = z.len();
@@ -218,4 +308,100 @@ pub fn fitted(
 /// Material `i`'s latent point.
 pub fn latent_of(model: &Model<'_>, i: usize) -> Vec<f64> {
     model.latent_point(i).expect("index in range").to_vec()
+}
+
+/// `ln Γ(x)` for x > 0 (Lanczos, g = 7, 9 terms: about 15 digits).
+pub fn ln_gamma(x: f64) -> f64 {
+    const G: [f64; 9] = [
+        0.999_999_999_999_809_9,
+        676.520_368_121_885_1,
+        -1_259.139_216_722_402_8,
+        771.323_428_777_653_1,
+        -176.615_029_162_140_6,
+        12.507_343_278_686_905,
+        -0.138_571_095_265_720_12,
+        9.984_369_578_019_572e-6,
+        1.505_632_735_149_311_6e-7,
+    ];
+    if x < 0.5 {
+        // Reflection.
+        let pi = std::f64::consts::PI;
+        return (pi / (pi * x).sin()).ln() - ln_gamma(1.0 - x);
+    }
+    let x = x - 1.0;
+    let mut a = G[0];
+    let t = x + 7.5;
+    for (i, g) in G.iter().enumerate().skip(1) {
+        a += g / (x + i as f64);
+    }
+    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + a.ln()
+}
+
+/// The χ² distribution's survival function `P(X ≥ stat)` with `dof` degrees of freedom: the
+/// regularised upper incomplete gamma `Q(dof/2, stat/2)`, by its series below `a + 1` and its
+/// continued fraction above (Numerical Recipes §6.2).
+pub fn chi_square_sf(stat: f64, dof: f64) -> f64 {
+    let (a, x) = (dof / 2.0, stat / 2.0);
+    if x <= 0.0 {
+        return 1.0;
+    }
+    let front = (-x + a * x.ln() - ln_gamma(a)).exp();
+    if x < a + 1.0 {
+        let (mut term, mut sum, mut n) = (1.0 / a, 1.0 / a, a);
+        for _ in 0..10_000 {
+            n += 1.0;
+            term *= x / n;
+            sum += term;
+            if term.abs() < sum.abs() * 1e-16 {
+                break;
+            }
+        }
+        (1.0 - sum * front).max(0.0)
+    } else {
+        let tiny = 1e-300;
+        let mut b = x + 1.0 - a;
+        let mut c = 1.0 / tiny;
+        let mut d = 1.0 / b;
+        let mut h = d;
+        for i in 1..10_000 {
+            let an = -(i as f64) * (i as f64 - a);
+            b += 2.0;
+            d = an * d + b;
+            if d.abs() < tiny {
+                d = tiny;
+            }
+            c = b + an / c;
+            if c.abs() < tiny {
+                c = tiny;
+            }
+            d = 1.0 / d;
+            let delta = d * c;
+            h *= delta;
+            if (delta - 1.0).abs() < 1e-16 {
+                break;
+            }
+        }
+        front * h
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// Against printed χ² tables (upper 5 % and 1 % points).
+    #[test]
+    fn chi_square_sf_matches_the_tables() {
+        for (stat, dof, p) in [
+            (3.841_459, 1.0, 0.05),
+            (6.634_897, 1.0, 0.01),
+            (18.307_04, 10.0, 0.05),
+            (124.342_1, 100.0, 0.05),
+            (135.806_7, 100.0, 0.01),
+        ] {
+            let got = super::chi_square_sf(stat, dof);
+            assert!((got - p).abs() < 1e-5, "{stat} {dof}: {got}");
+        }
+        // A large statistic is improbable, a small one certain.
+        assert!(super::chi_square_sf(2000.0, 799.0) < 1e-60);
+        assert!(super::chi_square_sf(100.0, 799.0) > 1.0 - 1e-12);
+    }
 }

@@ -5,17 +5,16 @@
 use core::hint::black_box;
 use core::panic::PanicInfo;
 
-use gp_core::{HalfDiff, Interpolation, Material, MaterialOptions, MerlTable, Model, TableShape, MERL_SCALES};
+use core::sync::atomic::{AtomicU32, AtomicU8};
+
+use gp_core::lazy::LazyBake;
+use gp_core::{
+    FnBrdf, HalfDiff, Interpolation, Material, MaterialOptions, MerlTable, Model, Sampler, SamplerOptions, TableShape,
+    MERL_SCALES,
+};
 
 #[panic_handler]
 fn panic(_: &PanicInfo) -> ! {
-    // Model parsing, kriging weights and material lookups: the renderer's whole path.
-    static BYTES: [u8; 64] = [0; 64];
-    if let Ok(model) = Model::from_bytes(black_box(&BYTES[..])) {
-        if let Ok(m) = Material::<16>::new(&model, black_box(&[0.0, 0.0]), MaterialOptions::default()) {
-            black_box(m.eval([0.0, 0.0, 1.0], [0.1, 0.0, 0.9]));
-        }
-    }
     loop {}
 }
 
@@ -43,7 +42,23 @@ pub extern "C" fn _start() -> ! {
     if let Ok(model) = Model::from_bytes(black_box(&BYTES[..])) {
         if let Ok(m) = Material::<16>::new(&model, black_box(&[0.0, 0.0]), MaterialOptions::default()) {
             black_box(m.eval([0.0, 0.0, 1.0], [0.1, 0.0, 0.9]));
+            // Lazy baking over caller atomics (a tiny model's worth).
+            static VALUES: [AtomicU32; 12] = [const { AtomicU32::new(0) }; 12];
+            static BLOCKS: [AtomicU8; 1] = [const { AtomicU8::new(0) }; 1];
+            if let Ok(lazy) = LazyBake::new(&m, &VALUES, &BLOCKS) {
+                black_box(lazy.eval([0.0, 0.0, 1.0], [0.1, 0.0, 0.9]));
+            }
         }
+    }
+    // Importance sampling over caller storage.
+    static mut STORAGE: [f32; 4 * (4 * 5 + 1)] = [0.0; 4 * (4 * 5 + 1)];
+    let options = SamplerOptions { slices: 4, theta_cells: 4, phi_cells: 4, cosine_fraction: 0.1 };
+    let lambert = FnBrdf::new(|_wi, _wo| [0.1; 3]);
+    // SAFETY: the only reference to STORAGE, on the one thread this program has.
+    let storage = unsafe { &mut *core::ptr::addr_of_mut!(STORAGE) };
+    if let Ok(sampler) = Sampler::build(&lambert, options, storage) {
+        let s = sampler.sample(&lambert, black_box([0.1, 0.0, 0.9]), black_box([0.3, 0.7]));
+        black_box(sampler.pdf([0.1, 0.0, 0.9], s.wi));
     }
     loop {}
 }

@@ -1,6 +1,6 @@
 /* Exercises every entry point of libgpbrdf, good input and bad. Driven by tests/c_api.rs, which
  * makes the files named on the command line:
- *   api_test MODEL TRUNCATED WRONG_VERSION VECTORS BAKE_OUT
+ *   api_test MODEL TRUNCATED WRONG_VERSION VECTORS BAKE_OUT [quick]
  * VECTORS: u32 material count, then per material u32 K and K records of 9 floats
  * (wi, wo, expected rgb): bins of that training material, evaluated at the bin centres.
  * Prints "N passed, M failed" and exits non-zero on any failure. */
@@ -8,11 +8,14 @@
 
 #include <float.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 static int passed, failed;
+/* "quick" (under valgrind): fewer pairs, and sampling with nearest lookups only. */
+static int quick;
 
 #define CHECK(cond, ...)                                                        \
     do {                                                                        \
@@ -218,11 +221,126 @@ static void lifetimes_bytes_and_bake(const char *model_path, const char *bake_pa
     free(bytes);
 }
 
+
+/* A fixed pseudo-random direction above the horizon, from an integer. */
+static void direction(uint32_t k, float out[3]) {
+    uint32_t h = k * 2654435761u;
+    float u = (float)(h >> 8) / 16777216.0f, v = (float)((h * 2246822519u) >> 8) / 16777216.0f;
+    float z = 0.02f + 0.98f * u, r = sqrtf(1.0f - z * z), phi = 6.2831853f * v;
+    out[0] = r * cosf(phi);
+    out[1] = r * sinf(phi);
+    out[2] = z;
+}
+
+#define PAIRS 4000
+
+typedef struct {
+    const GpbMaterial *m;
+    const float *want; /* PAIRS x 3, from the FULL bake */
+    uint32_t start;
+    int mismatches;
+} LazyJob;
+
+static void *lazy_worker(void *arg) {
+    LazyJob *job = arg;
+    const uint32_t pairs = quick ? PAIRS / 8 : PAIRS;
+    for (uint32_t n = 0; n < pairs; n++) {
+        uint32_t k = (n + job->start) % pairs; /* every thread in a different order */
+        float wi[3], wo[3], rgb[3];
+        direction(2 * k, wi);
+        direction(2 * k + 1, wo);
+        gpb_material_eval(job->m, wi, wo, rgb);
+        if (memcmp(rgb, job->want + 3 * k, sizeof rgb) != 0) job->mismatches++;
+    }
+    return NULL;
+}
+
+/* GPB_BAKE_NONE, FULL and LAZY give the same BRDF (LAZY bit for bit FULL's, also from four
+ * threads at once on one material), and every one samples: weight = eval cos / pdf, and the
+ * pdf the sample reports is gpb_material_pdf's. */
+static void bake_modes_and_sampling(GpbModel *model, uint32_t dim) {
+    float a[16], b[16], mid[16];
+    uint32_t n = gpb_model_material_count(model);
+    gpb_model_latent_point(model, 0, a, dim);
+    gpb_model_latent_point(model, n - 1, b, dim);
+    for (uint32_t k = 0; k < dim; k++) mid[k] = 0.4f * a[k] + 0.6f * b[k];
+    GpbMaterialOptions o = gpb_material_options_default();
+    CHECK(o.bake == GPB_BAKE_NONE, "the default does not bake");
+    o.bake = 3;
+    GpbMaterial *bad = NULL;
+    CHECK(gpb_material_new(model, mid, dim, &o, &bad) == GPB_INVALID_ARGUMENT && bad == NULL, "bake 3");
+    const uint32_t last = quick ? GPB_INTERP_NEAREST : GPB_INTERP_TRILINEAR;
+    for (uint32_t interp = GPB_INTERP_NEAREST; interp <= last; interp++) {
+        GpbMaterial *m[3] = {NULL, NULL, NULL};
+        for (uint32_t mode = 0; mode < 3; mode++) {
+            o = gpb_material_options_default();
+            o.interpolation = interp;
+            o.bake = mode;
+            CHECK(gpb_material_new(model, mid, dim, &o, &m[mode]) == GPB_OK, "bake mode %u", mode);
+        }
+        if (!m[0] || !m[1] || !m[2]) return;
+        float *want = malloc(sizeof(float) * 3 * PAIRS);
+        int far = 0;
+        for (uint32_t k = 0; k < PAIRS; k++) {
+            float wi[3], wo[3], none[3];
+            direction(2 * k, wi);
+            direction(2 * k + 1, wo);
+            gpb_material_eval(m[1], wi, wo, want + 3 * k);
+            gpb_material_eval(m[0], wi, wo, none);
+            for (int c = 0; c < 3; c++)
+                if (fabsf(none[c] - want[3 * k + c]) > 1e-5f * fabsf(none[c]) + 1e-7f) far++;
+        }
+        CHECK(far == 0, "interp %u: %d unbaked values differ from the bake", interp, far);
+        pthread_t threads[4];
+        LazyJob jobs[4];
+        for (int t = 0; t < 4; t++) {
+            jobs[t] = (LazyJob){m[2], want, (uint32_t)t * ((quick ? PAIRS / 8 : PAIRS) / 4), 0};
+            CHECK(pthread_create(&threads[t], NULL, lazy_worker, &jobs[t]) == 0, "thread %d", t);
+        }
+        for (int t = 0; t < 4; t++) {
+            pthread_join(threads[t], NULL);
+            CHECK(jobs[t].mismatches == 0, "lazy thread %d: %d values differ from FULL", t, jobs[t].mismatches);
+        }
+        free(want);
+        for (uint32_t mode = 0; mode < 3; mode++) {
+            int bad_weight = 0, bad_pdf = 0, missing = 0;
+            for (uint32_t k = 0; k < (quick ? 100u : 500u); k++) {
+                float wo[3], u[2] = {(float)(k % 25) / 25.0f, (float)(k / 25) / 20.0f}, wi[3], pdf, w[3], f[3];
+                direction(7 * k + 3, wo);
+                CHECK(gpb_material_sample(m[mode], wo, u, wi, &pdf, w) == GPB_OK, "sample");
+                if (!(pdf > 0)) {
+                    missing++;
+                    continue;
+                }
+                float len = sqrtf(wi[0] * wi[0] + wi[1] * wi[1] + wi[2] * wi[2]);
+                gpb_material_eval(m[mode], wi, wo, f);
+                float p2 = gpb_material_pdf(m[mode], wo, wi);
+                if (fabsf(p2 - pdf) > 1e-6f * pdf || fabsf(len - 1.0f) > 1e-5f || wi[2] <= 0) bad_pdf++;
+                for (int c = 0; c < 3; c++) {
+                    float want_w = f[c] * wi[2] / len / pdf;
+                    if (!(w[c] >= 0) || fabsf(w[c] - want_w) > 1e-5f * want_w + 1e-30f) bad_weight++;
+                }
+            }
+            CHECK(missing == 0 && bad_pdf == 0 && bad_weight == 0,
+                  "mode %u: %d missing, %d bad pdfs, %d bad weights", mode, missing, bad_pdf, bad_weight);
+        }
+        float below[3] = {0, 0, -1}, up[3] = {0, 0, 1}, u[2] = {0.5f, 0.5f}, wi[3], pdf = 1, w[3] = {1, 1, 1};
+        CHECK(gpb_material_sample(m[2], below, u, wi, &pdf, w) == GPB_OK && pdf == 0 && w[0] == 0,
+              "no sample below the horizon");
+        CHECK(gpb_material_sample(m[2], up, NULL, wi, &pdf, w) == GPB_NULL_POINTER, "NULL u");
+        CHECK(gpb_material_sample(NULL, up, u, wi, &pdf, w) == GPB_NULL_POINTER, "NULL material");
+        CHECK(gpb_material_pdf(m[2], NULL, up) == 0 && gpb_material_pdf(NULL, up, up) == 0, "pdf of NULL");
+        CHECK(gpb_material_pdf(m[2], up, below) == 0, "pdf below the horizon");
+        for (uint32_t mode = 0; mode < 3; mode++) gpb_material_free(m[mode]);
+    }
+}
+
 int main(int argc, char **argv) {
-    if (argc != 6) {
-        fprintf(stderr, "usage: %s MODEL TRUNCATED WRONG_VERSION VECTORS BAKE_OUT\n", argv[0]);
+    if (argc != 6 && !(argc == 7 && strcmp(argv[6], "quick") == 0)) {
+        fprintf(stderr, "usage: %s MODEL TRUNCATED WRONG_VERSION VECTORS BAKE_OUT [quick]\n", argv[0]);
         return 2;
     }
+    quick = argc == 7;
     CHECK(strncmp(gpb_version(), "gpbrdf ", 7) == 0, "version %s", gpb_version());
     null_pointers(argv[1]);
     bad_files(argv[2], argv[3]);
@@ -233,6 +351,7 @@ int main(int argc, char **argv) {
         CHECK(dim >= 1 && dim <= 16, "dim %u", dim);
         bad_materials(model, dim);
         training_points(model, dim, argv[4]);
+        bake_modes_and_sampling(model, dim);
         gpb_model_free(model);
     }
     lifetimes_bytes_and_bake(argv[1], argv[5]);

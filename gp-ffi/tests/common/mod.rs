@@ -76,12 +76,17 @@ pub fn compile(compiler: &str, flags: &[&str], sources: &[PathBuf], lib_dir: &Pa
     );
 }
 
-/// Whether valgrind can run here.
+/// Whether valgrind can run here. Under CI (`CI=true`, where `.ci/run` installs it) it must.
 pub fn valgrind_available() -> bool {
-    Command::new("valgrind")
+    let here = Command::new("valgrind")
         .arg("--version")
         .output()
-        .is_ok_and(|o| o.status.success())
+        .is_ok_and(|o| o.status.success());
+    assert!(
+        here || std::env::var("CI").as_deref() != Ok("true"),
+        "valgrind is required under CI=true (.ci/run installs it)"
+    );
+    here
 }
 
 /// Runs `program` under valgrind memcheck; fails the test on any memcheck error.

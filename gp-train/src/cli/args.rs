@@ -7,6 +7,23 @@ use gp_core::{DataSpace, Interpolation, ScaleScope, TableShape, Vec3};
 
 use crate::error::{Error, Result};
 
+/// `--sampling` (render's environment light).
+#[derive(Clone, Copy, Debug, ValueEnum)]
+#[allow(missing_docs)]
+pub enum SamplingArg {
+    Cosine,
+    Importance,
+}
+
+impl From<SamplingArg> for crate::picture::render::EnvironmentSampling {
+    fn from(s: SamplingArg) -> Self {
+        match s {
+            SamplingArg::Cosine => crate::picture::render::EnvironmentSampling::Cosine,
+            SamplingArg::Importance => crate::picture::render::EnvironmentSampling::Importance,
+        }
+    }
+}
+
 /// `--interp`.
 #[derive(Clone, Copy, Debug, ValueEnum)]
 // Variants carry no doc comments: clap would show them in `--help`, which stays as it was.

@@ -156,6 +156,29 @@ fn measure_and_report(
              + on the front of the unbaked materials (no bake, no table per material)\n"
         ),
     )?;
+    let c = &r.renderer;
+    report(
+        out,
+        format_args!(
+            "\nsampling (every row): build {:.1} ms (baked {:.1} ms), sample {:.0} ns = {:.2} x eval \
+             (baked {:.0} ns = {:.2} x eval), pdf {:.0} ns\n\
+             bake + 256^2 image {:.1} ms, lazy 256^2 image {:.1} ms ({} of {} blocks)\n\
+             memory {:.2} GB/s; bake = {:.2} x the bandwidth bound\n",
+            c.sampler_build_ms,
+            c.sampler_build_baked_ms,
+            c.sample_ns,
+            c.sample_over_eval,
+            c.sample_baked_ns,
+            c.sample_baked_over_eval,
+            c.pdf_ns,
+            c.full_bake_and_image_ms,
+            c.lazy_image_ms,
+            c.lazy_blocks_filled[0],
+            c.lazy_blocks_filled[1],
+            c.bandwidth_gb_s,
+            c.bake_over_bandwidth
+        ),
+    )?;
     if let Some(path) = &outputs.json {
         write_json(path, &r, out)?;
     }

@@ -29,6 +29,10 @@ pub struct Args {
     /// L-BFGS evaluations refining each leave-one-out fit.
     #[arg(long, default_value_t = 200)]
     pub loo_evals: usize,
+    /// Error evaluations per start of each leave-one-out projection (and of its refinement in
+    /// physical units).
+    #[arg(long, default_value_t = 400)]
+    pub projection_evals: usize,
     /// Random latent points for the plausibility figures.
     #[arg(long, default_value_t = 16)]
     pub random_points: usize,
@@ -58,12 +62,12 @@ pub fn run(a: Args, progress: &Progress, out: &mut dyn Write) -> Result<()> {
         dims: a.dims,
         max_evals: a.max_evals,
         loo_evals: a.loo_evals,
+        projection_evals: a.projection_evals,
         random_points: a.random_points,
         nugget: a.nugget,
         seed: a.seed,
         placement: a.placement_weight.into(),
         space: a.space.space(),
-        ..Default::default()
     };
     let outputs = ReportOutputs {
         json: a.json,
@@ -149,20 +153,26 @@ pub fn evaluate(
     report(
         out,
         format_args!(
-            "\n{:>2} {:>23} {:>19} {:>12}\n",
-            "d", "LOO physical mean/med.", "LOO log mean/med.", "limit median"
+            "\n{:>2} {:>23} {:>19} {:>19} {:>12}\n",
+            "d",
+            "LOO physical mean/med.",
+            "LOO log mean/med.",
+            "LOO image mean/med.",
+            "limit median"
         ),
     )?;
     for d in &r.dims {
         report(
             out,
             format_args!(
-                "{:>2} {:>11.3e}/{:<11.3e} {:>9.3e}/{:<9.3e} {:>12.3e}\n",
+                "{:>2} {:>11.3e}/{:<11.3e} {:>9.3e}/{:<9.3e} {:>9.3e}/{:<9.3e} {:>12.3e}\n",
                 d.dim,
                 d.loo_physical.mean,
                 d.loo_physical.median,
                 d.loo_log.mean,
                 d.loo_log.median,
+                d.loo_image.mean,
+                d.loo_image.median,
                 d.limit.median
             ),
         )?;
@@ -171,11 +181,12 @@ pub fn evaluate(
         out,
         format_args!(
             "exact: largest |m(xi) - Zi| / max(|Zi|, 1e-4) with f64-solved weights (gp-core snaps to ei: 0)\n\
-             limit: mean error of lim x->xi m(x) (the nugget leaves the kernel vector)\n\
+             limit: mean error of the model 1e-6 away from xi (the nugget's bump keeps it continuous)\n\
              negative, albedo: interpolated in the model's space; neg. energy, albedo/bright., outside: through gp-core,\n\
              physical: negative share of cosine-weighted energy, largest albedo / brightest material with |w| >= 0.05,\n\
              share of points outside [0.9 x darker, 1.1 x brighter] endpoint albedo\n\
-             LOO physical: the leave-one-out reconstruction mapped back to sr^-1; LOO log: RMS of ln((r+0.01)/(r*+0.01))\n"
+             LOO physical: the leave-one-out reconstruction mapped back to sr^-1, projected on that error; LOO log: RMS of ln((r+0.01)/(r*+0.01));\n\
+             LOO image: relative RMSE of sphere renders of it under a sky and studio lights; limit: the model 1e-6 away from xi\n"
         ),
     )?;
     if let Some(path) = &outputs.json {

@@ -6,12 +6,14 @@ use std::sync::Arc;
 
 use gp_core::{Interpolation, MaterialOptions, TableBrdf};
 
-use crate::cli::args::InterpArg;
+use crate::cli::args::{InterpArg, SamplingArg};
 use crate::cli::open::with_material;
 use crate::cli::output::report;
 use crate::error::{Error, Result};
 use crate::io::merl::MerlFile;
-use crate::picture::render::{render as render_view, tone_map, write_png, Environment, View};
+use crate::picture::render::{
+    render_with, tone_map, write_png, Environment, EnvironmentSampling, View,
+};
 
 /// `gp-train render`.
 #[derive(clap::Args)]
@@ -45,9 +47,13 @@ pub struct Args {
     /// Radiance of a white environment texel.
     #[arg(long, default_value_t = 1.0)]
     pub environment_scale: f64,
-    /// Environment directions per axis per sub-pixel (n x n cosine-weighted strata).
+    /// Environment directions per axis per sub-pixel (n x n strata).
     #[arg(long, default_value_t = 4)]
     pub environment_samples: usize,
+    /// How the environment's directions are drawn: cosine-weighted, or by the material's
+    /// importance sampling.
+    #[arg(long, value_enum, default_value = "cosine")]
+    pub sampling: SamplingArg,
 }
 
 /// Runs `gp-train render`.
@@ -63,6 +69,7 @@ pub fn run(a: Args, out: &mut dyn Write) -> Result<()> {
         path,
         scale: a.environment_scale,
         samples: a.environment_samples,
+        sampling: a.sampling.into(),
     });
     render(
         source,
@@ -91,6 +98,8 @@ pub struct EnvironmentLight {
     pub scale: f64,
     /// Directions per axis per sub-pixel.
     pub samples: usize,
+    /// How they are drawn.
+    pub sampling: EnvironmentSampling,
 }
 
 /// Renders a sphere of `source` to the PNG `out_path`.
@@ -121,17 +130,20 @@ pub fn render(
         view.environment = Some(Arc::new(Environment::read_png(&env.path, env.scale)?));
         view.environment_samples = env.samples;
     }
+    let sampling = environment.map_or(EnvironmentSampling::Cosine, |e| e.sampling);
     let radiance = match source {
         RenderSource::Merl(path) => {
             let m = MerlFile::read(path)?;
-            render_view(&view, &TableBrdf::new(m.table(), interp))
+            render_with(&view, &TableBrdf::new(m.table(), interp), sampling)
         }
         RenderSource::Model(path, latent) => {
             let options = MaterialOptions {
                 interpolation: interp,
                 ..Default::default()
             };
-            with_material(path, latent, options, |m| Ok(render_view(&view, m)))?
+            with_material(path, latent, options, |m| {
+                Ok(render_with(&view, m, sampling))
+            })?
         }
     };
     write_png(out_path, size, size, &tone_map(&radiance))?;

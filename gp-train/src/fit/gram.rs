@@ -30,7 +30,7 @@ pub struct GramPass {
     pub valid: Vec<bool>,
     /// Number of valid bins.
     pub valid_bins: usize,
-    /// Mean material, physical, channel-planar (3 · bins); 0 at invalid bins.
+    /// Mean material in the pass's data space, channel-planar (3 · bins); 0 at invalid bins.
     pub mean: Vec<f64>,
     /// `Zc Zcᵀ` of the raw data, row-major N × N.
     pub gram: Vec<f64>,

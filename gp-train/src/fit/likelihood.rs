@@ -144,24 +144,39 @@ pub fn condition_number(x: &[f64], dim: usize, diagonal: f64) -> f64 {
     hi / lo
 }
 
-/// Kriging weights `K⁻¹ k(x)` at query `q` (f64 reference, for tests and tools).
+/// Kriging weights `K⁻¹ k(x)` at query `q` (f64 reference, for tests and tools), with the
+/// nugget's continuous bump as gp-core applies it.
 pub fn weights(x: &[f64], dim: usize, diagonal: f64, q: &[f64]) -> Result<Vec<f64>> {
-    let (chol, _) = factor_with_ladder(x, dim, diagonal)?;
-    Ok(weights_with(&chol, x, dim, q).iter().cloned().collect())
+    let (chol, jitter) = factor_with_ladder(x, dim, diagonal)?;
+    Ok(weights_with(&chol, x, dim, diagonal + jitter, q)
+        .iter()
+        .cloned()
+        .collect())
 }
 
-/// [`weights`] with K already factored (many queries against one K).
+/// [`weights`] from a factor of `K + diagonal·I`: `k(x)ᵢ = exp(−|x − xᵢ|²/2)` plus `diagonal` ×
+/// [`gp_core::kernel::nugget_bump`] of the nearest point, so the weights are eᵢ at xᵢ and
+/// continuous around it (not snapped: a query equal to xᵢ goes through the solve).
 pub fn weights_with(
     chol: &nalgebra::Cholesky<f64, nalgebra::Dyn>,
     x: &[f64],
     dim: usize,
+    diagonal: f64,
     q: &[f64],
 ) -> DVector<f64> {
     let n = x.len() / dim;
-    let k = DVector::from_fn(n, |i, _| {
-        let r2: f64 = (0..dim).map(|c| (x[i * dim + c] - q[c]).powi(2)).sum();
-        (-0.5 * r2).exp()
-    });
+    let dist2 =
+        |a: &[f64], b: &[f64]| -> f64 { a.iter().zip(b).map(|(p, q)| (p - q).powi(2)).sum() };
+    let point = |i: usize| &x[i * dim..(i + 1) * dim];
+    let r2: Vec<f64> = (0..n).map(|i| dist2(point(i), q)).collect();
+    let mut k = DVector::from_fn(n, |i, _| (-0.5 * r2[i]).exp());
+    if let Some(i) = (0..n).min_by(|&a, &b| r2[a].total_cmp(&r2[b])) {
+        let nearest2 = (0..n)
+            .filter(|&j| j != i)
+            .map(|j| dist2(point(i), point(j)))
+            .fold(f64::INFINITY, f64::min);
+        k[i] += diagonal * gp_core::kernel::nugget_bump(r2[i], nearest2);
+    }
     chol.solve(&k)
 }
 

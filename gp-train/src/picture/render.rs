@@ -103,6 +103,21 @@ impl Environment {
         })
     }
 
+    /// An environment of `width × height` texels whose radiance is `f(elevation, azimuth)` at
+    /// each texel's centre, in degrees: elevation 90 at the top row, azimuth 0 to 360 from the
+    /// left edge.
+    pub fn from_fn(width: usize, height: usize, f: impl Fn(f64, f64) -> [f64; 3]) -> Result<Self> {
+        let texels = (0..width * height)
+            .map(|p| {
+                let (x, y) = (p % width.max(1), p / width.max(1));
+                let elevation = 90.0 - (y as f64 + 0.5) * 180.0 / height as f64;
+                let azimuth = (x as f64 + 0.5) * 360.0 / width as f64;
+                f(elevation, azimuth)
+            })
+            .collect();
+        Self::from_texels(width, height, texels)
+    }
+
     /// Reads a PNG (any colour type and bit depth), scaled by `scale`.
     pub fn read_png(path: &Path, scale: f64) -> Result<Self> {
         let bad = |what: String| Error::format(path, 0, what);
@@ -202,9 +217,39 @@ fn pixel_uv(view: &View, x: usize, y: usize, sx: usize, sy: usize) -> (f64, f64)
     (px / size * 2.0 - 1.0, 1.0 - py / size * 2.0)
 }
 
+/// How environment light is integrated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum EnvironmentSampling {
+    /// Stratified cosine-weighted directions (the default: needs nothing from the BRDF).
+    #[default]
+    Cosine,
+    /// The BRDF's own importance sampling ([`gp_core::Sampler`], built once per render), with the
+    /// same strata: what a path tracer calling `gpb_material_sample` does.
+    Importance,
+}
+
 /// Linear RGB radiance of every pixel (row-major, top row first) for `brdf(ωi, ωo)` in the
-/// local frame (z = normal). Off-sphere pixels are 0.
+/// local frame (z = normal). Off-sphere pixels are 0. The environment is integrated with
+/// cosine-weighted directions ([`render_with`] chooses).
 pub fn render<B: Brdf + Sync + ?Sized>(view: &View, brdf: &B) -> Vec<[f64; 3]> {
+    render_with(view, brdf, EnvironmentSampling::Cosine)
+}
+
+/// [`render`] with the environment integrated by `sampling`.
+pub fn render_with<B: Brdf + Sync + ?Sized>(
+    view: &View,
+    brdf: &B,
+    sampling: EnvironmentSampling,
+) -> Vec<[f64; 3]> {
+    let options = gp_core::SamplerOptions::default();
+    let importance = sampling == EnvironmentSampling::Importance && view.environment.is_some();
+    let mut storage = vec![0.0f32; if importance { options.storage_len() } else { 0 }];
+    let sampler = if importance {
+        gp_core::Sampler::build(brdf, options, &mut storage).ok()
+    } else {
+        None
+    };
+    let sampler = sampler.as_ref();
     let camera = [0.0, 0.0, 1.0];
     let rows: Vec<Vec<[f64; 3]>> = (0..view.size)
         .into_par_iter()
@@ -235,6 +280,7 @@ pub fn render<B: Brdf + Sync + ?Sized>(view: &View, brdf: &B) -> Vec<[f64; 3]> {
                                     wo,
                                     stratum_shift(x, y, sx, sy),
                                     brdf,
+                                    sampler,
                                 );
                                 for c in 0..3 {
                                     sum[c] += e[c];
@@ -270,8 +316,10 @@ fn stratum_shift(x: usize, y: usize, sx: usize, sy: usize) -> (f64, f64) {
     (r.unit(), r.unit())
 }
 
-/// `∫ f(ωi, ωo) L(ωi) cos θi dωi` by `n × n` stratified cosine-weighted directions: with the
-/// pdf cos θi / π, each direction contributes `π f L / n²`.
+/// `∫ f(ωi, ωo) L(ωi) cos θi dωi` by `n × n` stratified directions: cosine-weighted without a
+/// sampler (with the pdf cos θi / π, each direction contributes `π f L / n²`), else the
+/// sampler's, each contributing `weight · L / n²`.
+#[allow(clippy::too_many_arguments)]
 fn integrate_environment(
     env: &Environment,
     n: usize,
@@ -279,9 +327,36 @@ fn integrate_environment(
     wo: Vec3,
     shift: (f64, f64),
     brdf: &(impl Brdf + Sync + ?Sized),
+    sampler: Option<&gp_core::Sampler<'_>>,
 ) -> [f64; 3] {
     let n = n.max(1);
     let mut sum = [0.0; 3];
+    let to_world = |wi: Vec3| {
+        [
+            frame[0][0] * wi[0] + frame[1][0] * wi[1] + frame[2][0] * wi[2],
+            frame[0][1] * wi[0] + frame[1][1] * wi[1] + frame[2][1] * wi[2],
+            frame[0][2] * wi[0] + frame[1][2] * wi[1] + frame[2][2] * wi[2],
+        ]
+    };
+    if let Some(sampler) = sampler {
+        let wo32 = wo.map(|v| v as f32);
+        for i in 0..n {
+            for j in 0..n {
+                let u = [
+                    ((i as f64 + shift.0) / n as f64).fract() as f32,
+                    ((j as f64 + shift.1) / n as f64).fract() as f32,
+                ];
+                let s = sampler.sample(brdf, wo32, u);
+                if s.pdf > 0.0 {
+                    let l = env.radiance(to_world(s.wi.map(f64::from)));
+                    for ch in 0..3 {
+                        sum[ch] += s.weight[ch] as f64 * l[ch];
+                    }
+                }
+            }
+        }
+        return sum.map(|v| v / (n * n) as f64);
+    }
     for i in 0..n {
         for j in 0..n {
             let r = ((i as f64 + shift.0) / n as f64).fract();
@@ -291,12 +366,7 @@ fn integrate_environment(
             if wi[2] <= 0.0 {
                 continue;
             }
-            let world = [
-                frame[0][0] * wi[0] + frame[1][0] * wi[1] + frame[2][0] * wi[2],
-                frame[0][1] * wi[0] + frame[1][1] * wi[1] + frame[2][1] * wi[2],
-                frame[0][2] * wi[0] + frame[1][2] * wi[1] + frame[2][2] * wi[2],
-            ];
-            let l = env.radiance(world);
+            let l = env.radiance(to_world(wi));
             let f = brdf.eval_f64(wi, wo);
             for ch in 0..3 {
                 sum[ch] += f[ch] * l[ch];

@@ -132,6 +132,9 @@ pub struct ParetoReport {
     pub open_ms: f64,
     /// Every setting, in measurement order.
     pub settings: Vec<SettingResult>,
+    /// Sampling, pdf, full and lazy bakes and the memory bandwidth (the material at the first
+    /// latent point, every row).
+    pub renderer: crate::report::renderer::RendererCosts,
 }
 
 fn half_diff(wi: [f32; 3], wo: [f32; 3]) -> Option<HalfDiff> {
@@ -411,6 +414,8 @@ pub fn measure(
         opening.push(start.elapsed().as_secs_f64() * 1e3);
     }
 
+    progress("sampling and lazy bakes");
+    let renderer = crate::report::renderer::measure(base, &latents[0], &pairs, options.rounds)?;
     let results = settings
         .iter()
         .zip(errors)
@@ -438,6 +443,7 @@ pub fn measure(
         bake_ms: bake_times[0] * 1e3,
         open_ms: median(opening),
         settings: results,
+        renderer,
     })
 }
 

@@ -2,38 +2,26 @@
 //! the GP at the reported latent points, PCA leave-one-out by an SVD of the data itself, the
 //! nugget limit, and the negative fraction at the reported random points.
 
-use gp_core::{Model, TableShape};
+use gp_core::{Interpolation, Model, TableBrdf, TableShape};
 use gp_train::fit::{fit_to_file, FitOptions};
 use gp_train::io::inputs::InputSet;
+use gp_train::io::merl::MerlFile;
+use gp_train::picture::render::render;
 use gp_train::progress::Progress;
-use gp_train::report::evaluate::{evaluate, EvaluateOptions};
-use gpbrdf_tests::dense::{dense_z_and_bins, lu_logdet_solve};
+use gp_train::report::evaluate::{evaluate, EvaluateOptions, LIMIT_STEP};
+use gpbrdf_tests::dense::{dense_z_and_bins, kernel_matrix, kernel_vector, lu_logdet_solve};
 use gpbrdf_tests::{database, latent_of};
 use nalgebra::DMatrix;
 
 const NUGGET: f64 = 1e-4;
 
-fn kernel(a: &[f64], b: &[f64]) -> f64 {
-    (-0.5 * a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>()).exp()
-}
-
-/// m(q) = μ + Σ wᵢ (Zᵢ − μ) over `rows` at latent `points`, w = (K + δI)⁻¹ k(q), by LU.
-fn predict(
-    rows: &[&Vec<f64>],
-    points: &[Vec<f64>],
-    q: &[f64],
-    diagonal_k: Option<usize>,
-) -> Vec<f64> {
+/// m(q) = μ + Σ wᵢ (Zᵢ − μ) over `rows` at latent `points`, w = (K + δI)⁻¹ k(q), by LU, with
+/// the nugget's bump in k(q) (`bump: false` leaves it out, as the paper's `δ·[x = x']` does away
+/// from the training points).
+fn predict(rows: &[&Vec<f64>], points: &[Vec<f64>], q: &[f64], bump: bool) -> Vec<f64> {
     let n = rows.len();
-    let mut k = vec![0.0; n * n];
-    for i in 0..n {
-        for j in 0..n {
-            k[i * n + j] = kernel(&points[i], &points[j]) + if i == j { NUGGET } else { 0.0 };
-        }
-    }
-    let kq: Vec<f64> = (0..n)
-        .map(|i| kernel(&points[i], q) + if diagonal_k == Some(i) { NUGGET } else { 0.0 })
-        .collect();
+    let k = kernel_matrix(points, NUGGET);
+    let kq = kernel_vector(points, q, if bump { NUGGET } else { 0.0 });
     let (_, w) = lu_logdet_solve(&k, &kq, n, 1);
     let d = rows[0].len();
     let mu: Vec<f64> = (0..d)
@@ -55,14 +43,21 @@ fn weighted_relative(got: &[f64], want: &[f64], w: &[f64]) -> f64 {
     (num / den).sqrt()
 }
 
-#[test]
-fn evaluate_matches_a_dense_recomputation() {
-    let (dir, paths) = database("evaluate-dense", 6, "16x16x32");
-    let fit = FitOptions {
-        dim: 2,
-        max_evals: 300,
-        ..FitOptions::paper()
-    };
+/// What both dense checks start from: a database of `count` materials at 16 × 16 × 32, the model
+/// `fit` writes with `fit`, `evaluate`'s report with `evaluate` (one dimension, the fit's), the
+/// files' dense Z, its valid bins and their cosine weights, and the model's latent points.
+struct Evaluated {
+    dir: std::path::PathBuf,
+    paths: Vec<std::path::PathBuf>,
+    report: gp_train::report::evaluate::EvaluationReport,
+    z: Vec<Vec<f64>>,
+    bins: Vec<usize>,
+    w: Vec<f64>,
+    latents: Vec<Vec<f64>>,
+}
+
+fn evaluated(tag: &str, count: usize, fit: FitOptions, options: EvaluateOptions) -> Evaluated {
+    let (dir, paths) = database(tag, count, "16x16x32");
     fit_to_file(
         &[dir.join("db")],
         &dir.join("m.gpb"),
@@ -72,20 +67,13 @@ fn evaluate_matches_a_dense_recomputation() {
     .unwrap();
     let bytes = std::fs::read(dir.join("m.gpb")).unwrap();
     let model = Model::from_bytes(&bytes).unwrap();
-    let options = EvaluateOptions {
-        dims: vec![2],
-        max_evals: 300,
-        loo_evals: 0,
-        random_points: 5,
-        ..EvaluateOptions::paper()
-    };
     let set = InputSet::open(&[dir.join("db")]).unwrap();
-    let r = evaluate(&set, &options, &Progress::hidden()).unwrap();
-    let d = &r.dims[0];
+    let report = evaluate(&set, &options, &Progress::hidden()).unwrap();
     // The same fit as `fit` with the same options.
-    assert_eq!(d.log_likelihood, model.header().fit.log_likelihood);
-    assert!(d.exact_max_relative < 1e-6, "{}", d.exact_max_relative);
-
+    assert_eq!(
+        report.dims[0].log_likelihood,
+        model.header().fit.log_likelihood
+    );
     let (z, bins) = dense_z_and_bins(&paths);
     let shape = TableShape::new(16, 16, 32, 3).unwrap();
     let w: Vec<f64> = (0..3)
@@ -96,14 +84,57 @@ fn evaluate_matches_a_dense_recomputation() {
             })
         })
         .collect();
+    let latents = (0..model.material_count())
+        .map(|i| latent_of(&model, i))
+        .collect();
+    Evaluated {
+        dir,
+        paths,
+        report,
+        z,
+        bins,
+        w,
+        latents,
+    }
+}
+
+#[test]
+fn evaluate_matches_a_dense_recomputation() {
+    let e = evaluated(
+        "evaluate-dense",
+        6,
+        FitOptions {
+            dim: 2,
+            max_evals: 300,
+            ..FitOptions::paper()
+        },
+        EvaluateOptions {
+            dims: vec![2],
+            max_evals: 300,
+            loo_evals: 0,
+            random_points: 5,
+            ..EvaluateOptions::paper()
+        },
+    );
+    let Evaluated {
+        dir,
+        paths,
+        report,
+        z,
+        bins,
+        w,
+        latents,
+    } = e;
+    let d = &report.dims[0];
+    assert!(d.exact_max_relative < 1e-6, "{}", d.exact_max_relative);
+    let shape = TableShape::new(16, 16, 32, 3).unwrap();
     let n = z.len();
-    let latents: Vec<Vec<f64>> = (0..n).map(|i| latent_of(&model, i)).collect();
     for j in 0..n {
         let others: Vec<usize> = (0..n).filter(|&i| i != j).collect();
         let rows: Vec<&Vec<f64>> = others.iter().map(|&i| &z[i]).collect();
         let pts: Vec<Vec<f64>> = others.iter().map(|&i| latents[i].clone()).collect();
         // GP: the error at the reported projection.
-        let m = predict(&rows, &pts, &d.loo_latent[j], None);
+        let m = predict(&rows, &pts, &d.loo_latent[j], true);
         let want = weighted_relative(&m, &z[j], &w);
         assert!(
             (d.loo[j] - want).abs() <= 1e-6 * want,
@@ -139,23 +170,74 @@ fn evaluate_matches_a_dense_recomputation() {
             d.pca[j]
         );
     }
-    // The nugget limit next to each material, averaged.
-    let all: Vec<&Vec<f64>> = z.iter().collect();
-    let limit: f64 = (0..n)
-        .map(|i| weighted_relative(&predict(&all, &latents, &latents[i], None), &z[i], &w))
-        .sum::<f64>()
-        / n as f64;
+    // Image space: sphere renders of the same reconstructions, made from dense tables.
+    let view = gp_train::report::evaluate::view();
+    let image_errors: Vec<f64> = (0..n)
+        .map(|j| {
+            let others: Vec<usize> = (0..n).filter(|&i| i != j).collect();
+            let rows: Vec<&Vec<f64>> = others.iter().map(|&i| &z[i]).collect();
+            let pts: Vec<Vec<f64>> = others.iter().map(|&i| latents[i].clone()).collect();
+            let m = predict(&rows, &pts, &d.loo_physical_latent[j], true);
+            let mut values = vec![0.0; 3 * shape.bins()];
+            for c in 0..3 {
+                for (k, &b) in bins.iter().enumerate() {
+                    values[c * shape.bins() + b] = m[c * bins.len() + k].max(0.0);
+                }
+            }
+            let table = gp_core::MerlTable::new(shape, [1.0; 3], &values).unwrap();
+            let got = render(&view, &TableBrdf::new(table, Interpolation::Nearest));
+            let input = MerlFile::read(&paths[j]).unwrap();
+            let want = render(
+                &view,
+                &TableBrdf::new(input.table(), Interpolation::Nearest),
+            );
+            // Relative RMSE over pixels and channels.
+            let num: f64 = got
+                .iter()
+                .zip(&want)
+                .map(|(g, t)| (0..3).map(|c| (g[c] - t[c]).powi(2)).sum::<f64>())
+                .sum();
+            let den: f64 = want
+                .iter()
+                .map(|t| t.iter().map(|v| v * v).sum::<f64>())
+                .sum();
+            (num / den).sqrt()
+        })
+        .collect();
+    let mean = image_errors.iter().sum::<f64>() / n as f64;
     assert!(
-        (d.limit.mean - limit).abs() <= 1e-6 * limit,
+        (d.loo_image.mean - mean).abs() <= 1e-4 * mean,
+        "image-space LOO {} vs {mean}",
+        d.loo_image.mean
+    );
+    // Next to each material (a step of LIMIT_STEP along the first axis), averaged: the bump
+    // makes the model continuous, so it is the material itself up to the step.
+    let all: Vec<&Vec<f64>> = z.iter().collect();
+    let beside = |i: usize, bump: bool| {
+        let mut q = latents[i].clone();
+        q[0] += LIMIT_STEP;
+        weighted_relative(&predict(&all, &latents, &q, bump), &z[i], &w)
+    };
+    let limit: f64 = (0..n).map(|i| beside(i, true)).sum::<f64>() / n as f64;
+    assert!(
+        (d.limit.mean - limit).abs() <= 1e-6 * limit + 1e-12,
         "{} vs {limit}",
         d.limit.mean
     );
-    // And exactly at the material (the nugget in k): the input itself.
-    let at = predict(&all, &latents, &latents[0], Some(0));
+    assert!(
+        d.limit.max < 1e-4,
+        "a jump next to a material: {:?}",
+        d.limit
+    );
+    // Without the bump (the paper's nugget) the same step jumps by far more.
+    let paper: f64 = (0..n).map(|i| beside(i, false)).sum::<f64>() / n as f64;
+    assert!(paper > 10.0 * d.limit.max, "{paper} vs {:?}", d.limit);
+    // And exactly at the material: the input itself.
+    let at = predict(&all, &latents, &latents[0], true);
     assert!(weighted_relative(&at, &z[0], &w) < 1e-9);
     // Negative fraction at the random points.
     for (p, q) in d.random_latents.iter().enumerate() {
-        let m = predict(&all, &latents, q, None);
+        let m = predict(&all, &latents, q, true);
         let negative = m.iter().filter(|v| **v < 0.0).count() as f64 / m.len() as f64;
         let got = d.negative_fraction.max.max(0.0);
         assert!(
@@ -167,7 +249,7 @@ fn evaluate_matches_a_dense_recomputation() {
         .random_latents
         .iter()
         .map(|q| {
-            let m = predict(&all, &latents, q, None);
+            let m = predict(&all, &latents, q, true);
             m.iter().filter(|v| **v < 0.0).count() as f64 / m.len() as f64
         })
         .collect();
@@ -188,7 +270,7 @@ fn evaluate_matches_a_dense_recomputation() {
             .map(|(a, b)| a + point.t * (b - a))
             .collect();
         assert!(between.iter().zip(q).all(|(a, b)| (a - b).abs() < 1e-12));
-        let m = predict(&all, &latents, q, None);
+        let m = predict(&all, &latents, q, true);
         let negative = m.iter().filter(|v| **v < 0.0).count() as f64 / m.len() as f64;
         let (neg, tot) = m.iter().zip(&w).fold((0.0, 0.0), |(n, t), (v, w)| {
             (n + if *v < 0.0 { w * v * v } else { 0.0 }, t + w * v * v)
@@ -327,5 +409,77 @@ fn refitting_without_the_material_and_more_dimensions_do_not_hurt_the_gp() {
         .contains("--dims"));
     let two = InputSet::open(&set.paths[..2]).unwrap();
     assert!(evaluate(&two, &options, &Progress::hidden()).is_err());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// In the softplus space, `loo_physical` is the dense physical error at `loo_physical_latent`,
+/// and refining the projection on that error lowers it from the Gram-based point's.
+#[test]
+fn softplus_leave_one_out_is_projected_on_the_physical_error() {
+    use gpbrdf_tests::dense::softplus;
+    let e = evaluated(
+        "evaluate-softplus",
+        8,
+        FitOptions {
+            dim: 2,
+            max_evals: 300,
+            ..FitOptions::default()
+        },
+        EvaluateOptions {
+            dims: vec![2],
+            max_evals: 300,
+            loo_evals: 0,
+            random_points: 4,
+            ..EvaluateOptions::default()
+        },
+    );
+    let Evaluated {
+        dir,
+        report,
+        z,
+        w,
+        latents,
+        ..
+    } = e;
+    let d = &report.dims[0];
+    let tau = softplus::scales(&z, 1.0);
+    let y: Vec<Vec<f64>> = z
+        .iter()
+        .map(|r| {
+            r.iter()
+                .zip(&tau)
+                .map(|(v, t)| softplus::forward(*v, *t))
+                .collect()
+        })
+        .collect();
+    let n = z.len();
+    let error = |j: usize, q: &[f64]| {
+        let others: Vec<usize> = (0..n).filter(|&i| i != j).collect();
+        let rows: Vec<&Vec<f64>> = others.iter().map(|&i| &y[i]).collect();
+        let pts: Vec<Vec<f64>> = others.iter().map(|&i| latents[i].clone()).collect();
+        let m: Vec<f64> = predict(&rows, &pts, q, true)
+            .iter()
+            .zip(&tau)
+            .map(|(v, t)| softplus::inverse(*v, *t))
+            .collect();
+        weighted_relative(&m, &z[j], &w)
+    };
+    let refined: Vec<f64> = (0..n)
+        .map(|j| error(j, &d.loo_physical_latent[j]))
+        .collect();
+    let gram: Vec<f64> = (0..n).map(|j| error(j, &d.loo_latent[j])).collect();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    assert!(
+        (d.loo_physical.mean - mean(&refined)).abs() <= 1e-6 * mean(&refined),
+        "{} vs {}",
+        d.loo_physical.mean,
+        mean(&refined)
+    );
+    assert!(
+        mean(&refined) < mean(&gram),
+        "refined {} vs Gram-based {}",
+        mean(&refined),
+        mean(&gram)
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

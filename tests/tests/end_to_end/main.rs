@@ -11,4 +11,5 @@ mod merl_files;
 mod nbrdf_import;
 mod numerical_stress;
 mod render;
+mod sampling;
 mod synth_database;

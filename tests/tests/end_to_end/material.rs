@@ -6,7 +6,7 @@ use gp_core::{BakedMaterial, Brdf, Error, Interpolation, Material, MaterialOptio
 use gp_train::fit::{fit_to_file, FitOptions};
 use gp_train::io::merl::MerlFile;
 use gp_train::progress::Progress;
-use gpbrdf_tests::dense::lu_logdet_solve;
+use gpbrdf_tests::dense::{kernel_matrix, kernel_vector, lu_logdet_solve};
 use gpbrdf_tests::{fitted, latent_of};
 
 /// A deterministic spread of query points around the training points.
@@ -42,18 +42,24 @@ fn weights_match_a_dense_solve() {
     let h = model.header();
     let x: Vec<Vec<f64>> = (0..n).map(|i| latent_of(&model, i)).collect();
     let diag = h.nugget + h.fit.jitter;
-    let k_matrix: Vec<f64> = (0..n * n)
-        .map(|ij| {
-            let (i, j) = (ij / n, ij % n);
-            let r2: f64 = x[i].iter().zip(&x[j]).map(|(a, b)| (a - b).powi(2)).sum();
-            (-r2 / 2.0).exp() + if i == j { diag } else { 0.0 }
-        })
-        .collect();
-    for q in queries(&model, 40) {
-        let k: Vec<f64> = x
-            .iter()
-            .map(|xi| (-xi.iter().zip(&q).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / 2.0).exp())
+    let k_matrix = kernel_matrix(&x, diag);
+    // Half-way into each training point's bump, and 40 points between materials.
+    let radius = |i: usize| {
+        0.5 * (0..n)
+            .filter(|&j| j != i)
+            .map(|j| distance(&x[i], &x[j]))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let step = |i: usize, s: f64| -> Vec<f64> {
+        let u: Vec<f64> = (0..x[i].len())
+            .map(|c| ((i + 3 * c) as f64).sin())
             .collect();
+        let norm = u.iter().map(|v| v * v).sum::<f64>().sqrt();
+        x[i].iter().zip(&u).map(|(p, v)| p + s * v / norm).collect()
+    };
+    let inside: Vec<Vec<f64>> = (0..n).map(|i| step(i, 0.5 * radius(i))).collect();
+    for q in inside.into_iter().chain(queries(&model, 40)) {
+        let k = kernel_vector(&x, &q, diag);
         let (_, want) = lu_logdet_solve(&k_matrix, &k, n, 1);
         let mut got = vec![0.0; n];
         gp_core::kernel::kriging_weights(&model, &q, &mut got).unwrap();
@@ -67,7 +73,31 @@ fn weights_match_a_dense_solve() {
             );
         }
     }
+    // Continuous at every training point: the weights approach eᵢ in proportion to the step
+    // (a jump, as the paper's δ·[x = x'] leaves, would not shrink with it).
+    for i in 0..n {
+        let gap = |s: f64| {
+            let mut w = vec![0.0; n];
+            gp_core::kernel::kriging_weights(&model, &step(i, s * radius(i)), &mut w).unwrap();
+            (0..n)
+                .map(|j| (w[j] - f64::from(u8::from(i == j))).abs())
+                .fold(0.0, f64::max)
+        };
+        let (near, nearer) = (gap(1e-3), gap(1e-4));
+        assert!(
+            nearer < 0.2 * near && nearer < 1e-2,
+            "point {i}: |w − eᵢ| = {near:e} at 1e-3 rᵢ, {nearer:e} at 1e-4 rᵢ"
+        );
+    }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (p - q).powi(2))
+        .sum::<f64>()
+        .sqrt()
 }
 
 #[test]
@@ -379,7 +409,7 @@ fn f16_models_keep_their_relative_precision_beyond_the_f16_range() {
 #[test]
 fn softplus_space_matches_a_dense_recomputation_between_materials() {
     use gp_core::{DataSpace, ScaleScope};
-    use gpbrdf_tests::dense::dense_z_and_bins;
+    use gpbrdf_tests::dense::{dense_z_and_bins, softplus};
     let fraction = 0.1;
     let (dir, paths, bytes) = fitted(
         "mat-softplus",
@@ -398,40 +428,8 @@ fn softplus_space_matches_a_dense_recomputation_between_materials() {
     let model = Model::from_bytes(&bytes).unwrap();
     let (z, bins) = dense_z_and_bins(&paths);
     let (n, d, nb) = (z.len(), z[0].len(), bins.len());
-    // τ per value: the median over the materials, as the f32 the model stores.
-    let tau: Vec<f64> = (0..d)
-        .map(|k| {
-            let mut col: Vec<f64> = z.iter().map(|r| r[k]).collect();
-            col.sort_by(f64::total_cmp);
-            let median = if n % 2 == 1 {
-                col[n / 2]
-            } else {
-                0.5 * (col[n / 2 - 1] + col[n / 2])
-            };
-            (fraction * median).max(1e-9) as f32 as f64
-        })
-        .collect();
-    let floor = |t: f64| t / (1u64 << 20) as f64;
-    let forward = |r: f64, t: f64| {
-        let r = r.max(floor(t));
-        if r / t > 30.0 {
-            r
-        } else {
-            t * ((r / t).exp() - 1.0).ln()
-        }
-    };
-    let inverse = |y: f64, t: f64| {
-        let r = if y / t > 30.0 {
-            y
-        } else {
-            t * (1.0 + (y / t).exp()).ln()
-        };
-        if r <= floor(t) * (1.0 + 1.0 / 1024.0) {
-            0.0
-        } else {
-            r
-        }
-    };
+    let tau = softplus::scales(&z, fraction);
+    let (forward, inverse) = (softplus::forward, softplus::inverse);
     let y: Vec<Vec<f64>> = z
         .iter()
         .map(|r| r.iter().zip(&tau).map(|(v, t)| forward(*v, *t)).collect())
@@ -441,15 +439,8 @@ fn softplus_space_matches_a_dense_recomputation_between_materials() {
         .collect();
     let h = model.header();
     let x: Vec<Vec<f64>> = (0..n).map(|i| latent_of(&model, i)).collect();
-    let kernel = |a: &[f64], b: &[f64]| {
-        (-a.iter().zip(b).map(|(p, q)| (p - q).powi(2)).sum::<f64>() / 2.0).exp()
-    };
-    let k_matrix: Vec<f64> = (0..n * n)
-        .map(|ij| {
-            let (i, j) = (ij / n, ij % n);
-            kernel(&x[i], &x[j]) + if i == j { h.nugget + h.fit.jitter } else { 0.0 }
-        })
-        .collect();
+    let diag = h.nugget + h.fit.jitter;
+    let k_matrix = kernel_matrix(&x, diag);
     let options = MaterialOptions {
         clamp_negative: false,
         threshold: 0.0,
@@ -468,8 +459,7 @@ fn softplus_space_matches_a_dense_recomputation_between_materials() {
             .zip(&x[b])
             .map(|(p, r)| p + t * (r - p))
             .collect();
-        let k: Vec<f64> = x.iter().map(|xi| kernel(xi, &q)).collect();
-        let (_, w) = lu_logdet_solve(&k_matrix, &k, n, 1);
+        let (_, w) = lu_logdet_solve(&k_matrix, &kernel_vector(&x, &q, diag), n, 1);
         let m: Material<'_, 16> = Material::new(&model, &q, options).unwrap();
         for (kb, &bin) in bins.iter().enumerate() {
             let got = m.bin_value(bin).unwrap();
@@ -490,5 +480,72 @@ fn softplus_space_matches_a_dense_recomputation_between_materials() {
         }
     }
     eprintln!("softplus space: worst error {worst:.2e} of (value + τ)");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn explicit_weights_mix_the_input_files() {
+    let (dir, paths, bytes) = fitted(
+        "mat-mix",
+        6,
+        "8x8x16",
+        FitOptions {
+            dim: 2,
+            max_evals: 500,
+            ..FitOptions::paper()
+        },
+    );
+    let model = Model::from_bytes(&bytes).unwrap();
+    let n = model.material_count();
+    let (z, bins) = gpbrdf_tests::dense::dense_z_and_bins(&paths);
+    let nb = bins.len();
+    let options = MaterialOptions {
+        clamp_negative: false,
+        threshold: 0.0,
+        ..MaterialOptions::default()
+    };
+    // A mix with an extrapolating weight: m = μ (1 − Σv) + Σ vᵢ Zᵢ, μ the files' mean.
+    let v = [0.7, -0.3, 0.4, 0.0, 0.1, 0.25];
+    let m: Material<'_, 8> = Material::from_weights(&model, &v, options).unwrap();
+    let kept: f64 = v.iter().sum();
+    for (k, &bin) in bins.iter().enumerate() {
+        let got = m.bin_value(bin).unwrap();
+        for c in 0..3 {
+            let col = c * nb + k;
+            let mu = z.iter().map(|r| r[col]).sum::<f64>() / n as f64;
+            let want = mu * (1.0 - kept) + (0..n).map(|i| v[i] * z[i][col]).sum::<f64>();
+            let scale = z.iter().map(|r| r[col].abs()).fold(0.0, f64::max);
+            assert!(
+                (got[c] - want).abs() <= 1e-6 * scale + 1e-12,
+                "bin {bin} channel {c}: {} vs {want}",
+                got[c]
+            );
+        }
+    }
+    // The kriging weights at a latent point give the material `new` makes there.
+    let q: Vec<f64> = latent_of(&model, 0)
+        .iter()
+        .zip(latent_of(&model, 1))
+        .map(|(a, b)| 0.5 * (a + b))
+        .collect();
+    let mut w = vec![0.0; n];
+    gp_core::kernel::kriging_weights(&model, &q, &mut w).unwrap();
+    let by_weights: Material<'_, 8> = Material::from_weights(&model, &w, options).unwrap();
+    let by_point: Material<'_, 8> = Material::new(&model, &q, options).unwrap();
+    for &bin in &bins {
+        assert_eq!(by_weights.bin_value(bin), by_point.bin_value(bin));
+    }
+    // Bad weights name what is wrong.
+    let short = Material::<'_, 8>::from_weights(&model, &v[..5], options).unwrap_err();
+    assert_eq!(
+        short,
+        Error::LengthMismatch {
+            expected: n,
+            actual: 5
+        }
+    );
+    let nan = [0.5, f64::NAN, 0.0, 0.0, 0.0, 0.0];
+    let bad = Material::<'_, 8>::from_weights(&model, &nan, options).unwrap_err();
+    assert_eq!(bad, Error::InvalidOption { option: "weights" });
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -10,7 +10,7 @@ use gp_train::fit::likelihood::{condition_number, Likelihood};
 use gp_train::fit::{fit_to_file, FitOptions};
 use gp_train::io::merl::MerlFile;
 use gp_train::progress::Progress;
-use gpbrdf_tests::dense::lu_logdet_solve;
+use gpbrdf_tests::dense::{kernel_matrix, kernel_vector, lu_logdet_solve};
 use gpbrdf_tests::{latent_of, scratch_dir};
 
 const SHAPE: (u32, u32, u32) = (6, 6, 12);
@@ -83,19 +83,7 @@ fn fit_and_check(
     // Weights at points between the materials against a dense LU solve of the same K.
     let x: Vec<Vec<f64>> = (0..n).map(|i| latent_of(&model, i)).collect();
     let diag = h.nugget + h.fit.jitter;
-    let k: Vec<f64> = (0..n * n)
-        .map(|ij| {
-            let (i, j) = (ij / n, ij % n);
-            (-x[i]
-                .iter()
-                .zip(&x[j])
-                .map(|(a, b)| (a - b).powi(2))
-                .sum::<f64>()
-                / 2.0)
-                .exp()
-                + if i == j { diag } else { 0.0 }
-        })
-        .collect();
+    let k = kernel_matrix(&x, diag);
     let flat: Vec<f64> = x.iter().flatten().copied().collect();
     let cond = condition_number(&flat, 2, diag);
     for q in 0..5 {
@@ -103,17 +91,7 @@ fn fit_and_check(
         let query: Vec<f64> = (0..2)
             .map(|c| x[0][c] + t * (x[n - 1][c] - x[0][c]) + 0.01)
             .collect();
-        let kq: Vec<f64> = x
-            .iter()
-            .map(|xi| {
-                (-xi.iter()
-                    .zip(&query)
-                    .map(|(a, b)| (a - b).powi(2))
-                    .sum::<f64>()
-                    / 2.0)
-                    .exp()
-            })
-            .collect();
+        let kq = kernel_vector(&x, &query, diag);
         let (_, want) = lu_logdet_solve(&k, &kq, n, 1);
         let mut got = vec![0.0; n];
         gp_core::kernel::kriging_weights(&model, &query, &mut got).unwrap();

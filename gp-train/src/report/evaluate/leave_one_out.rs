@@ -8,6 +8,7 @@ use crate::fit::optimize::{hooke_jeeves, lbfgs, OptimizeOptions};
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 
 use super::options::EvaluateOptions;
+use super::projection::{refine, BinSample};
 
 /// Gram matrices of the N − 1 materials other than j, centred on their own mean, and their
 /// products with j: with Σᵢ Zcᵢ = 0, `Yᵢ = Zcᵢ + Zcⱼ/(N−1)` and `y = Zcⱼ · N/(N−1)`.
@@ -50,8 +51,22 @@ fn pca_residual(b: &DMatrix<f64>, by: &DVector<f64>, yy: f64, dim: usize) -> f64
     (yy - explained).max(0.0)
 }
 
-/// Squared leave-one-out residuals of material j (GP, PCA), in the weighted norm, the latent
-/// point j was projected to, and the kriging weights there (over the other materials, in order).
+/// One held-out material.
+pub(super) struct HeldOut {
+    /// Squared GP residual in the weighted norm of the space's values.
+    pub(super) residual: f64,
+    /// Squared PCA residual, same norm.
+    pub(super) pca: f64,
+    /// The latent point j was projected to (Gram-based, in the space's values).
+    pub(super) latent: Vec<f64>,
+    /// The point after the refinement in physical units (the same point without a sample).
+    pub(super) physical_latent: Vec<f64>,
+    /// The kriging weights there, over the other materials in order.
+    pub(super) physical_weights: Vec<f64>,
+}
+
+/// Leave-one-out of material j: the N − 1 fit, j's projection on Gram quantities, and with a
+/// bin sample its refinement on the physical error ([`super::projection`]).
 pub(super) fn leave_one_out(
     pass: &crate::fit::gram::GramPass,
     gw: &[f64],
@@ -59,7 +74,8 @@ pub(super) fn leave_one_out(
     dim: usize,
     j: usize,
     options: &EvaluateOptions,
-) -> Result<(f64, f64, Vec<f64>, Vec<f64>)> {
+    sample: Option<&BinSample>,
+) -> Result<HeldOut> {
     let n = pass.n;
     // The leave-one-out fit optimises the same data the full fit did.
     let (b_raw, _, _) = leave_out(pass.placement(), n, j);
@@ -82,13 +98,14 @@ pub(super) fn leave_one_out(
         };
         x = lbfgs::maximize(&lik, &x, budget, &|_, _| {}).x;
     }
-    let (chol, _) = factor_with_ladder(&x, dim, options.nugget)?;
+    let (chol, jitter) = factor_with_ladder(&x, dim, options.nugget)?;
+    let diagonal = options.nugget + jitter;
     let error = |q: &[f64]| {
         residual(
             &b,
             &by,
             yy,
-            &crate::fit::likelihood::weights_with(&chol, &x, dim, q),
+            &crate::fit::likelihood::weights_with(&chol, &x, dim, diagonal, q),
         )
     };
     // Starts: j's own full-fit point, and the three training points that reproduce j best.
@@ -112,9 +129,31 @@ pub(super) fn leave_one_out(
             best = (-v, q);
         }
     }
-    let weights = crate::fit::likelihood::weights_with(&chol, &x, dim, &best.1)
-        .iter()
-        .copied()
-        .collect();
-    Ok((best.0, pca, best.1, weights))
+    let (physical_latent, physical_weights) = match sample {
+        Some(sample) => refine(
+            sample,
+            pass,
+            j,
+            &x,
+            &chol,
+            diagonal,
+            dim,
+            &best.1,
+            options.projection_evals,
+        ),
+        None => (
+            best.1.clone(),
+            crate::fit::likelihood::weights_with(&chol, &x, dim, diagonal, &best.1)
+                .iter()
+                .copied()
+                .collect(),
+        ),
+    };
+    Ok(HeldOut {
+        residual: best.0,
+        pca,
+        latent: best.1,
+        physical_latent,
+        physical_weights,
+    })
 }

@@ -8,8 +8,10 @@
 //!
 //! - **Exactness**: the model at each training point, with weights solved in f64 (no snapping
 //!   to eᵢ, which gp-core does), against the stored input: the largest per-value relative error
-//!   `|m − Z| / max(|Z|, 1e-4 sr⁻¹)`. Also the *limit* as x → xᵢ, where the nugget leaves the
-//!   kernel vector (`w = eᵢ − (δ + jitter) K⁻¹ eᵢ`): the jump a user sees next to a material.
+//!   `|m − Z| / max(|Z|, 1e-4 sr⁻¹)`. Also the *limit*: the model a step of [`LIMIT_STEP`] away
+//!   from xᵢ against the material, the jump a user would see next to it. The nugget's bump
+//!   (`gp_core::kernel::nugget_bump`) makes the interpolant continuous, so it is of the order
+//!   of the step; the paper's `δ·[x = x']` would leave `(δ + jitter) K⁻¹ eᵢ`.
 //! - **Placement**: on the raw data by default, as `fit` does, or on the cosine-weighted data.
 //! - **Leave-one-out**: for each material j, the fit without j (warm-started from the full fit's
 //!   other points and refined with `loo_evals` L-BFGS evaluations; a fit from scratch per j would
@@ -22,9 +24,14 @@
 //!   directional albedo. Albedo is linear in the table, so it is interpolated from the inputs'
 //!   albedos with the same weights (negative values included, i.e. before any clamping).
 
+mod images;
 mod leave_one_out;
 mod options;
 mod pass;
+mod projection;
+
+pub use images::{environment, view, IMAGE_SIZE};
+pub use projection::SAMPLED_BINS;
 
 pub use options::EvaluateOptions;
 
@@ -46,8 +53,11 @@ use crate::report::plausibility::{self, Plausibility};
 use crate::report::sampling::pairs_between;
 pub use crate::report::statistics::Summary;
 
-use leave_one_out::leave_one_out;
+use leave_one_out::{leave_one_out, HeldOut};
 use pass::{evaluation_pass, input_albedos, physical_loo};
+
+/// How far from a training point `limit` looks, in latent units.
+pub const LIMIT_STEP: f64 = 1e-6;
 
 /// The report of one latent dimension.
 #[derive(Clone, Debug, Serialize)]
@@ -62,7 +72,8 @@ pub struct DimensionReport {
     pub jitter: f64,
     /// Largest relative error at the training points (f64 solve, no snapping).
     pub exact_max_relative: f64,
-    /// Cosine-weighted relative RMSE of the limit x → xᵢ, per material.
+    /// Cosine-weighted relative RMSE of the model [`LIMIT_STEP`] away from each training point
+    /// against the material, per material.
     pub limit: Summary,
     /// Leave-one-out error of the GP, per material.
     pub loo: Vec<f64>,
@@ -70,6 +81,9 @@ pub struct DimensionReport {
     pub loo_summary: Summary,
     /// The latent point each held-out material was projected to.
     pub loo_latent: Vec<Vec<f64>>,
+    /// The point each held-out material was projected to for `loo_physical`: `loo_latent`
+    /// refined on its error in physical units (the same in the linear space).
+    pub loo_physical_latent: Vec<Vec<f64>>,
     /// Leave-one-out error of PCA with d components, per material.
     pub pca: Vec<f64>,
     /// Its summary.
@@ -86,6 +100,9 @@ pub struct DimensionReport {
     /// reconstruction mapped back from the model's space); equals `loo_summary` in the linear
     /// space.
     pub loo_physical: Summary,
+    /// Leave-one-out error in image space: relative RMSE of sphere renders of the reconstruction
+    /// (`loo_physical`'s) against the input's, under [`environment`] and the studio lights.
+    pub loo_image: Summary,
     /// Leave-one-out error in a log metric: cosine-weighted RMS of ln((ρ̂ + κ)/(ρ + κ)),
     /// κ = 0.01 sr⁻¹ (reconstructions clamped at 0).
     pub loo_log: Summary,
@@ -210,19 +227,21 @@ pub fn evaluate(
     let mut limits = Vec::new();
     for (fit, &dim) in fits.iter().zip(&options.dims) {
         let diagonal = fit.nugget + fit.report.jitter;
-        let (chol, _) = factor_with_ladder(&fit.latent, dim, diagonal)?;
+        let (chol, extra) = factor_with_ladder(&fit.latent, dim, diagonal)?;
+        let diagonal = diagonal + extra;
         let k = crate::fit::likelihood::kernel_matrix(&fit.latent, dim, diagonal);
         // Weights minus eᵢ at the training points: (K⁻¹ Kᵢ) − eᵢ, solved, not snapped.
         let w = chol.solve(&k);
         training.push(DMatrix::from_fn(n, n, |i, j| {
             w[(j, i)] - f64::from(u8::from(i == j))
         }));
-        // The limit x → xᵢ: the kernel vector without the diagonal term.
+        // The jump next to xᵢ: the weights a step of 1e-6 away (along the first axis), minus eᵢ.
+        // The nugget's bump makes it vanish; `δ·[x = xᵢ]` would leave `(δ + jitter) K⁻¹ eᵢ`.
         let mut limit = DMatrix::zeros(n, n);
         for i in 0..n {
-            let mut k0 = k.column(i).into_owned();
-            k0[i] -= diagonal;
-            let w0 = chol.solve(&k0);
+            let mut q = fit.latent[i * dim..(i + 1) * dim].to_vec();
+            q[0] += LIMIT_STEP;
+            let w0 = crate::fit::likelihood::weights_with(&chol, &fit.latent, dim, diagonal, &q);
             for j in 0..n {
                 limit[(i, j)] = w0[j] - f64::from(u8::from(i == j));
             }
@@ -237,7 +256,7 @@ pub fn evaluate(
         );
         let rw: Vec<DVector<f64>> = points
             .iter()
-            .map(|q| crate::fit::likelihood::weights_with(&chol, &fit.latent, dim, q))
+            .map(|q| crate::fit::likelihood::weights_with(&chol, &fit.latent, dim, diagonal, q))
             .collect();
         // m(q) − μ = Σ wᵢ Zcᵢ.
         random.push(DMatrix::from_fn(rw.len(), n, |p, i| rw[p][i]));
@@ -258,9 +277,16 @@ pub fn evaluate(
     let gwm = DMatrix::from_row_slice(n, n, &gw);
 
     let start = Instant::now();
+    // The physical refinement of the projections, for spaces other than linear.
+    let sample = match options.space {
+        gp_core::DataSpace::Linear => None,
+        _ => Some(projection::sample_bins(inputs, &pass, progress)?),
+    };
+    let view = images::view();
+    let input_images = images::input_images(inputs, &view, progress)?;
     let bar = progress.bar((n * fits.len()) as u64, "leave-one-out");
     let mut dims = Vec::new();
-    let mut loo_weights = Vec::new();
+    let mut loo_weights: Vec<Vec<Vec<f64>>> = Vec::new();
     for (k, (fit, &dim)) in fits.iter().zip(&options.dims).enumerate() {
         let limit: Vec<f64> = (0..n)
             .map(|i| {
@@ -269,19 +295,35 @@ pub fn evaluate(
                 r / norms[i].max(f64::MIN_POSITIVE)
             })
             .collect();
-        type Held = (f64, f64, Vec<f64>, Vec<f64>);
-        let per_material: Vec<Held> = (0..n)
+        let per_material: Vec<HeldOut> = (0..n)
             .into_par_iter()
-            .map(|j| -> Result<Held> {
-                let r = leave_one_out(&pass, &gw, fit, dim, j, options)?;
+            .map(|j| -> Result<HeldOut> {
+                let r = leave_one_out(&pass, &gw, fit, dim, j, options, sample.as_ref())?;
                 bar.inc(1);
-                Ok((r.0.sqrt() / norms[j], r.1.sqrt() / norms[j], r.2, r.3))
+                Ok(r)
             })
             .collect::<Result<_>>()?;
-        let loo: Vec<f64> = per_material.iter().map(|m| m.0).collect();
-        let pca: Vec<f64> = per_material.iter().map(|m| m.1).collect();
-        loo_weights.push(per_material.iter().map(|m| m.3.clone()).collect());
-        let loo_latent: Vec<Vec<f64>> = per_material.into_iter().map(|m| m.2).collect();
+        let loo: Vec<f64> = per_material
+            .iter()
+            .enumerate()
+            .map(|(j, m)| m.residual.sqrt() / norms[j])
+            .collect();
+        let pca: Vec<f64> = per_material
+            .iter()
+            .enumerate()
+            .map(|(j, m)| m.pca.sqrt() / norms[j])
+            .collect();
+        loo_weights.push(
+            per_material
+                .iter()
+                .map(|m| m.physical_weights.clone())
+                .collect(),
+        );
+        let loo_physical_latent: Vec<Vec<f64>> = per_material
+            .iter()
+            .map(|m| m.physical_latent.clone())
+            .collect();
+        let loo_latent: Vec<Vec<f64>> = per_material.into_iter().map(|m| m.latent).collect();
         let negative: Vec<f64> = totals.negatives[k]
             .iter()
             .map(|&c| c as f64 / totals.values.max(1) as f64)
@@ -325,6 +367,8 @@ pub fn evaluate(
         let pairs = pairs_between(n, options.random_points, options.seed);
         let plausibility = plausibility::measure(&model, &pairs, &input_albedo)
             .map_err(|e| Error::core("evaluate", e))?;
+        let loo_image =
+            images::loo_image_errors(&model, &loo_weights[k], &input_images, &view, progress)?;
         dims.push(DimensionReport {
             dim,
             log_likelihood: fit.report.log_likelihood,
@@ -336,11 +380,13 @@ pub fn evaluate(
             pca_summary: Summary::of(&pca),
             loo,
             loo_latent,
+            loo_physical_latent,
             pca,
             random_latents: random_latents[k].clone(),
             negative_fraction: Summary::of(&negative),
             max_albedo,
             plausibility,
+            loo_image: Summary::of(&loo_image),
             loo_physical: Summary::default(),
             loo_log: Summary::default(),
         });

@@ -13,6 +13,32 @@ use crate::progress::Progress;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
+/// A chunk of the inputs (physical, `[material][c · len + k]` for bins `r`) in the pass's data
+/// space; invalid bins are 0.
+pub(super) fn chunk_in_space(
+    pass: &GramPass,
+    physical: &[Vec<f64>],
+    r: &std::ops::Range<usize>,
+) -> Vec<Vec<f64>> {
+    let len = r.len();
+    physical
+        .iter()
+        .map(|row| {
+            (0..3 * len)
+                .map(|ck| {
+                    let (c, k) = (ck / len, ck % len);
+                    if pass.valid[r.start + k] {
+                        let scale = scale_at(&pass.space_scales, c, r.start + k);
+                        pass.space.from_physical(row[ck], scale)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
 pub(super) struct StreamTotals {
     /// ⟨Zcⱼ, μ⟩_W per material, then ‖μ‖²_W.
     pub(super) mean_products: Vec<f64>,
@@ -38,7 +64,7 @@ pub(super) fn evaluation_pass(
     let bar = progress.bar(ranges.len() as u64, "evaluating");
     let dims = training.len();
     let part = |r: &std::ops::Range<usize>| -> Result<StreamTotals> {
-        let data = inputs.read_chunk(r.clone())?;
+        let data = chunk_in_space(pass, &inputs.read_chunk(r.clone())?, r);
         let len = r.len();
         let cols: Vec<(usize, usize)> = (0..3)
             .flat_map(|c| {
@@ -54,6 +80,10 @@ pub(super) fn evaluation_pass(
         let w: Vec<f64> = cols
             .iter()
             .map(|&(_, k)| cosine_weight(shape, r.start + k))
+            .collect();
+        let scale: Vec<f64> = cols
+            .iter()
+            .map(|&(c, k)| scale_at(&pass.space_scales, c, r.start + k))
             .collect();
         let zc = DMatrix::from_fn(n, cols.len(), |i, q| {
             let (c, k) = cols[q];
@@ -82,8 +112,9 @@ pub(super) fn evaluation_pass(
             }
             let v = &random[d] * &zc;
             for p in 0..random[d].nrows() {
-                t.negatives[d][p] =
-                    (0..cols.len()).filter(|&q| mu[q] + v[(p, q)] < 0.0).count() as u64;
+                t.negatives[d][p] = (0..cols.len())
+                    .filter(|&q| pass.space.to_physical(mu[q] + v[(p, q)], scale[q]) < 0.0)
+                    .count() as u64;
             }
         }
         bar.inc(1);
@@ -171,21 +202,7 @@ pub(super) fn physical_loo(
         let physical = inputs.read_chunk(r.clone())?;
         let valid: Vec<bool> = (0..len).map(|k| pass.valid[r.start + k]).collect();
         let scale = |c: usize, k: usize| scale_at(&pass.space_scales, c, r.start + k);
-        let y: Vec<Vec<f64>> = physical
-            .iter()
-            .map(|row| {
-                (0..3 * len)
-                    .map(|ck| {
-                        let (c, k) = (ck / len, ck % len);
-                        if valid[k] {
-                            pass.space.from_physical(row[ck], scale(c, k))
-                        } else {
-                            0.0
-                        }
-                    })
-                    .collect()
-            })
-            .collect();
+        let y = chunk_in_space(pass, &physical, &r);
         let total: Vec<f64> = (0..3 * len)
             .map(|ck| y.iter().map(|r| r[ck]).sum())
             .collect();
