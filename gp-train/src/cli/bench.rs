@@ -162,6 +162,7 @@ fn measure_and_report(
         format_args!(
             "\nsampling (every row): build {:.1} ms (baked {:.1} ms), sample {:.0} ns = {:.2} x eval \
              (baked {:.0} ns = {:.2} x eval), pdf {:.0} ns\n\
+             baked nearest = {:.2} x the same values as an f64 MERL table\n\
              bake + 256^2 image {:.1} ms, lazy 256^2 image {:.1} ms ({} of {} blocks)\n\
              memory {:.2} GB/s; bake = {:.2} x the bandwidth bound\n",
             c.sampler_build_ms,
@@ -171,6 +172,7 @@ fn measure_and_report(
             c.sample_baked_ns,
             c.sample_baked_over_eval,
             c.pdf_ns,
+            c.baked_over_merl,
             c.full_bake_and_image_ms,
             c.lazy_image_ms,
             c.lazy_blocks_filled[0],

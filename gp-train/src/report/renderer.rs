@@ -39,6 +39,10 @@ pub struct RendererCosts {
     pub sample_baked_over_eval: f64,
     /// One `pdf`.
     pub pdf_ns: f64,
+    /// The baked (f32) table's nearest eval over a nearest eval of the same values as an f64
+    /// MERL table, one material each, timed in the same rounds: what `GPB_BAKE_FULL` costs
+    /// against a renderer's own MERL lookup.
+    pub baked_over_merl: f64,
     /// A full bake, then a 256² sphere image of the baked table.
     pub full_bake_and_image_ms: f64,
     /// A 256² sphere image of a lazily baked material, from empty.
@@ -87,6 +91,16 @@ pub fn measure(
     let (mut build, mut build_baked) = (Vec::new(), Vec::new());
     let (mut sample, mut sample_baked, mut pdf) = (Vec::new(), Vec::new(), Vec::new());
     let (mut over, mut over_baked) = (Vec::new(), Vec::new());
+    let merl_values: Vec<f64> = values.iter().map(|v| *v as f64).collect();
+    let merl = TableBrdf::new(
+        MerlTable::new(model.shape(), [1.0; 3], &merl_values)?,
+        gp_core::Interpolation::Nearest,
+    );
+    let nearest = TableBrdf::new(
+        MerlTable::new(model.shape(), [1.0; 3], &values)?,
+        gp_core::Interpolation::Nearest,
+    );
+    let mut baked_ratio = Vec::new();
     let n = pairs.len().max(1) as f64;
     for _ in 0..rounds {
         let (t, s) = time(|| Sampler::build(&material, so, &mut storage));
@@ -125,6 +139,16 @@ pub fn measure(
             }
         });
         pdf.push(t / n * 1e9);
+        let eval_all = |b: &dyn Brdf| {
+            time(|| {
+                for p in pairs {
+                    black_box(b.eval(black_box(p.0), black_box(p.1)));
+                }
+            })
+            .0
+        };
+        let tm = eval_all(&merl);
+        baked_ratio.push(eval_all(&nearest) / tm);
     }
     c.sampler_build_ms = median(build);
     c.sampler_build_baked_ms = median(build_baked);
@@ -133,6 +157,7 @@ pub fn measure(
     c.sample_baked_ns = median(sample_baked);
     c.sample_baked_over_eval = median(over_baked);
     c.pdf_ns = median(pdf);
+    c.baked_over_merl = median(baked_ratio);
 
     // Full bake + image against a lazy image from empty (one round each: they are long).
     let view = View {
