@@ -77,7 +77,36 @@ impl SamplerOptions {
         if !self.sizes_valid() {
             return 0;
         }
-        self.slices as usize * (self.theta_cells as usize * (self.phi_cells as usize + 1) + 1)
+        self.slices as usize * (self.slice_len() + 1)
+    }
+
+    /// The `f32` of one slice's table: `theta_cells × (phi_cells + 1)` (each θh row's marginal
+    /// CDF entry, then its conditional CDF). The slices come first, then one cosine share each.
+    const fn slice_len(&self) -> usize {
+        self.theta_cells as usize * (self.phi_cells as usize + 1)
+    }
+
+    /// Where slice s's table lies in the storage.
+    const fn slice_range(&self, s: usize) -> core::ops::Range<usize> {
+        s * self.slice_len()..(s + 1) * self.slice_len()
+    }
+
+    /// Where slice s's cosine share lies in the storage.
+    const fn share_index(&self, s: usize) -> usize {
+        self.slices as usize * self.slice_len() + s
+    }
+
+    /// Valid options and storage of `len` f32: the length the table uses.
+    fn check_storage(&self, len: usize) -> Result<usize, Error> {
+        self.validate()?;
+        let needed = self.storage_len();
+        if len < needed {
+            return Err(Error::BufferTooSmall {
+                needed,
+                actual: len,
+            });
+        }
+        Ok(needed)
     }
 
     const fn sizes_valid(&self) -> bool {
@@ -163,14 +192,7 @@ impl<'a> Sampler<'a> {
         options: SamplerOptions,
         storage: &'a mut [f32],
     ) -> Result<Self, Error> {
-        options.validate()?;
-        let needed = options.storage_len();
-        if storage.len() < needed {
-            return Err(Error::BufferTooSmall {
-                needed,
-                actual: storage.len(),
-            });
-        }
+        let needed = options.check_storage(storage.len())?;
         let table = &mut storage[..needed];
         let (t, p) = (options.theta_cells as usize, options.phi_cells as usize);
         let row = p + 1;
@@ -179,15 +201,12 @@ impl<'a> Sampler<'a> {
         for s in 0..slices {
             let theta_o = (s as f64 + 0.5) / slices as f64 * FRAC_PI_2;
             let wo = [libm::sin(theta_o), 0.0, libm::cos(theta_o)];
-            // The geometric weight of a sub-cell: cos θi · 4|ωo·h| · its solid angle.
-            let weight = |a: usize, h: Vec3| {
-                reflect_folded(wo, h)[2]
-                    * 4.0
-                    * libm::fabs(dot(wo, h))
-                    * 0.25
-                    * Self::cell_solid_angle(options, a)
+            // The geometric weight of a sub-cell of θh row a at h, ωi = reflect_folded(ωo, h):
+            // cos θi · 4|ωo·h| · its solid angle.
+            let weight = |a: usize, h: Vec3, wi: Vec3| {
+                wi[2] * 4.0 * libm::fabs(dot(wo, h)) * 0.25 * Self::cell_solid_angle(options, a)
             };
-            let slice = &mut table[s * t * row..(s + 1) * t * row];
+            let slice = &mut table[options.slice_range(s)];
             // Pass 1: Σ luminance × weight per cell, and the smallest luminance (the floor that
             // cosine samples take over).
             let mut floor = f64::INFINITY;
@@ -199,7 +218,7 @@ impl<'a> Sampler<'a> {
                         let wi = reflect_folded(wo, h);
                         let y = luminance(brdf.eval_f64(wi, wo));
                         floor = libm::fmin(floor, y);
-                        mass += y * weight(a, h);
+                        mass += y * weight(a, h, wi);
                     }
                     slice[a * row + 1 + b] = if mass.is_finite() { mass as f32 } else { 0.0 };
                 }
@@ -212,7 +231,10 @@ impl<'a> Sampler<'a> {
                 for b in 0..p {
                     let geometric: f64 = SUB
                         .iter()
-                        .map(|&(su, sv)| weight(a, Self::cell_point(options, a, b, su, sv)))
+                        .map(|&(su, sv)| {
+                            let h = Self::cell_point(options, a, b, su, sv);
+                            weight(a, h, reflect_folded(wo, h))
+                        })
                         .sum();
                     let mass = slice[a * row + 1 + b] as f64 - floor * geometric;
                     row_total += libm::fmax(mass, 0.0);
@@ -229,8 +251,8 @@ impl<'a> Sampler<'a> {
             } else {
                 1.0
             };
-            table[slices * t * row + s] = share as f32;
-            let slice = &mut table[s * t * row..(s + 1) * t * row];
+            table[options.share_index(s)] = share as f32;
+            let slice = &mut table[options.slice_range(s)];
             if share >= 1.0 {
                 // Cosine samples only: a uniform table that is never drawn from.
                 for a in 0..t {
@@ -266,14 +288,7 @@ impl<'a> Sampler<'a> {
     /// table not made by `build` gives directions and densities of no particular distribution
     /// (possibly none, or NaN densities), never a panic.
     pub fn from_table(options: SamplerOptions, table: &'a [f32]) -> Result<Self, Error> {
-        options.validate()?;
-        let needed = options.storage_len();
-        if table.len() < needed {
-            return Err(Error::BufferTooSmall {
-                needed,
-                actual: table.len(),
-            });
-        }
+        let needed = options.check_storage(table.len())?;
         Ok(Sampler {
             options,
             table: &table[..needed],
@@ -359,7 +374,7 @@ impl<'a> Sampler<'a> {
             self.options.phi_cells as usize,
         );
         let row = p + 1;
-        let slice = &self.table[s * t * row..(s + 1) * t * row];
+        let slice = &self.table[self.options.slice_range(s)];
         let theta = libm::atan2(libm::sqrt(h[0] * h[0] + h[1] * h[1]), h[2]);
         let a = ((libm::sqrt(theta / FRAC_PI_2) * t as f64) as usize).min(t - 1);
         let mut phi = libm::atan2(h[1], h[0]);
@@ -434,11 +449,7 @@ impl<'a> Sampler<'a> {
 
     /// The share of cosine samples in slice s.
     fn cosine_share(&self, s: usize) -> f64 {
-        let (t, p) = (
-            self.options.theta_cells as usize,
-            self.options.phi_cells as usize,
-        );
-        let k = self.table[self.options.slices as usize * t * (p + 1) + s] as f64;
+        let k = self.table[self.options.share_index(s)] as f64;
         k.clamp(self.options.cosine_fraction, 1.0)
     }
 
@@ -530,7 +541,7 @@ impl<'a> Sampler<'a> {
                 self.options.phi_cells as usize,
             );
             let row = p + 1;
-            let slice = &self.table[slice_index * tc * row..(slice_index + 1) * tc * row];
+            let slice = &self.table[self.options.slice_range(slice_index)];
             let (a, fa) = Self::search(slice, row, tc, u0);
             let (b, fb) = Self::search(&slice[a * row + 1..a * row + row], 1, p, u1);
             let h = Self::cell_point(self.options, a, b, fa, fb);

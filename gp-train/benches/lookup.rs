@@ -106,18 +106,18 @@ fn latent_between(model: &Model<'_>) -> Vec<f64> {
     a.iter().zip(&b).map(|(x, y)| 0.5 * (x + y) + 0.1).collect()
 }
 
-fn lookups(c: &mut Criterion) {
-    let (table_path, models) = ensure_data();
-    let dirs = directions(4096);
-    let mut group = c.benchmark_group("lookup");
-    group.throughput(Throughput::Elements(dirs.len() as u64));
-    group.measurement_time(Duration::from_secs(3));
-    let merl = MerlFile::read(&table_path).unwrap();
+/// The baseline every group is compared with: a nearest lookup in a plain f64 MERL table.
+fn merl_baseline(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    table_path: &Path,
+    dirs: &[([f32; 3], [f32; 3])],
+) {
+    let merl = MerlFile::read(table_path).unwrap();
     let table = merl.table();
     group.bench_function("merl-nearest-baseline", |b| {
         b.iter(|| {
             let mut s = 0.0f64;
-            for (wi, wo) in &dirs {
+            for (wi, wo) in dirs {
                 let v = table.eval(
                     wi.map(|x| x as f64),
                     wo.map(|x| x as f64),
@@ -128,6 +128,15 @@ fn lookups(c: &mut Criterion) {
             s
         })
     });
+}
+
+fn lookups(c: &mut Criterion) {
+    let (table_path, models) = ensure_data();
+    let dirs = directions(4096);
+    let mut group = c.benchmark_group("lookup");
+    group.throughput(Throughput::Elements(dirs.len() as u64));
+    group.measurement_time(Duration::from_secs(3));
+    merl_baseline(&mut group, &table_path, &dirs);
     for (layout, path) in &models {
         let bytes = std::fs::read(path).unwrap();
         let model = Model::from_bytes(&bytes).unwrap();
@@ -185,22 +194,7 @@ fn sampling(c: &mut Criterion) {
     let mut group = c.benchmark_group("sampling");
     group.throughput(Throughput::Elements(dirs.len() as u64));
     group.measurement_time(Duration::from_secs(3));
-    let merl = MerlFile::read(&table_path).unwrap();
-    let table = merl.table();
-    group.bench_function("merl-nearest-baseline", |b| {
-        b.iter(|| {
-            let mut s = 0.0f64;
-            for (wi, wo) in &dirs {
-                let v = table.eval(
-                    wi.map(|x| x as f64),
-                    wo.map(|x| x as f64),
-                    Interpolation::Nearest,
-                );
-                s += v[0];
-            }
-            s
-        })
-    });
+    merl_baseline(&mut group, &table_path, &dirs);
     let bytes = std::fs::read(&models[0].1).unwrap();
     let model = Model::from_bytes(&bytes).unwrap();
     let q = latent_between(&model);

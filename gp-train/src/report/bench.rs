@@ -415,7 +415,18 @@ pub fn measure(
     }
 
     progress("sampling and lazy bakes");
-    let renderer = crate::report::renderer::measure(base, &latents[0], &pairs, options.rounds)?;
+    let first_bake = TableBrdf::new(
+        gp_core::MerlTable::new(shape, [1.0; 3], &baked[0][0])?,
+        Interpolation::Nearest,
+    );
+    let renderer = crate::report::renderer::measure(
+        base,
+        &latents[0],
+        &first_bake,
+        &merl,
+        &pairs,
+        options.rounds,
+    )?;
     let results = settings
         .iter()
         .zip(errors)

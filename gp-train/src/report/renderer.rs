@@ -11,16 +11,14 @@ use std::sync::atomic::{AtomicU32, AtomicU8};
 use std::time::Instant;
 
 use gp_core::lazy::{blocks_len, values_len, LazyBake};
-use gp_core::{
-    Brdf, Material, MaterialOptions, MerlTable, Model, Sampler, SamplerOptions, TableBrdf,
-};
+// Every row of any model a material on the stack can hold.
+use gp_core::material::STACK_SCRATCH as ALL_ROWS;
+use gp_core::{Brdf, Material, MaterialOptions, Model, Sampler, SamplerOptions, TableBrdf};
 use serde::Serialize;
 
 use crate::picture::render::{render, View};
 use crate::report::sampling::DirectionPair;
 use crate::report::statistics::median;
-
-const ALL_ROWS: usize = gp_core::material::STACK_SCRATCH;
 
 /// The costs, in the units their names give.
 #[derive(Clone, Debug, Default, Serialize)]
@@ -61,10 +59,14 @@ fn time<T>(f: impl FnOnce() -> T) -> (f64, T) {
     (start.elapsed().as_secs_f64(), v)
 }
 
-/// Measures the costs of the material at `latent` with every row, over `pairs`.
+/// Measures the costs of the material at `latent` with every row, over `pairs`. `baked` is that
+/// material's bake (nearest lookups) and `merl` the same values as an f64 MERL table, both made
+/// by the bench that calls this.
 pub fn measure(
     model: &Model<'_>,
     latent: &[f64],
+    baked: &TableBrdf<'_, f32>,
+    merl: &TableBrdf<'_, f64>,
     pairs: &[DirectionPair],
     rounds: usize,
 ) -> Result<RendererCosts, gp_core::Error> {
@@ -76,12 +78,6 @@ pub fn measure(
     let mut scratch = vec![0.0; model.material_count()];
     let material: Material<'_, ALL_ROWS> =
         Material::new_with_scratch(model, latent, options, &mut scratch)?;
-    let mut values = vec![0.0f32; material.baked_len()];
-    material.bake(&mut values)?;
-    let baked = TableBrdf::new(
-        MerlTable::new(model.shape(), [1.0; 3], &values)?,
-        options.interpolation,
-    );
     let so = SamplerOptions::default();
     let mut storage = vec![0.0f32; so.storage_len()];
     let mut storage_baked = vec![0.0f32; so.storage_len()];
@@ -91,47 +87,46 @@ pub fn measure(
     let (mut build, mut build_baked) = (Vec::new(), Vec::new());
     let (mut sample, mut sample_baked, mut pdf) = (Vec::new(), Vec::new(), Vec::new());
     let (mut over, mut over_baked) = (Vec::new(), Vec::new());
-    let merl_values: Vec<f64> = values.iter().map(|v| *v as f64).collect();
-    let merl = TableBrdf::new(
-        MerlTable::new(model.shape(), [1.0; 3], &merl_values)?,
-        gp_core::Interpolation::Nearest,
-    );
-    let nearest = TableBrdf::new(
-        MerlTable::new(model.shape(), [1.0; 3], &values)?,
-        gp_core::Interpolation::Nearest,
-    );
     let mut baked_ratio = Vec::new();
     let n = pairs.len().max(1) as f64;
+    let eval_all = |b: &dyn Brdf| {
+        time(|| {
+            for p in pairs {
+                black_box(b.eval(black_box(p.0), black_box(p.1)));
+            }
+        })
+        .0
+    };
     for _ in 0..rounds {
         let (t, s) = time(|| Sampler::build(&material, so, &mut storage));
         s?;
         build.push(t * 1e3);
-        let (t, s) = time(|| Sampler::build(&baked, so, &mut storage_baked));
+        let (t, s) = time(|| Sampler::build(baked, so, &mut storage_baked));
         s?;
         build_baked.push(t * 1e3);
         let sampler = Sampler::from_table(so, &storage)?;
         let sampler_baked = Sampler::from_table(so, &storage_baked)?;
-        for (brdf, sampler, times, ratios) in [
+        let mut evals = [0.0; 2];
+        for ((brdf, sampler, times, ratios), te) in [
             (&material as &dyn Brdf, &sampler, &mut sample, &mut over),
             (
-                &baked as &dyn Brdf,
+                baked as &dyn Brdf,
                 &sampler_baked,
                 &mut sample_baked,
                 &mut over_baked,
             ),
-        ] {
-            let (te, _) = time(|| {
-                for p in pairs {
-                    black_box(brdf.eval(black_box(p.0), black_box(p.1)));
-                }
-            });
+        ]
+        .into_iter()
+        .zip(&mut evals)
+        {
+            *te = eval_all(brdf);
             let (ts, _) = time(|| {
                 for (p, u) in pairs.iter().zip(&us) {
                     black_box(sampler.sample(brdf, black_box(p.1), black_box(*u)));
                 }
             });
             times.push(ts / n * 1e9);
-            ratios.push(ts / te);
+            ratios.push(ts / *te);
         }
         let (t, _) = time(|| {
             for p in pairs {
@@ -139,16 +134,7 @@ pub fn measure(
             }
         });
         pdf.push(t / n * 1e9);
-        let eval_all = |b: &dyn Brdf| {
-            time(|| {
-                for p in pairs {
-                    black_box(b.eval(black_box(p.0), black_box(p.1)));
-                }
-            })
-            .0
-        };
-        let tm = eval_all(&merl);
-        baked_ratio.push(eval_all(&nearest) / tm);
+        baked_ratio.push(evals[1] / eval_all(merl));
     }
     c.sampler_build_ms = median(build);
     c.sampler_build_baked_ms = median(build_baked);
@@ -165,13 +151,11 @@ pub fn measure(
         samples: 1,
         ..View::default()
     };
-    let (full, _) = time(|| -> Result<(), gp_core::Error> {
-        let mut v = vec![0.0f32; material.baked_len()];
-        let b = material.bake(&mut v)?;
-        black_box(render(&view, &b));
-        Ok(())
-    });
-    c.full_bake_and_image_ms = full * 1e3;
+    let mut values = vec![0.0f32; material.baked_len()];
+    let (bake, table) = time(|| material.bake(&mut values));
+    let table = table?;
+    let (image, _) = time(|| black_box(render(&view, &table)));
+    c.full_bake_and_image_ms = (bake + image) * 1e3;
     let bins = model.shape().bins();
     let (lazy, filled) = time(|| -> Result<usize, gp_core::Error> {
         let v: Vec<AtomicU32> = (0..values_len(bins)).map(|_| AtomicU32::new(0)).collect();
@@ -201,7 +185,6 @@ pub fn measure(
         rates.push(bytes.len() as f64 / t / 1e9);
     }
     c.bandwidth_gb_s = median(rates);
-    let (bake, _) = time(|| material.bake(&mut values).map(|_| ()));
     c.bake_over_bandwidth = bake / (bytes.len() as f64 / (c.bandwidth_gb_s * 1e9));
     Ok(c)
 }

@@ -11,6 +11,7 @@ use gp_core::{Brdf, Material, MaterialOptions, Model, TableShape};
 use gp_train::brdf::tabulate::tabulate;
 use gp_train::fit::{fit_to_file, FitOptions};
 use gp_train::progress::Progress;
+use gp_train::random::SplitMix64;
 use gp_train::synth::lobes::Distribution;
 use gp_train::synth::material::{Diffuse, Fresnel, MaterialParams, RetroLobe, SpecularLobe};
 use gpbrdf_tests::{chi_square_sf, latent_of, scratch_dir};
@@ -124,15 +125,16 @@ fn fit_model() -> Vec<u8> {
     bytes
 }
 
-struct Rng(u64);
+/// Uniform f32 in [0, 1) with 24 random bits, from the project's generator.
+struct Rng(SplitMix64);
 
 impl Rng {
+    fn new(seed: u64) -> Self {
+        Rng(SplitMix64::new(seed, 0))
+    }
+
     fn next(&mut self) -> f32 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+        (self.0.next_u64() >> 40) as f32 / (1u64 << 24) as f32
     }
 }
 
@@ -180,7 +182,7 @@ fn integrate(pdf: &dyn Fn(f64, f64) -> f64, c: (f64, f64), p: (f64, f64), depth:
 /// Pearson's test of `SAMPLES` draws for ωo; returns (p-value, ∫ pdf by adaptive quadrature,
 /// whose own error reaches 5e-3 at the narrowest grazing lobe).
 fn chi_square(sampler: &Sampler<'_>, wo: [f32; 3], seed: u64) -> (f64, f64) {
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let mut observed = vec![0f64; COS_CELLS * PHI_CELLS];
     let tau = std::f64::consts::TAU;
     let mut lost = 0usize;
@@ -341,7 +343,7 @@ fn weights_are_eval_cos_over_pdf_and_never_bad() {
                     let baked = material.bake(&mut table).unwrap();
                     let mut storage = vec![0.0f32; options.storage_len()];
                     let sampler = Sampler::build(&baked, options, &mut storage).unwrap();
-                    let mut rng = Rng(m as u64 * 7 + 3);
+                    let mut rng = Rng::new(m as u64 * 7 + 3);
                     let mut compared = 0;
                     for k in 0..per_material {
                         let theta = 89.9 * rng.next() as f64;
