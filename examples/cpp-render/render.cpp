@@ -10,7 +10,7 @@
 // Build (from the repository root, after `cargo build --release -p gp-ffi`):
 //   c++ -std=c++17 -O2 -pthread -Iinclude examples/cpp-render/render.cpp
 //       target/release/libgpbrdf.a -ldl -lm -o render
-#include "gpbrdf.h"
+#include "gpbrdf.hpp"
 
 #include <algorithm>
 #include <array>
@@ -28,27 +28,10 @@ namespace {
 
 using Vec3 = std::array<float, 3>;
 
-// RAII owners for the C objects.
-struct ModelDeleter {
-    void operator()(GpbModel *m) const { gpb_model_free(m); }
-};
-struct MaterialDeleter {
-    void operator()(GpbMaterial *m) const { gpb_material_free(m); }
-};
-using Model = std::unique_ptr<GpbModel, ModelDeleter>;
-using Material = std::unique_ptr<GpbMaterial, MaterialDeleter>;
-
-void check(GpbStatus status, const char *what) {
-    if (status != GPB_OK) {
-        throw std::runtime_error(std::string(what) + ": " + gpb_last_error_message());
-    }
-}
-
-Model open_model(const char *path) {
-    GpbModel *raw = nullptr;
-    check(gpb_model_open(path, &raw), "gpb_model_open");
-    return Model(raw);
-}
+using gpb::check;
+using gpb::Material;
+using gpb::Model;
+using gpb::open_model;
 
 Material make_material(const GpbModel *model, const std::vector<float> &latent) {
     GpbMaterial *raw = nullptr;

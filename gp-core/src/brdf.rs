@@ -73,6 +73,13 @@ impl<'a, S: Sample> TableBrdf<'a, S> {
 
 impl<S: Sample> Brdf for TableBrdf<'_, S> {
     fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3] {
+        if self.interpolation == Interpolation::Nearest {
+            let shape = self.table.shape();
+            return match shape.nearest_offset(wi, wo) {
+                Some(b) => self.table.offset_value(b).map(|v| v as f32),
+                None => [0.0; 3],
+            };
+        }
         self.eval_f64(wi.map(f64::from), wo.map(f64::from))
             .map(|v| v as f32)
     }

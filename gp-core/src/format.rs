@@ -23,8 +23,9 @@
 //! the model's data space (not centred), so a training material is reproduced without
 //! cancellation: `m(x) = T⁻¹(μ · (1 − Σ wᵢ) + Σ wᵢ Zᵢ)`.
 //!
-//! Version 2 added the data space (`space`, `space_scales`); version 1 files are refused with
-//! [`crate::Error::UnsupportedVersion`].
+//! Version 2 added the data space (`space`, `space_scales`); version 3 stores the log space as
+//! `ln(1 + ρ/ε)` instead of `ln(ρ + ε)` (the same interpolant, exact in f32 where ρ ≪ ε). Other
+//! versions are refused with [`crate::Error::UnsupportedVersion`].
 
 use serde::{Deserialize, Serialize};
 
@@ -34,7 +35,7 @@ use crate::table::TableShape;
 /// File magic.
 pub const MAGIC: [u8; 8] = *b"GPBMODEL";
 /// The format version this crate reads and writes.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 /// Bytes before the header.
 pub const PREAMBLE_BYTES: usize = 32;
 /// Alignment of every array.

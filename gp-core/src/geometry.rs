@@ -40,6 +40,70 @@ pub struct HalfDiff {
     pub phi_d: f64,
 }
 
+/// (θh, θd, φd): what an isotropic table is indexed by, as [`HalfDiff`] has them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IsotropicAngles {
+    /// Polar angle of the half vector, in [0, π/2].
+    pub theta_h: f64,
+    /// Polar angle of ωi in the half-vector frame.
+    pub theta_d: f64,
+    /// Azimuth of ωi in the half-vector frame, in [-π, π].
+    pub phi_d: f64,
+}
+
+impl IsotropicAngles {
+    /// The angles of (ωi, ωo) for nearest-bin lookups, cheaper than
+    /// [`HalfDiff::from_directions`]: no φh, and its three arc tangents in f32 (the vector
+    /// algebra stays in f64, so each argument keeps its relative precision and every angle is
+    /// within 1e-6 rad of the f64 one). A lookup's bin then differs from the MERL reference's
+    /// only for angles that close to a bin edge (`tests::fast_bins_match_the_reference`
+    /// counts them). Same errors as [`HalfDiff::from_directions`].
+    pub fn from_directions(wi: [f32; 3], wo: [f32; 3]) -> Result<Self, Error> {
+        let f = HalfFrame::of(wi.map(f64::from), wo.map(f64::from))?;
+        let [dx, dy, dz] = f.d;
+        let atan2 = |y: f64, x: f64| libm::atan2f(y as f32, x as f32) as f64;
+        Ok(IsotropicAngles {
+            theta_h: atan2(f.sin_h, f.cos_h),
+            theta_d: atan2(libm::sqrt(dx * dx + dy * dy), dz),
+            phi_d: atan2(dy, dx),
+        })
+    }
+}
+
+/// The half vector h of a direction pair (its polar sine and cosine) and ωi in h's frame, d:
+/// what both angle computations share.
+struct HalfFrame {
+    h: Vec3,
+    sin_h: f64,
+    cos_h: f64,
+    d: Vec3,
+}
+
+impl HalfFrame {
+    fn of(wi: Vec3, wo: Vec3) -> Result<Self, Error> {
+        let wi = normalize(wi)?;
+        let wo = normalize(wo)?;
+        if wi[2] <= 0.0 || wo[2] <= 0.0 {
+            return Err(Error::BelowHorizon);
+        }
+        // Both z > 0, so |ωi + ωo| ≥ z-sum > 0 and the half vector is well defined.
+        let h = normalize([wi[0] + wo[0], wi[1] + wo[1], wi[2] + wo[2]])?;
+        let sin_h = libm::sqrt(h[0] * h[0] + h[1] * h[1]);
+        let cos_h = h[2];
+        // cos φh, sin φh without trigonometry; at the pole φh = atan2(0, 0) = 0.
+        let (cos_p, sin_p) = if sin_h > 0.0 {
+            (h[0] / sin_h, h[1] / sin_h)
+        } else {
+            (1.0, 0.0)
+        };
+        // d = rot_y(-θh) · rot_z(-φh) · ωi
+        let x1 = wi[0] * cos_p + wi[1] * sin_p;
+        let y1 = -wi[0] * sin_p + wi[1] * cos_p;
+        let d = [x1 * cos_h - wi[2] * sin_h, y1, x1 * sin_h + wi[2] * cos_h];
+        Ok(HalfFrame { h, sin_h, cos_h, d })
+    }
+}
+
 fn dot(a: Vec3, b: Vec3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
@@ -67,38 +131,23 @@ impl HalfDiff {
     ///
     /// Errors: [`Error::NonFiniteDirection`], [`Error::ZeroDirection`], [`Error::BelowHorizon`].
     pub fn from_directions(wi: Vec3, wo: Vec3) -> Result<Self, Error> {
-        let wi = normalize(wi)?;
-        let wo = normalize(wo)?;
-        if wi[2] <= 0.0 || wo[2] <= 0.0 {
-            return Err(Error::BelowHorizon);
-        }
-        // Both z > 0, so |ωi + ωo| ≥ z-sum > 0 and the half vector is well defined.
-        let h = normalize([wi[0] + wo[0], wi[1] + wo[1], wi[2] + wo[2]])?;
-        let sin_h = libm::sqrt(h[0] * h[0] + h[1] * h[1]);
-        let cos_h = h[2];
-        let theta_h = libm::atan2(sin_h, cos_h);
-        let phi_h = libm::atan2(h[1], h[0]);
-        // cos φh, sin φh without trigonometry; at the pole φh = atan2(0, 0) = 0.
-        let (cos_p, sin_p) = if sin_h > 0.0 {
-            (h[0] / sin_h, h[1] / sin_h)
-        } else {
-            (1.0, 0.0)
-        };
-        // d = rot_y(-θh) · rot_z(-φh) · ωi
-        let x1 = wi[0] * cos_p + wi[1] * sin_p;
-        let y1 = -wi[0] * sin_p + wi[1] * cos_p;
-        let z1 = wi[2];
-        let dx = x1 * cos_h - z1 * sin_h;
-        let dy = y1;
-        let dz = x1 * sin_h + z1 * cos_h;
-        let theta_d = libm::atan2(libm::sqrt(dx * dx + dy * dy), dz);
-        let phi_d = libm::atan2(dy, dx);
+        let f = HalfFrame::of(wi, wo)?;
+        let [dx, dy, dz] = f.d;
         Ok(HalfDiff {
-            theta_h,
-            phi_h,
-            theta_d,
-            phi_d,
+            theta_h: libm::atan2(f.sin_h, f.cos_h),
+            phi_h: libm::atan2(f.h[1], f.h[0]),
+            theta_d: libm::atan2(libm::sqrt(dx * dx + dy * dy), dz),
+            phi_d: libm::atan2(dy, dx),
         })
+    }
+
+    /// The three angles an isotropic table is indexed by.
+    pub fn isotropic(&self) -> IsotropicAngles {
+        IsotropicAngles {
+            theta_h: self.theta_h,
+            theta_d: self.theta_d,
+            phi_d: self.phi_d,
+        }
     }
 
     /// The unit directions (ωi, ωo) these angles describe: the inverse of

@@ -82,6 +82,14 @@ impl<'s, 'm, 'a, const M: usize> LazyBake<'s, 'm, 'a, M> {
         })
     }
 
+    /// Fills every block not yet filled, in order: a full bake into this storage, after which
+    /// every lookup reads a ready block.
+    pub fn fill(&self) {
+        for k in 0..self.blocks.len() {
+            let _ = self.bin(k * BAKE_BLOCK);
+        }
+    }
+
     /// Blocks filled so far.
     pub fn ready_blocks(&self) -> usize {
         self.blocks
@@ -147,6 +155,13 @@ impl<'s, 'm, 'a, const M: usize> LazyBake<'s, 'm, 'a, M> {
     /// The BRDF for ωi towards the light and ωo towards the viewer (local frame, z = normal);
     /// below the horizon, zero-length or non-finite directions give 0.
     pub fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3] {
+        if self.material.options().interpolation == Interpolation::Nearest {
+            let shape = self.material.model().shape();
+            return match shape.nearest_offset(wi, wo) {
+                Some(b) => self.bin(b).map(|x| if x > 0.0 { x } else { 0.0 }),
+                None => [0.0; 3],
+            };
+        }
         match HalfDiff::from_directions(wi.map(f64::from), wo.map(f64::from)) {
             Ok(hd) => self.lookup(&hd),
             Err(_) => [0.0; 3],

@@ -10,7 +10,8 @@
 //!   reference behaviour) and trilinear lookup.
 //! - [`brdf`] is the one lookup interface ([`Brdf`]) of tables, materials and closures.
 //! - [`material`] makes a [`Material`] at a latent point (top-M rows, error bounds) and
-//!   evaluates or bakes it; [`kernel`] computes the kriging weights.
+//!   evaluates or bakes it; [`kernel`] computes the kriging weights; [`dense`] is the lookup
+//!   kernel that blends one bin's block of all rows.
 //! - [`lazy`] bakes a material block by block on first touch, lock-free ([`lazy::LazyBake`]).
 //! - [`sampling`] draws ωi in proportion to `f cos θi` for any [`Brdf`] ([`Sampler`]), from a
 //!   table in caller-provided storage, and gives its pdf.
@@ -44,6 +45,7 @@ extern crate std;
 pub mod atomic;
 
 pub mod brdf;
+pub mod dense;
 pub mod error;
 pub mod format;
 pub mod geometry;

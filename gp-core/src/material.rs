@@ -99,6 +99,9 @@ pub struct WeightedRow {
 pub struct Material<'a, const M: usize> {
     model: Model<'a>,
     rows: Vec<WeightedRow, M>,
+    /// Per value of a bin's block, the row's coefficient (0 for dropped rows), for the dense
+    /// kernel; empty when lookups gather the kept rows instead.
+    dense: Vec<[f32; 3], M>,
     mean_weight: f64,
     mean_coefficient: f64,
     dropped_mass: f64,
@@ -205,9 +208,19 @@ impl<'a, const M: usize> Material<'a, M> {
             }
         }
         let valid_values = 3.0 * model.header().valid_bins as f64;
+        // Blending a whole block beats gathering the kept rows unless few are kept.
+        let mut dense: Vec<[f32; 3], M> = Vec::new();
+        if model.bin_block(0).is_some() && n <= M && 4 * rows.len() >= n {
+            // Cannot fail: n ≤ M.
+            let _ = dense.resize(n, [0.0; 3]);
+            for r in &rows {
+                dense[r.index as usize] = [r.coefficient as f32; 3];
+            }
+        }
         Ok(Material {
             model: *model,
             rows,
+            dense,
             // m̃ = μ (1 − Σ_kept wᵢ) + Σ_kept wᵢ Zᵢ: exactly μ + Σ_kept wᵢ Zcᵢ.
             mean_weight: 1.0 - kept_sum,
             mean_coefficient: (1.0 - kept_sum) * model.row_scale(n),
@@ -225,6 +238,13 @@ impl<'a, const M: usize> Material<'a, M> {
     /// The kept rows, by decreasing |wᵢ|.
     pub fn rows(&self) -> &[WeightedRow] {
         &self.rows
+    }
+
+    /// Whether lookups blend each bin's whole block with the dense kernel ([`crate::dense`]):
+    /// in a bin-major model with N ≤ `M`, when at least a quarter of the rows are kept.
+    /// Otherwise they gather the kept rows one by one.
+    pub fn uses_dense_kernel(&self) -> bool {
+        !self.dense.is_empty()
     }
 
     /// Weight on the mean material: 1 − Σ kept wᵢ.
@@ -264,25 +284,55 @@ impl<'a, const M: usize> Material<'a, M> {
         if !self.model.is_valid_bin(b) {
             return None;
         }
-        let mut rgb = [0.0f64; 3];
-        for (c, v) in rgb.iter_mut().enumerate() {
-            let mut s = if self.mean_coefficient != 0.0 {
-                self.mean_coefficient * self.model.mean_value(c, b) as f64
-            } else {
-                0.0
-            };
-            for r in &self.rows {
-                s += r.coefficient * self.model.row_value(r.index as usize, c, b) as f64;
-            }
-            *v = s;
-        }
+        // The scales are read before the sum, so that their cache miss overlaps the rows'.
         let space = self.model.space();
+        let mut scales = [1.0f64; 3];
+        if space != DataSpace::Linear {
+            for (c, s) in scales.iter_mut().enumerate() {
+                *s = self.model.space_scale(c, b);
+            }
+        }
+        let mut rgb = [0.0f64; 3];
+        match self.dense_value(b) {
+            Some(v) => rgb = v,
+            None => {
+                for (c, v) in rgb.iter_mut().enumerate() {
+                    let mut s = if self.mean_coefficient != 0.0 {
+                        self.mean_coefficient * self.model.mean_value(c, b) as f64
+                    } else {
+                        0.0
+                    };
+                    for r in &self.rows {
+                        s += r.coefficient * self.model.row_value(r.index as usize, c, b) as f64;
+                    }
+                    *v = s;
+                }
+            }
+        }
         if space != DataSpace::Linear {
             for (c, v) in rgb.iter_mut().enumerate() {
-                *v = space.to_physical(*v, self.model.space_scale(c, b));
+                *v = space.to_physical(*v, scales[c]);
             }
         }
         Some(rgb)
+    }
+
+    /// Bin `b` in the data space through the dense kernel, when the material uses it.
+    #[inline]
+    fn dense_value(&self, b: usize) -> Option<[f64; 3]> {
+        if self.dense.is_empty() {
+            return None;
+        }
+        let block = self.model.bin_block(b)?;
+        // The mean first, so that its cache miss overlaps the block's.
+        let mut mean = [0.0f64; 3];
+        if self.mean_coefficient != 0.0 {
+            for (c, m) in mean.iter_mut().enumerate() {
+                *m = self.mean_coefficient * self.model.mean_value(c, b) as f64;
+            }
+        }
+        let rows = crate::dense::blend(block, self.dense.as_flattened());
+        Some(core::array::from_fn(|c| rows[c] as f64 + mean[c]))
     }
 
     fn finish(&self, rgb: [f64; 3]) -> [f32; 3] {
@@ -324,6 +374,12 @@ impl<'a, const M: usize> Material<'a, M> {
     /// The BRDF (linear RGB, sr⁻¹) for ωi towards the light and ωo towards the viewer in the
     /// local frame (z = normal). Below the horizon, zero-length or non-finite directions give 0.
     pub fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3] {
+        if self.options.interpolation == Interpolation::Nearest {
+            return match self.model.shape().nearest_offset(wi, wo) {
+                Some(b) => self.finish(self.bin_value(b).unwrap_or([0.0; 3])),
+                None => [0.0; 3],
+            };
+        }
         let wi = [wi[0] as f64, wi[1] as f64, wi[2] as f64];
         let wo = [wo[0] as f64, wo[1] as f64, wo[2] as f64];
         match HalfDiff::from_directions(wi, wo) {
@@ -377,14 +433,23 @@ impl<'a, const M: usize> Material<'a, M> {
         {
             return;
         }
-        // Each kept row (and the mean) is read sequentially within the block.
-        if self.mean_coefficient != 0.0 {
-            self.model
-                .accumulate_block(n, self.mean_coefficient, start, acc);
-        }
-        for r in &self.rows {
-            self.model
-                .accumulate_block(r.index as usize, r.coefficient, start, acc);
+        if !self.dense.is_empty() {
+            // Bin-major blocks are contiguous: one sequential pass, the lookups' own sums.
+            for (k, group) in acc.chunks_exact_mut(3).enumerate() {
+                if let Some(v) = self.dense_value(start + k) {
+                    group.copy_from_slice(&v);
+                }
+            }
+        } else {
+            // Each kept row (and the mean) is read sequentially within the block.
+            if self.mean_coefficient != 0.0 {
+                self.model
+                    .accumulate_block(n, self.mean_coefficient, start, acc);
+            }
+            for r in &self.rows {
+                self.model
+                    .accumulate_block(r.index as usize, r.coefficient, start, acc);
+            }
         }
         let space = self.model.space();
         for (k, group) in acc.chunks_exact_mut(3).enumerate() {

@@ -17,6 +17,7 @@
 //! # Ok(()) }
 //! ```
 
+use crate::dense::Block;
 use crate::error::Error;
 use crate::format::{
     align_up, header_checksum, ArrayRef, DType, Header, Layout, PayloadHasher, Precision,
@@ -509,6 +510,27 @@ impl<'a> Model<'a> {
                 *v += coefficient * x as f64;
             }
         }
+    }
+
+    /// Bin `b`'s stored values of every row, `[row · 3 + channel]` (physical = stored ×
+    /// [`row_scale`](Self::row_scale)(row)), for the dense kernel ([`crate::dense`]); `None` in
+    /// a row-major model or out of range.
+    #[inline]
+    pub fn bin_block(&self, b: usize) -> Option<Block<'a>> {
+        if self.header.layout != Layout::BinMajor || b >= self.shape().bins() {
+            return None;
+        }
+        let values = 3 * self.material_count();
+        let size = match self.header.precision {
+            Precision::F32 => 4,
+            Precision::F16 => 2,
+        };
+        let start = self.header.rows.offset as usize + b * values * size;
+        let bytes = self.bytes.get(start..start + values * size)?;
+        Some(match self.header.precision {
+            Precision::F32 => Block::F32(bytes),
+            Precision::F16 => Block::F16(bytes),
+        })
     }
 
     /// Material `i`'s stored value at channel `c`, bin `b` (physical = stored ×

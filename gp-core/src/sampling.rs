@@ -22,8 +22,9 @@
 //! `cosine_fraction` of the samples is cosine-distributed, which keeps the pdf positive wherever
 //! `cos θi > 0` and bounds the weight by `π f / cosine_fraction`.
 //!
-//! Memory: `slices × theta_cells × (phi_cells + 1)` f32 (the defaults, 16 × 64 × 33: 135 KB);
-//! building evaluates the BRDF `4 × slices × theta_cells × phi_cells` times.
+//! Memory: `slices × (theta_cells × (phi_cells + 1) + 1)` f32 (the defaults,
+//! 32 × (64 × 33 + 1): 270 KB); building evaluates the BRDF `4 × slices × theta_cells ×
+//! phi_cells` times.
 //!
 //! ```
 //! use gp_core::brdf::FnBrdf;
@@ -150,6 +151,16 @@ impl BrdfSample {
         pdf: 0.0,
         weight: [0.0; 3],
     };
+}
+
+/// ωo rotated to φo = 0, the rotation (cos φo, sin φo), and the slices around θo with the
+/// second's weight.
+#[derive(Clone, Copy)]
+struct Frame {
+    wo_l: Vec3,
+    c: f64,
+    s: f64,
+    slices: (usize, usize, f64),
 }
 
 /// A built sampling table over caller-provided storage.
@@ -367,43 +378,46 @@ impl<'a> Sampler<'a> {
         (lo, f.clamp(0.0, 1.0))
     }
 
-    /// Density of h (over solid angle) in slice s.
-    fn half_density(&self, s: usize, h: Vec3) -> f64 {
+    /// The table cell (a, b) of half vector h and the factor that turns the cell's probability
+    /// in a slice into a density of ωi: 1 / (4 |ωo·h| · the cell's solid angle). The cell is
+    /// found with f32 arc tangents: a direction within 1e-6 rad of a cell edge may land in
+    /// the neighbour, which changes no density by more than that cell's share.
+    fn half_cell(&self, wo: Vec3, h: Vec3) -> Option<(usize, usize, f64)> {
         let (t, p) = (
             self.options.theta_cells as usize,
             self.options.phi_cells as usize,
         );
-        let row = p + 1;
-        let slice = &self.table[self.options.slice_range(s)];
-        let theta = libm::atan2(libm::sqrt(h[0] * h[0] + h[1] * h[1]), h[2]);
+        let atan2 = |y: f64, x: f64| libm::atan2f(y as f32, x as f32) as f64;
+        let theta = atan2(libm::sqrt(h[0] * h[0] + h[1] * h[1]), h[2]);
         let a = ((libm::sqrt(theta / FRAC_PI_2) * t as f64) as usize).min(t - 1);
-        let mut phi = libm::atan2(h[1], h[0]);
+        let mut phi = atan2(h[1], h[0]);
         if phi < 0.0 {
             phi += TAU;
         }
         let b = ((phi / TAU * p as f64) as usize).min(p - 1);
-        let marginal = slice[a * row] as f64 - Self::before(slice, row, a);
-        let cond = &slice[a * row + 1..a * row + row];
-        let conditional = cond[b] as f64 - Self::before(cond, 1, b);
-        marginal * conditional / Self::cell_solid_angle(self.options, a)
+        let j = 4.0 * libm::fabs(dot(wo, h)) * Self::cell_solid_angle(self.options, a);
+        (j > 0.0).then(|| (a, b, 1.0 / j))
     }
 
-    /// Density of the table part for local ωo (φo = 0) and local ωi, in slice s.
-    fn table_density(&self, s: usize, wo: Vec3, wi: Vec3) -> f64 {
-        let mut sum = 0.0;
-        for v in [wi, [wi[0], wi[1], -wi[2]]] {
-            let Some(mut h) = unit([v[0] + wo[0], v[1] + wo[1], v[2] + wo[2]]) else {
-                continue;
-            };
+    /// Probability of cell (a, b) in slice s.
+    fn cell_probability(&self, s: usize, a: usize, b: usize) -> f64 {
+        let row = self.options.phi_cells as usize + 1;
+        let slice = &self.table[self.options.slice_range(s)];
+        let marginal = slice[a * row] as f64 - Self::before(slice, row, a);
+        let cond = &slice[a * row + 1..a * row + row];
+        marginal * (cond[b] as f64 - Self::before(cond, 1, b))
+    }
+
+    /// The cells of the table part for local ωo (φo = 0) and local ωi: ωi comes from h or, being
+    /// folded into the upper hemisphere, from the h of its mirror image below it.
+    fn table_cells(&self, wo: Vec3, wi: Vec3) -> [Option<(usize, usize, f64)>; 2] {
+        [wi, [wi[0], wi[1], -wi[2]]].map(|v| {
+            let mut h = unit([v[0] + wo[0], v[1] + wo[1], v[2] + wo[2]])?;
             if h[2] < 0.0 {
                 h = [-h[0], -h[1], -h[2]];
             }
-            let j = 4.0 * libm::fabs(dot(wo, h));
-            if j > 0.0 {
-                sum += self.half_density(s, h) / j;
-            }
-        }
-        sum
+            self.half_cell(wo, h)
+        })
     }
 
     /// ωo in its local frame (rotated to φo = 0) and the rotation (cos φo, sin φo).
@@ -421,23 +435,48 @@ impl<'a> Sampler<'a> {
         Some(([r, 0.0, wo[2]], c, s))
     }
 
+    /// ωo's local frame and slices, which `sample` computes once for the direction and its pdf.
+    fn frame(&self, wo: Vec3) -> Option<Frame> {
+        let (wo_l, c, s) = Self::local(wo)?;
+        Some(Frame {
+            wo_l,
+            c,
+            s,
+            slices: self.slices_at(wo_l[2]),
+        })
+    }
+
     fn pdf_f64(&self, wo: Vec3, wi: Vec3) -> f64 {
-        let (Some((wo_l, c, s)), Some(wi)) = (Self::local(wo), unit(wi)) else {
+        match self.frame(wo) {
+            Some(frame) => self.pdf_in(&frame, wi),
+            None => 0.0,
+        }
+    }
+
+    fn pdf_in(&self, frame: &Frame, wi: Vec3) -> f64 {
+        let Some(wi) = unit(wi) else {
             return 0.0;
         };
         if wi[2] <= 0.0 {
             return 0.0;
         }
+        let Frame {
+            wo_l,
+            c,
+            s,
+            slices: (s0, s1, t),
+        } = *frame;
         // Rotate ωi by −φo.
         let wi_l = [c * wi[0] + s * wi[1], -s * wi[0] + c * wi[1], wi[2]];
-        let (s0, s1, t) = self.slices_at(wo_l[2]);
+        let cells = self.table_cells(wo_l, wi_l);
         let slice_pdf = |s: usize| {
             let k = self.cosine_share(s);
-            let table = if k < 1.0 {
-                self.table_density(s, wo_l, wi_l)
-            } else {
-                0.0
-            };
+            let mut table = 0.0;
+            if k < 1.0 {
+                for &(a, b, factor) in cells.iter().flatten() {
+                    table += self.cell_probability(s, a, b) * factor;
+                }
+            }
             k * wi[2] / PI + (1.0 - k) * table
         };
         let mut pdf = (1.0 - t) * slice_pdf(s0);
@@ -464,8 +503,10 @@ impl<'a> Sampler<'a> {
     /// table was built from. Without a sample (ωo below the horizon, not finite or zero) every
     /// field is 0.
     pub fn sample<B: Brdf + ?Sized>(&self, brdf: &B, wo: [f32; 3], u: [f32; 2]) -> BrdfSample {
-        let wo64 = wo.map(f64::from);
-        let Some(wi) = self.direction_f64(wo64, u) else {
+        let Some(frame) = self.frame(wo.map(f64::from)) else {
+            return BrdfSample::NONE;
+        };
+        let Some(wi) = self.direction_in(&frame, u) else {
             return BrdfSample::NONE;
         };
         // The pdf and weight of the direction as returned (f32), so that a caller's own
@@ -475,7 +516,7 @@ impl<'a> Sampler<'a> {
         if wi[2] <= 0.0 {
             return BrdfSample::NONE;
         }
-        let pdf = self.pdf_f64(wo64, wi);
+        let pdf = self.pdf_in(&frame, wi);
         if !(pdf > 0.0 && pdf.is_finite()) {
             return BrdfSample::NONE;
         }
@@ -500,12 +541,17 @@ impl<'a> Sampler<'a> {
     /// Only the direction [`sample`](Self::sample) draws for ωo and `u` (None without one):
     /// for a caller that needs neither the pdf nor the BRDF value.
     pub fn sample_direction(&self, wo: [f32; 3], u: [f32; 2]) -> Option<[f32; 3]> {
-        self.direction_f64(wo.map(f64::from), u)
-            .map(|wi| wi.map(|v| v as f32))
+        let frame = self.frame(wo.map(f64::from))?;
+        self.direction_in(&frame, u).map(|wi| wi.map(|v| v as f32))
     }
 
-    fn direction_f64(&self, wo64: Vec3, u: [f32; 2]) -> Option<Vec3> {
-        let (wo_l, c, s) = Self::local(wo64)?;
+    fn direction_in(&self, frame: &Frame, u: [f32; 2]) -> Option<Vec3> {
+        let Frame {
+            wo_l,
+            c,
+            s,
+            slices: (s0, s1, t),
+        } = *frame;
         let clamp = |x: f32| {
             if x.is_nan() {
                 0.0
@@ -515,7 +561,6 @@ impl<'a> Sampler<'a> {
         };
         let (mut u0, u1) = (clamp(u[0]), clamp(u[1]));
         // The slice (between the two around θo), then cosine or table within it.
-        let (s0, s1, t) = self.slices_at(wo_l[2]);
         let slice_index = if u0 < 1.0 - t {
             u0 /= 1.0 - t;
             s0

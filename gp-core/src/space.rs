@@ -12,9 +12,11 @@
 //!   ρ ≫ τ, logarithmic near 0, and never negative. τ is `fraction` × the median over the
 //!   materials of the value (or of the bin's values, see [`ScaleScope`]), stored per value.
 //! - [`DataSpace::Power`]: `y = ρ^p`, `ρ = max(y, 0)^{1/p}`.
-//! - [`DataSpace::Log`]: `y = ln(ρ + ε)`, `ρ = e^y − ε`, ε = `fraction` × the median, stored per
-//!   value (Nielsen et al. 2015 divide by a per-value constant as well, which changes nothing
-//!   here: a per-value shift of y moves the mean and the rows alike).
+//! - [`DataSpace::Log`]: `y = ln(1 + ρ/ε)`, `ρ = ε (e^y − 1)`, ε = `fraction` × the median,
+//!   stored per value. That is `ln(ρ + ε)` shifted by the per-value constant `ln ε` (Nielsen et
+//!   al. 2015 divide by one as well), which changes no interpolant: the shift moves the mean and
+//!   the rows alike, and centring removes it from the Gram matrix. Stored in f32, this form
+//!   keeps ρ's relative precision where ρ ≪ ε, so the space is exact there too (format 3).
 //!
 //! A value of `scale` (τ or ε) is the model's `space_scales` entry for that value.
 //!
@@ -60,7 +62,7 @@ pub enum DataSpace {
         /// The exponent p, in (0, 1].
         exponent: f64,
     },
-    /// `y = ln(ρ + ε)` with ε = `fraction` × median.
+    /// `y = ln(1 + ρ/ε)` (`ln(ρ + ε)` up to a per-value shift) with ε = `fraction` × median.
     Log {
         /// ε as a fraction of the median.
         fraction: f64,
@@ -132,7 +134,7 @@ impl DataSpace {
                 r + scale * libm::log(-libm::expm1(-r / scale))
             }
             DataSpace::Power { exponent } => libm::pow(rho, exponent),
-            DataSpace::Log { .. } => libm::log(rho + scale),
+            DataSpace::Log { .. } => libm::log1p(rho / scale),
         }
     }
 
@@ -151,7 +153,7 @@ impl DataSpace {
                 }
             }
             DataSpace::Power { exponent } => libm::pow(libm::fmax(y, 0.0), 1.0 / exponent),
-            DataSpace::Log { .. } => libm::exp(y) - scale,
+            DataSpace::Log { .. } => scale * libm::expm1(y),
         }
     }
 }

@@ -22,7 +22,7 @@
 use core::f64::consts::{FRAC_PI_2, PI};
 
 use crate::error::Error;
-use crate::geometry::{HalfDiff, Vec3};
+use crate::geometry::{HalfDiff, IsotropicAngles, Vec3};
 
 /// The MERL channel scales: physical value = stored value × scale (red, green, blue).
 pub const MERL_SCALES: [f64; 3] = [1.0 / 1500.0, 1.15 / 1500.0, 1.66 / 1500.0];
@@ -165,7 +165,7 @@ impl TableShape {
 
     /// Continuous sample coordinates (u, v, w) of the angles: sample `i` sits at `i`.
     /// Non-finite angles map to 0.
-    fn coordinates(&self, hd: &HalfDiff) -> [f64; 3] {
+    fn coordinates(&self, hd: &IsotropicAngles) -> [f64; 3] {
         let u = if hd.theta_h > 0.0 {
             libm::sqrt(hd.theta_h / FRAC_PI_2) * self.theta_h as f64
         } else {
@@ -184,7 +184,21 @@ impl TableShape {
 
     /// The bin the angles fall in, each index clamped to its range (the MERL reference rule).
     pub fn bin_of(&self, hd: &HalfDiff) -> BinIndex {
-        let [u, v, w] = self.coordinates(hd);
+        self.bin_of_angles(&hd.isotropic())
+    }
+
+    /// The offset of the bin a renderer's f32 direction pair falls in, through the cheaper
+    /// angles of [`IsotropicAngles::from_directions`]: what every nearest f32 lookup uses.
+    /// `None` below the horizon and for zero or non-finite directions.
+    #[inline]
+    pub fn nearest_offset(&self, wi: [f32; 3], wo: [f32; 3]) -> Option<usize> {
+        let angles = IsotropicAngles::from_directions(wi, wo).ok()?;
+        Some(self.bin_offset(self.bin_of_angles(&angles)))
+    }
+
+    /// [`bin_of`](Self::bin_of) from the three angles alone.
+    pub fn bin_of_angles(&self, angles: &IsotropicAngles) -> BinIndex {
+        let [u, v, w] = self.coordinates(angles);
         BinIndex {
             theta_h: clamp_index(u, self.theta_h),
             theta_d: clamp_index(v, self.theta_d),
@@ -288,7 +302,12 @@ impl<'a, S: Sample> MerlTable<'a, S> {
 
     /// Physical RGB at a bin; missing channels (negative stored values) are 0.
     pub fn bin_value(&self, bin: BinIndex) -> [f64; 3] {
-        let off = self.shape.bin_offset(bin);
+        self.offset_value(self.shape.bin_offset(bin))
+    }
+
+    /// [`bin_value`](Self::bin_value) at a flat within-channel offset (`< bins`).
+    #[inline]
+    pub fn offset_value(&self, off: usize) -> [f64; 3] {
         let mut rgb = [0.0; 3];
         for (c, out) in rgb.iter_mut().enumerate() {
             let plane = if self.shape.channels == 1 { 0 } else { c };
@@ -346,7 +365,7 @@ pub fn trilinear_blend(
     hd: &HalfDiff,
     sample: impl Fn(usize) -> [Option<f64>; 3],
 ) -> [f64; 3] {
-    let [u, v, w] = shape.coordinates(hd);
+    let [u, v, w] = shape.coordinates(&hd.isotropic());
     let (h0, h1, fh) = clamped_pair(u, shape.theta_h);
     let (d0, d1, fd) = clamped_pair(v, shape.theta_d);
     let (p0, p1, fp) = wrapped_pair(w, shape.phi_d);

@@ -7,7 +7,7 @@ use std::sync::{Arc, OnceLock};
 
 use gp_core::lazy::{blocks_len, values_len, LazyBake};
 use gp_core::sampling::{Sampler, SamplerOptions};
-use gp_core::{Brdf, Interpolation, Material, MaterialOptions, MerlTable, TableBrdf};
+use gp_core::{Brdf, Interpolation, Material, MaterialOptions};
 
 use crate::error::{
     fail, fail_core, GpbStatus, GPB_CAPACITY, GPB_DIMENSION, GPB_INVALID_ARGUMENT, GPB_IO,
@@ -64,11 +64,14 @@ impl From<MaterialOptions> for GpbMaterialOptions {
 
 type CoreMaterial = Material<'static, { GPB_MAX_CAPACITY as usize }>;
 
-/// What a material's lookups read.
+/// What a material's lookups read. Both bakes are a [`LazyBake`]'s storage (physical f32,
+/// bin-interleaved, so a lookup reads one cache line); a full bake fills it at creation.
 enum Baked {
     None,
-    /// Physical f32, MERL-planar, unit channel scales (what `Material::bake` writes).
-    Full(Box<[f32]>),
+    Full {
+        values: Box<[AtomicU32]>,
+        blocks: Box<[AtomicU8]>,
+    },
     Lazy {
         values: Box<[AtomicU32]>,
         blocks: Box<[AtomicU8]>,
@@ -89,29 +92,29 @@ pub struct GpbMaterial {
 const SAMPLER: SamplerOptions = SamplerOptions::DEFAULT;
 
 impl GpbMaterial {
+    /// The bake lookups read, if any.
+    fn bake(&self) -> Option<LazyBake<'_, '_, 'static, { GPB_MAX_CAPACITY as usize }>> {
+        match &self.baked {
+            Baked::None => None,
+            Baked::Full { values, blocks } | Baked::Lazy { values, blocks } => {
+                // Cannot fail: the storage was made for this material's shape.
+                LazyBake::new(&self.material, values, blocks).ok()
+            }
+        }
+    }
+
     /// Runs `f` on the BRDF the material's lookups read.
     fn with_brdf<T>(&self, f: impl FnOnce(&dyn Brdf) -> T) -> T {
-        match &self.baked {
-            Baked::None => f(&self.material),
-            Baked::Full(values) => {
-                let shape = self.material.model().shape();
-                match MerlTable::new(shape, [1.0; 3], values) {
-                    Ok(t) => f(&TableBrdf::new(t, self.material.options().interpolation)),
-                    // Cannot happen: the table was made for this shape.
-                    Err(_) => f(&self.material),
-                }
-            }
-            Baked::Lazy { values, blocks } => match LazyBake::new(&self.material, values, blocks) {
-                Ok(lazy) => f(&lazy),
-                Err(_) => f(&self.material),
-            },
+        match self.bake() {
+            Some(lazy) => f(&lazy),
+            None => f(&self.material),
         }
     }
 
     fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3] {
-        match &self.baked {
-            Baked::None => self.material.eval(wi, wo),
-            _ => self.with_brdf(|b| b.eval(wi, wo)),
+        match self.bake() {
+            Some(lazy) => lazy.eval(wi, wo),
+            None => self.material.eval(wi, wo),
         }
     }
 
@@ -237,18 +240,25 @@ pub unsafe extern "C" fn gpb_material_new(
             Err(e) => return fail_core("gpb_material_new", &e),
         };
         let bins = material.model().shape().bins();
+        let storage = || -> (Box<[AtomicU32]>, Box<[AtomicU8]>) {
+            (
+                (0..values_len(bins)).map(|_| AtomicU32::new(0)).collect(),
+                (0..blocks_len(bins)).map(|_| AtomicU8::new(0)).collect(),
+            )
+        };
         let baked = match bake {
             GPB_BAKE_FULL => {
-                let mut values = vec![0.0f32; material.baked_len()].into_boxed_slice();
-                if let Err(e) = material.bake(&mut values) {
-                    return fail_core("gpb_material_new", &e);
+                let (values, blocks) = storage();
+                match LazyBake::new(&material, &values, &blocks) {
+                    Ok(lazy) => lazy.fill(),
+                    Err(e) => return fail_core("gpb_material_new", &e),
                 }
-                Baked::Full(values)
+                Baked::Full { values, blocks }
             }
-            GPB_BAKE_LAZY => Baked::Lazy {
-                values: (0..values_len(bins)).map(|_| AtomicU32::new(0)).collect(),
-                blocks: (0..blocks_len(bins)).map(|_| AtomicU8::new(0)).collect(),
-            },
+            GPB_BAKE_LAZY => {
+                let (values, blocks) = storage();
+                Baked::Lazy { values, blocks }
+            }
             _ => Baked::None,
         };
         let boxed = Box::new(GpbMaterial {

@@ -130,8 +130,16 @@ fn c_program_exercises_every_entry_point() {
         eprintln!("SKIPPED: valgrind not installed; memcheck not run");
     }
     // Every data space reproduces every training table through the C API, within 1e-6
-    // relative (the C program's tolerance) — the log space only where ρ ≫ ε, so it is left out.
+    // relative (the C program's tolerance).
     for space in [
+        DataSpace::Log {
+            fraction: 0.01,
+            scope: ScaleScope::Value,
+        },
+        DataSpace::Log {
+            fraction: 1.0,
+            scope: ScaleScope::Bin,
+        },
         DataSpace::Softplus {
             fraction: 0.1,
             scope: ScaleScope::Value,

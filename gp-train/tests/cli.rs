@@ -339,7 +339,9 @@ fn fingerprint(path: &std::path::Path) -> String {
 /// What `synth`, `fit` (every precision, layout, placement, data space and `--low-memory`),
 /// `convert`, `bake` and `gram` write, as fingerprints. They were recorded by the commit before
 /// the stage-folder refactor (issue 10), and the `.gpb` ones again when format version 2 added
-/// the data space to the header (the baked tables, which read those models, kept theirs). A
+/// the data space to the header (the baked tables, which read those models, kept theirs), and
+/// when version 3 changed the log space's stored form (every `.gpb`: the version field), with
+/// the bin-major bakes that keep most rows, which the dense kernel now sums in f32. A
 /// change to any byte of any output fails here; when a change is meant to alter the files, the
 /// fingerprints are updated in the same commit and the commit says why.
 #[test]
@@ -553,21 +555,21 @@ synth-002-matte-beckmann.binary b5df50d89e785349
 synth-003-coated-gold-ggx.binary 6d21f882d4e8974e
 synth-004-fabric-ggx.binary cec28be89d9548fe
 synth-005-retro-beckmann.binary 48c1d48a876d47a1
-a.gpb e71de7c5be074fcd
-a-low.gpb e71de7c5be074fcd
-b.gpb bb16508a1973d9d9
-c.gpb a069a97ac97fbe9a
-a-f16-row.gpb 031cf5b8ea247f93
-b-f32-bin.gpb ae5e06a2a4f1af2b
-baked.binary 347ecf79d80e6628
+a.gpb d42dbf66ba9269a8
+a-low.gpb d42dbf66ba9269a8
+b.gpb 99f0dccbfa29e7da
+c.gpb 16e3c376f84b0ae0
+a-f16-row.gpb 353e1f7a127bf00e
+b-f32-bin.gpb 9a5c61f0563b89e7
+baked.binary 6cc4facf9d5bdd67
 baked-f16.binary b32086395df1a639
 gram.npy 80ffb722f99bd3dd
-d.gpb 6ad72ad23d68c69b
-s.gpb 0510059eed01c2c5
-s-low-bin.gpb 0510059eed01c2c5
-s-bin.gpb b7578241ceb1a14a
-p.gpb 513d7b9af0bf1214
-baked-softplus.binary 36797c722ccd7233
+d.gpb 49dc644b4a85be29
+s.gpb 84da6bf96be85f47
+s-low-bin.gpb 84da6bf96be85f47
+s-bin.gpb 9e923613f5b5924e
+p.gpb b25a4392e6a83f79
+baked-softplus.binary 78d6e1c3fbb9a3d3
 ";
 
 /// The commands the other tests here do not run through the binary: `import-nbrdf`, `map`,

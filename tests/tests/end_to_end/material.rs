@@ -383,6 +383,7 @@ fn f16_models_keep_their_relative_precision_beyond_the_f16_range() {
             let table = MerlFile::read(p).unwrap();
             let m: Material<'_, 8> =
                 Material::new(&model, &latent_of(&model, i), MaterialOptions::default()).unwrap();
+            assert_eq!(m.uses_dense_kernel(), layout == Layout::BinMajor);
             for b in (0..bins).step_by(7) {
                 let got = m.bin_value(b).unwrap();
                 let want = table.table().bin_value(shape.bin_at(b));
@@ -461,6 +462,7 @@ fn softplus_space_matches_a_dense_recomputation_between_materials() {
             .collect();
         let (_, w) = lu_logdet_solve(&k_matrix, &kernel_vector(&x, &q, diag), n, 1);
         let m: Material<'_, 16> = Material::new(&model, &q, options).unwrap();
+        assert!(m.uses_dense_kernel());
         for (kb, &bin) in bins.iter().enumerate() {
             let got = m.bin_value(bin).unwrap();
             for c in 0..3 {

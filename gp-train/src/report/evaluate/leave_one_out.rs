@@ -122,13 +122,15 @@ pub(super) fn leave_one_out(
     let budget = OptimizeOptions {
         max_evals: options.projection_evals.max(1),
     };
-    let mut best = (f64::INFINITY, Vec::new());
-    for (_, s) in &starts {
-        let (q, v, _) = hooke_jeeves::maximize_fn(&mut |q| -error(q), s, 0.25, budget);
-        if -v < best.0 {
-            best = (-v, q);
-        }
-    }
+    let mut ends: Vec<(f64, Vec<f64>)> = starts
+        .iter()
+        .map(|(_, s)| {
+            let (q, v, _) = hooke_jeeves::maximize_fn(&mut |q| -error(q), s, 0.25, budget);
+            (-v, q)
+        })
+        .collect();
+    ends.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let best = ends[0].clone();
     let (physical_latent, physical_weights) = match sample {
         Some(sample) => refine(
             sample,
@@ -138,7 +140,7 @@ pub(super) fn leave_one_out(
             &chol,
             diagonal,
             dim,
-            &best.1,
+            &ends.iter().map(|e| e.1.clone()).collect::<Vec<_>>(),
             options.projection_evals,
         ),
         None => (

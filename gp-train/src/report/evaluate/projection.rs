@@ -127,9 +127,10 @@ impl BinSample {
     }
 }
 
-/// Refines the projection of held-out material j from `start` on the sample: Hooke–Jeeves on
-/// the error with `evals` evaluations. `others` are the other materials' latent points (in
-/// order) and `chol` the factor of their K + `diagonal`·I. Returns the point and its weights.
+/// Refines the projection of held-out material j on the sample: Hooke–Jeeves on the error with
+/// `evals` evaluations from each of `starts`, keeping the lowest. `others` are the other
+/// materials' latent points (in order) and `chol` the factor of their K + `diagonal`·I.
+/// Returns the point and its weights.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn refine(
     sample: &BinSample,
@@ -139,7 +140,7 @@ pub(super) fn refine(
     chol: &nalgebra::Cholesky<f64, nalgebra::Dyn>,
     diagonal: f64,
     dim: usize,
-    start: &[f64],
+    starts: &[Vec<f64>],
     evals: usize,
 ) -> (Vec<f64>, Vec<f64>) {
     let weights = |q: &[f64]| -> Vec<f64> {
@@ -148,14 +149,20 @@ pub(super) fn refine(
             .copied()
             .collect()
     };
-    let (q, _, _) = hooke_jeeves::maximize_fn(
-        &mut |q| -sample.error(pass, j, &weights(q)),
-        start,
-        0.05,
-        OptimizeOptions {
-            max_evals: evals.max(1),
-        },
-    );
-    let w = weights(&q);
-    (q, w)
+    let mut best = (f64::NEG_INFINITY, Vec::new());
+    for start in starts {
+        let (q, v, _) = hooke_jeeves::maximize_fn(
+            &mut |q| -sample.error(pass, j, &weights(q)),
+            start,
+            0.05,
+            OptimizeOptions {
+                max_evals: evals.max(1),
+            },
+        );
+        if v > best.0 {
+            best = (v, q);
+        }
+    }
+    let w = weights(&best.1);
+    (best.1, w)
 }

@@ -1,0 +1,164 @@
+//! The dense lookup kernel: one bin's contiguous block of all N rows against per-row f32
+//! coefficients.
+//!
+//! In a bin-major model (`gp_core::format::Layout::BinMajor`, the default) the N rows of a
+//! bin are one block, `[row · 3 + channel]`, 12·N bytes in f32 (1.2 KB at N = 100) or 6·N in
+//! f16. A [`Material`](crate::Material) that keeps most rows blends such a block with one f32
+//! coefficient per value (the row's coefficient repeated for its three channels, 0 for dropped
+//! rows) instead of gathering the kept rows one by one. The sum runs in [`LANES`] independent
+//! f32 accumulators, a multiple of 3 so that lane k always holds channel k mod 3 and of 4 and 8
+//! so that it fills SSE and AVX registers: LLVM vectorises the loop for the compile-time target
+//! features (SSE2 on any x86-64; build with `-C target-cpu=native` for AVX2 and FMA). No
+//! `core::arch`, so the crate stays free of `unsafe`. The order of the sum is fixed by the
+//! block, so every lookup and every bake of a bin gives the same bits whatever the thread.
+//!
+//! ```
+//! use gp_core::dense::{blend, Block};
+//!
+//! // Two rows: (1, 2, 3) and (10, 20, 30) sr⁻¹, with coefficients 0.5 and 0.25.
+//! let values: Vec<u8> = [1.0f32, 2.0, 3.0, 10.0, 20.0, 30.0]
+//!     .iter()
+//!     .flat_map(|v| v.to_le_bytes())
+//!     .collect();
+//! let coefficients = [0.5f32, 0.5, 0.5, 0.25, 0.25, 0.25];
+//! assert_eq!(blend(Block::F32(&values), &coefficients), [3.0, 6.0, 9.0]);
+//! ```
+
+/// Accumulator lanes: a multiple of 3 (channels) and of 8 (f32 in an AVX register).
+pub const LANES: usize = 24;
+
+/// One bin's stored values of every row, `[row · 3 + channel]`, as little-endian bytes.
+#[derive(Clone, Copy, Debug)]
+pub enum Block<'a> {
+    /// 4 bytes a value.
+    F32(&'a [u8]),
+    /// 2 bytes a value (IEEE binary16).
+    F16(&'a [u8]),
+}
+
+/// Σ over the block's values of `coefficients[k] · value[k]`, per channel (k mod 3). Values
+/// beyond the shorter of the two are ignored.
+#[inline]
+pub fn blend(block: Block<'_>, coefficients: &[f32]) -> [f32; 3] {
+    match block {
+        Block::F32(bytes) => blend_with::<4>(bytes, coefficients, |v| {
+            f32::from_le_bytes([v[0], v[1], v[2], v[3]])
+        }),
+        Block::F16(bytes) => blend_with::<2>(bytes, coefficients, |v| {
+            f16_to_f32(u16::from_le_bytes([v[0], v[1]]))
+        }),
+    }
+}
+
+/// IEEE binary16 to f32 without branches, so that the blend loop vectorises: the exponent and
+/// mantissa move into f32's positions and a multiplication by 2¹¹² rebiases them (subnormals
+/// included, since f32 keeps them); infinities and NaNs are selected apart.
+#[inline(always)]
+fn f16_to_f32(h: u16) -> f32 {
+    let h = h as u32;
+    let magnitude = h & 0x7fff;
+    let scaled = f32::from_bits(magnitude << 13) * f32::from_bits(0x7780_0000);
+    let special = f32::from_bits((magnitude << 13) | 0x7f80_0000);
+    let v = if magnitude >= 0x7c00 { special } else { scaled };
+    f32::from_bits(v.to_bits() | ((h & 0x8000) << 16))
+}
+
+#[inline(always)]
+fn blend_with<const BYTES: usize>(
+    bytes: &[u8],
+    coefficients: &[f32],
+    decode: impl Fn(&[u8]) -> f32,
+) -> [f32; 3] {
+    // One read per cache line first: all of the block's misses are then in flight at once,
+    // instead of as many as the out-of-order window reaches into the blend loop.
+    let mut touched = 0u8;
+    for line in bytes.chunks(64) {
+        touched ^= line[0];
+    }
+    core::hint::black_box(touched);
+    let mut lanes = [0.0f32; LANES];
+    let mut values = bytes.chunks_exact(BYTES * LANES);
+    let mut weights = coefficients.chunks_exact(LANES);
+    for (v, w) in (&mut values).zip(&mut weights) {
+        for k in 0..LANES {
+            lanes[k] += w[k] * decode(&v[k * BYTES..(k + 1) * BYTES]);
+        }
+    }
+    let mut rgb = [0.0f32; 3];
+    for (k, lane) in lanes.iter().enumerate() {
+        rgb[k % 3] += lane;
+    }
+    // The remainders start at a multiple of LANES, so value k is channel k mod 3 again.
+    for (k, (v, w)) in values
+        .remainder()
+        .chunks_exact(BYTES)
+        .zip(weights.remainder())
+        .enumerate()
+    {
+        rgb[k % 3] += w * decode(v);
+    }
+    rgb
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every binary16 value, against the `half` crate's conversion.
+    #[test]
+    fn f16_decoding_matches_the_half_crate() {
+        for bits in 0..=u16::MAX {
+            let want = half::f16::from_bits(bits).to_f32();
+            let got = f16_to_f32(bits);
+            assert!(
+                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                "{bits:#06x}: {got} against {want}"
+            );
+        }
+    }
+
+    /// Against an f64 sum, for lengths around the lane count and both precisions.
+    #[test]
+    fn blend_matches_a_plain_sum() {
+        for rows in [1usize, 7, 8, 9, 16, 100, 101] {
+            let n = 3 * rows;
+            let values: [f32; 3 * 101] = core::array::from_fn(|k| ((k * 37 % 101) as f32) / 7.0);
+            let coefficients: [f32; 3 * 101] =
+                core::array::from_fn(|k| ((k / 3 * 13 % 29) as f32 - 14.0) / 9.0);
+            let mut f32_bytes = [0u8; 4 * 3 * 101];
+            let mut f16_bytes = [0u8; 2 * 3 * 101];
+            for k in 0..n {
+                f32_bytes[4 * k..4 * k + 4].copy_from_slice(&values[k].to_le_bytes());
+                let h = half::f16::from_f32(values[k]);
+                f16_bytes[2 * k..2 * k + 2].copy_from_slice(&h.to_bits().to_le_bytes());
+            }
+            for (block, exact) in [
+                (Block::F32(&f32_bytes[..4 * n]), false),
+                (Block::F16(&f16_bytes[..2 * n]), true),
+            ] {
+                let mut want = [0.0f64; 3];
+                for k in 0..n {
+                    let v = if exact {
+                        half::f16::from_f32(values[k]).to_f64()
+                    } else {
+                        values[k] as f64
+                    };
+                    want[k % 3] += coefficients[k] as f64 * v;
+                }
+                let got = blend(block, &coefficients[..n]);
+                for c in 0..3 {
+                    let scale: f64 = (0..n)
+                        .filter(|k| k % 3 == c)
+                        .map(|k| (coefficients[k] * values[k]).abs() as f64)
+                        .sum();
+                    assert!(
+                        (got[c] as f64 - want[c]).abs() <= 1e-6 * scale.max(1.0),
+                        "rows {rows} channel {c}: {} against {}",
+                        got[c],
+                        want[c]
+                    );
+                }
+            }
+        }
+    }
+}
