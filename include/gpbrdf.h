@@ -20,7 +20,8 @@
 // No bake: every lookup blends the kept model rows (the default; no extra memory).
 #define GPB_BAKE_NONE 0
 
-// Bake the whole table when the material is made (3 × bins f32; MERL-table lookup speed).
+// Bake the whole table when the material is made, on every core (3 × bins f32; MERL-table
+// lookup speed).
 #define GPB_BAKE_FULL 1
 
 // Bake block by block on first touch, lock-free from any number of threads (the same memory

@@ -27,6 +27,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace {
@@ -184,17 +185,28 @@ double block_read_ns(size_t n_rows, size_t bins, size_t lookups, int rounds, flo
     return times[times.size() / 2];
 }
 
-// Read bandwidth of one thread streaming a buffer far larger than the caches: bytes/s.
+// Read bandwidth of all hardware threads (as many as a full bake uses) streaming a buffer far
+// larger than the caches, each its own part: bytes/s.
 double read_bandwidth(float &sink) {
     std::vector<float> buffer(size_t(64) << 20, 1.0f);  // 256 MB
+    const unsigned threads = std::max(1u, std::min(16u, std::thread::hardware_concurrency()));
     double best = 0;
     for (int round = 0; round < 3; ++round) {
+        std::vector<float> sums(threads, 0.0f);
         auto start = Clock::now();
-        float acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-        for (size_t k = 0; k + 8 <= buffer.size(); k += 8)
-            for (int l = 0; l < 8; ++l) acc[l] += buffer[k + l];
+        std::vector<std::thread> pool;
+        for (unsigned t = 0; t < threads; ++t) {
+            pool.emplace_back([&, t] {
+                const size_t begin = buffer.size() / threads * t, end = buffer.size() / threads * (t + 1);
+                float acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+                for (size_t k = begin; k + 8 <= end; k += 8)
+                    for (int l = 0; l < 8; ++l) acc[l] += buffer[k + l];
+                for (float a : acc) sums[t] += a;
+            });
+        }
+        for (auto &th : pool) th.join();
         double s = seconds_since(start);
-        for (float a : acc) sink += a;
+        for (float a : sums) sink += a;
         best = std::max(best, buffer.size() * sizeof(float) / s);
     }
     return best;
@@ -350,7 +362,7 @@ int main(int argc, char **argv) {
                     ns[4] / ns[2]);
         std::printf("sampler build on first sample: %.1f ms (GPB_BAKE_NONE), %.1f ms (GPB_BAKE_FULL)\n",
                     sampler_none * 1e3, sampler_full * 1e3);
-        std::printf("full bake %.1f ms; read bandwidth %.2f GB/s, N x D x 4 bytes = %.0f MB in %.1f ms: "
+        std::printf("full bake %.1f ms; read bandwidth (all threads) %.2f GB/s, N x D x 4 bytes = %.0f MB in %.1f ms: "
                     "bake = %.2f x the bandwidth limit\n",
                     bake_full * 1e3, bandwidth / 1e9, stream_bytes / 1e6, stream_bytes / bandwidth * 1e3,
                     bake_full / (stream_bytes / bandwidth));

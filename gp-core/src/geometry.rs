@@ -114,10 +114,7 @@ pub fn normalize(v: Vec3) -> Result<Vec3, Error> {
         return Err(Error::NonFiniteDirection);
     }
     // Scale first so that huge or tiny (but normal) inputs neither overflow nor underflow.
-    let m = libm::fmax(
-        libm::fmax(libm::fabs(v[0]), libm::fabs(v[1])),
-        libm::fabs(v[2]),
-    );
+    let m = v[0].abs().max(v[1].abs()).max(v[2].abs());
     if m < f64::MIN_POSITIVE {
         return Err(Error::ZeroDirection);
     }

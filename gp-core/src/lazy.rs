@@ -85,7 +85,14 @@ impl<'s, 'm, 'a, const M: usize> LazyBake<'s, 'm, 'a, M> {
     /// Fills every block not yet filled, in order: a full bake into this storage, after which
     /// every lookup reads a ready block.
     pub fn fill(&self) {
-        for k in 0..self.blocks.len() {
+        self.fill_blocks(0..self.blocks.len());
+    }
+
+    /// Fills the blocks in `blocks` (indices of [`BAKE_BLOCK`]-bin blocks, clipped to
+    /// [`blocks_len`]) not yet filled: threads given disjoint ranges bake in parallel, and the
+    /// result is the same bits whoever fills a block.
+    pub fn fill_blocks(&self, blocks: core::ops::Range<usize>) {
+        for k in blocks.start..blocks.end.min(self.blocks.len()) {
             let _ = self.bin(k * BAKE_BLOCK);
         }
     }

@@ -339,7 +339,7 @@ impl<'a, const M: usize> Material<'a, M> {
         let mut out = [0.0f32; 3];
         for c in 0..3 {
             let v = if self.options.clamp_negative {
-                libm::fmax(rgb[c], 0.0)
+                rgb[c].max(0.0)
             } else {
                 rgb[c]
             };
@@ -360,7 +360,7 @@ impl<'a, const M: usize> Material<'a, M> {
             Interpolation::Trilinear => trilinear_blend(shape, hd, |b| match self.bin_value(b) {
                 Some(v) => v.map(|x| {
                     Some(if self.options.clamp_negative {
-                        libm::fmax(x, 0.0)
+                        x.max(0.0)
                     } else {
                         x
                     })
@@ -464,7 +464,7 @@ impl<'a, const M: usize> Material<'a, M> {
                     *v = space.to_physical(*v, self.model.space_scale(c, b));
                 }
                 // A MERL-layout table reads negative values as "missing", so a bake always clamps.
-                *v = finite_or_zero(libm::fmax(*v, 0.0)) as f64;
+                *v = finite_or_zero(v.max(0.0)) as f64;
             }
         }
     }

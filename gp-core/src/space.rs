@@ -83,7 +83,7 @@ pub const MIN_SCALE: f64 = 1e-9;
 /// ln(1 + e^z), without overflow.
 #[inline]
 fn softplus(z: f64) -> f64 {
-    libm::fmax(z, 0.0) + libm::log1p(libm::exp(-libm::fabs(z)))
+    z.max(0.0) + libm::log1p(libm::exp(-z.abs()))
 }
 
 impl DataSpace {
@@ -125,12 +125,12 @@ impl DataSpace {
 
     /// `T(ρ)`: a physical value (sr⁻¹, ≥ 0) in this space, with the value's `scale`.
     pub fn from_physical(&self, rho: f64, scale: f64) -> f64 {
-        let rho = libm::fmax(rho, 0.0);
+        let rho = rho.max(0.0);
         match *self {
             DataSpace::Linear => rho,
             DataSpace::Softplus { .. } => {
                 // τ ln(e^{r/τ} − 1) = r + τ ln(1 − e^{−r/τ}), exact for small and large r.
-                let r = libm::fmax(rho, scale * SOFTPLUS_FLOOR);
+                let r = rho.max(scale * SOFTPLUS_FLOOR);
                 r + scale * libm::log(-libm::expm1(-r / scale))
             }
             DataSpace::Power { exponent } => libm::pow(rho, exponent),
@@ -152,7 +152,7 @@ impl DataSpace {
                     r
                 }
             }
-            DataSpace::Power { exponent } => libm::pow(libm::fmax(y, 0.0), 1.0 / exponent),
+            DataSpace::Power { exponent } => libm::pow(y.max(0.0), 1.0 / exponent),
             DataSpace::Log { .. } => scale * libm::expm1(y),
         }
     }

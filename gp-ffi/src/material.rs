@@ -25,7 +25,8 @@ pub const GPB_INTERP_NEAREST: u32 = 0;
 pub const GPB_INTERP_TRILINEAR: u32 = 1;
 /// No bake: every lookup blends the kept model rows (the default; no extra memory).
 pub const GPB_BAKE_NONE: u32 = 0;
-/// Bake the whole table when the material is made (3 × bins f32; MERL-table lookup speed).
+/// Bake the whole table when the material is made, on every core (3 × bins f32; MERL-table
+/// lookup speed).
 pub const GPB_BAKE_FULL: u32 = 1;
 /// Bake block by block on first touch, lock-free from any number of threads (the same memory
 /// as FULL, reserved at creation; a scene pays only for the bins it reads).
@@ -139,6 +140,20 @@ impl GpbMaterial {
     }
 }
 
+/// A full bake on every core: each thread fills one contiguous range of blocks (a panic in
+/// one is resumed here, inside the caller's panic boundary).
+fn fill_in_parallel(lazy: LazyBake<'_, '_, 'static, { GPB_MAX_CAPACITY as usize }>, blocks: usize) {
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .clamp(1, 16);
+    std::thread::scope(|scope| {
+        for t in 1..threads {
+            scope.spawn(move || lazy.fill_blocks(t * blocks / threads..(t + 1) * blocks / threads));
+        }
+        lazy.fill_blocks(0..blocks / threads);
+    });
+}
+
 /// The default options: capacity GPB_MAX_CAPACITY (every row, so exact, for models of up to 256
 /// materials), threshold 1e-6, nearest, clamping on. Lower the capacity for speed where the
 /// error is acceptable (README, Performance), or bake.
@@ -250,7 +265,7 @@ pub unsafe extern "C" fn gpb_material_new(
             GPB_BAKE_FULL => {
                 let (values, blocks) = storage();
                 match LazyBake::new(&material, &values, &blocks) {
-                    Ok(lazy) => lazy.fill(),
+                    Ok(lazy) => fill_in_parallel(lazy, blocks_len(bins)),
                     Err(e) => return fail_core("gpb_material_new", &e),
                 }
                 Baked::Full { values, blocks }
