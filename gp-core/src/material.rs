@@ -25,6 +25,7 @@ use heapless::Vec;
 
 use crate::brdf::{Brdf, TableBrdf};
 use crate::error::Error;
+use crate::format::Layout;
 use crate::geometry::HalfDiff;
 use crate::kernel::kriging_weights;
 use crate::model::Model;
@@ -210,7 +211,7 @@ impl<'a, const M: usize> Material<'a, M> {
         let valid_values = 3.0 * model.header().valid_bins as f64;
         // Blending a whole block beats gathering the kept rows unless few are kept.
         let mut dense: Vec<[f32; 3], M> = Vec::new();
-        if model.bin_block(0).is_some() && n <= M && 4 * rows.len() >= n {
+        if model.layout() == Layout::BinMajor && n <= M && 4 * rows.len() >= n {
             // Cannot fail: n ≤ M.
             let _ = dense.resize(n, [0.0; 3]);
             for r in &rows {

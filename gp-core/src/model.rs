@@ -521,10 +521,7 @@ impl<'a> Model<'a> {
             return None;
         }
         let values = 3 * self.material_count();
-        let size = match self.header.precision {
-            Precision::F32 => 4,
-            Precision::F16 => 2,
-        };
+        let size = self.header.precision.dtype().size();
         let start = self.header.rows.offset as usize + b * values * size;
         let bytes = self.bytes.get(start..start + values * size)?;
         Some(match self.header.precision {

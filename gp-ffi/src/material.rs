@@ -69,14 +69,23 @@ type CoreMaterial = Material<'static, { GPB_MAX_CAPACITY as usize }>;
 /// bin-interleaved, so a lookup reads one cache line); a full bake fills it at creation.
 enum Baked {
     None,
-    Full {
-        values: Box<[AtomicU32]>,
-        blocks: Box<[AtomicU8]>,
-    },
-    Lazy {
-        values: Box<[AtomicU32]>,
-        blocks: Box<[AtomicU8]>,
-    },
+    Full(BakeStorage),
+    Lazy(BakeStorage),
+}
+
+/// A [`LazyBake`]'s values and block states, all empty.
+struct BakeStorage {
+    values: Box<[AtomicU32]>,
+    blocks: Box<[AtomicU8]>,
+}
+
+impl BakeStorage {
+    fn new(bins: usize) -> Self {
+        BakeStorage {
+            values: (0..values_len(bins)).map(|_| AtomicU32::new(0)).collect(),
+            blocks: (0..blocks_len(bins)).map(|_| AtomicU8::new(0)).collect(),
+        }
+    }
 }
 
 /// A material (opaque to C). Holds a reference to its model.
@@ -97,9 +106,9 @@ impl GpbMaterial {
     fn bake(&self) -> Option<LazyBake<'_, '_, 'static, { GPB_MAX_CAPACITY as usize }>> {
         match &self.baked {
             Baked::None => None,
-            Baked::Full { values, blocks } | Baked::Lazy { values, blocks } => {
+            Baked::Full(storage) | Baked::Lazy(storage) => {
                 // Cannot fail: the storage was made for this material's shape.
-                LazyBake::new(&self.material, values, blocks).ok()
+                LazyBake::new(&self.material, &storage.values, &storage.blocks).ok()
             }
         }
     }
@@ -127,7 +136,7 @@ impl GpbMaterial {
             // A lazy material samples from its unbaked values, so that building the table does
             // not fill the whole lazy bake.
             let built = match &self.baked {
-                Baked::Lazy { .. } => Sampler::build(&self.material, SAMPLER, &mut storage).is_ok(),
+                Baked::Lazy(_) => Sampler::build(&self.material, SAMPLER, &mut storage).is_ok(),
                 _ => self.with_brdf(|b| Sampler::build(b, SAMPLER, &mut storage).is_ok()),
             };
             if built {
@@ -255,25 +264,16 @@ pub unsafe extern "C" fn gpb_material_new(
             Err(e) => return fail_core("gpb_material_new", &e),
         };
         let bins = material.model().shape().bins();
-        let storage = || -> (Box<[AtomicU32]>, Box<[AtomicU8]>) {
-            (
-                (0..values_len(bins)).map(|_| AtomicU32::new(0)).collect(),
-                (0..blocks_len(bins)).map(|_| AtomicU8::new(0)).collect(),
-            )
-        };
         let baked = match bake {
             GPB_BAKE_FULL => {
-                let (values, blocks) = storage();
-                match LazyBake::new(&material, &values, &blocks) {
-                    Ok(lazy) => fill_in_parallel(lazy, blocks_len(bins)),
+                let storage = BakeStorage::new(bins);
+                match LazyBake::new(&material, &storage.values, &storage.blocks) {
+                    Ok(lazy) => fill_in_parallel(lazy, storage.blocks.len()),
                     Err(e) => return fail_core("gpb_material_new", &e),
                 }
-                Baked::Full { values, blocks }
+                Baked::Full(storage)
             }
-            GPB_BAKE_LAZY => {
-                let (values, blocks) = storage();
-                Baked::Lazy { values, blocks }
-            }
+            GPB_BAKE_LAZY => Baked::Lazy(BakeStorage::new(bins)),
             _ => Baked::None,
         };
         let boxed = Box::new(GpbMaterial {
