@@ -185,31 +185,26 @@ double block_read_ns(size_t n_rows, size_t bins, size_t lookups, int rounds, flo
     return times[times.size() / 2];
 }
 
-// Read bandwidth of all hardware threads (as many as a full bake uses) streaming a buffer far
-// larger than the caches, each its own part: bytes/s.
-double read_bandwidth(float &sink) {
-    std::vector<float> buffer(size_t(64) << 20, 1.0f);  // 256 MB
+// Read bandwidth of all hardware threads (as many as a full bake uses) streaming `buffer` (far
+// larger than the caches), each its own part, once: bytes/s.
+double read_bandwidth(const std::vector<float> &buffer, float &sink) {
     const unsigned threads = std::max(1u, std::min(16u, std::thread::hardware_concurrency()));
-    double best = 0;
-    for (int round = 0; round < 3; ++round) {
-        std::vector<float> sums(threads, 0.0f);
-        auto start = Clock::now();
-        std::vector<std::thread> pool;
-        for (unsigned t = 0; t < threads; ++t) {
-            pool.emplace_back([&, t] {
-                const size_t begin = buffer.size() / threads * t, end = buffer.size() / threads * (t + 1);
-                float acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-                for (size_t k = begin; k + 8 <= end; k += 8)
-                    for (int l = 0; l < 8; ++l) acc[l] += buffer[k + l];
-                for (float a : acc) sums[t] += a;
-            });
-        }
-        for (auto &th : pool) th.join();
-        double s = seconds_since(start);
-        for (float a : sums) sink += a;
-        best = std::max(best, buffer.size() * sizeof(float) / s);
+    std::vector<float> sums(threads, 0.0f);
+    auto start = Clock::now();
+    std::vector<std::thread> pool;
+    for (unsigned t = 0; t < threads; ++t) {
+        pool.emplace_back([&, t] {
+            const size_t begin = buffer.size() / threads * t, end = buffer.size() / threads * (t + 1);
+            float acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+            for (size_t k = begin; k + 8 <= end; k += 8)
+                for (int l = 0; l < 8; ++l) acc[l] += buffer[k + l];
+            for (float a : acc) sums[t] += a;
+        });
     }
-    return best;
+    for (auto &th : pool) th.join();
+    double s = seconds_since(start);
+    for (float a : sums) sink += a;
+    return buffer.size() * sizeof(float) / s;
 }
 
 std::string stem(const std::string &path) {
@@ -288,6 +283,7 @@ int main(int argc, char **argv) {
             std::uniform_real_distribution<float> d(0.0f, 1.0f);
             for (auto &x : us) x = {d(rng), d(rng)};
         }
+        std::vector<Vec3> batch(64);
         using Measure = std::pair<const char *, std::function<void(size_t)>>;
         const std::vector<Measure> measures = {
             {"client MERL nearest (fp32 interleaved)",
@@ -301,6 +297,13 @@ int main(int argc, char **argv) {
                  float rgb[3];
                  gpb_material_eval(none.get(), pairs.wi[k].data(), pairs.wo[k].data(), rgb);
                  sink += rgb[0];
+             }},
+            {"eval_batch of 64, GPB_BAKE_NONE",
+             [&](size_t k) {
+                 if (k % 64 != 0) return;
+                 const size_t n = std::min<size_t>(64, n_pairs - k);
+                 gpb_material_eval_batch(none.get(), n, pairs.wi[k].data(), pairs.wo[k].data(), batch[0].data());
+                 sink += batch[0][0];
              }},
             {"eval, GPB_BAKE_FULL",
              [&](size_t k) {
@@ -333,8 +336,12 @@ int main(int argc, char **argv) {
         for (auto &t : times) ns.push_back(median(t));
 
         // First frame: a 256² sphere with a lazy material, and with a full bake before it.
-        std::vector<double> lazy_times, full_times, bake_times;
-        for (int r = 0; r < std::min(rounds, 3); ++r) {
+        // Each round also measures the bandwidth, so that the bake's ratio to it compares times
+        // taken under the same load of this (possibly shared) machine.
+        std::vector<double> lazy_times, full_times, bake_times, bandwidths;
+        const std::vector<float> stream(size_t(64) << 20, 1.0f);  // 256 MB
+        for (int r = 0; r < std::max(rounds, 3); ++r) {
+            bandwidths.push_back(read_bandwidth(stream, sink));
             auto start = Clock::now();
             Material lazy = make_material(model.get(), between, GPB_BAKE_LAZY);
             sphere_image(lazy.get(), sink);
@@ -346,7 +353,7 @@ int main(int argc, char **argv) {
             full_times.push_back(seconds_since(start));
         }
         const double bake_full = median(bake_times);
-        const double bandwidth = read_bandwidth(sink);
+        const double bandwidth = median(bandwidths);
         const double block_ns = block_read_ns(count, table.bins(), n_pairs, rounds, sink);
         const double stream_bytes = double(count) * 3.0 * double(table.bins()) * 4.0;
 
@@ -358,8 +365,8 @@ int main(int argc, char **argv) {
         std::printf("memory limit of an unbaked lookup (one random %u-float block, no geometry): %.1f ns; "
                     "eval, GPB_BAKE_NONE = %.2f x that, %.2f x (that + the client's lookup)\n",
                     3 * count, block_ns, ns[1] / block_ns, ns[1] / (block_ns + ns[0]));
-        std::printf("sample = %.2f x its material's eval (GPB_BAKE_NONE), %.2f x (GPB_BAKE_FULL)\n", ns[3] / ns[1],
-                    ns[4] / ns[2]);
+        std::printf("sample = %.2f x its material's eval (GPB_BAKE_NONE), %.2f x (GPB_BAKE_FULL)\n", ns[4] / ns[1],
+                    ns[5] / ns[3]);
         std::printf("sampler build on first sample: %.1f ms (GPB_BAKE_NONE), %.1f ms (GPB_BAKE_FULL)\n",
                     sampler_none * 1e3, sampler_full * 1e3);
         std::printf("full bake %.1f ms; read bandwidth (all threads) %.2f GB/s, N x D x 4 bytes = %.0f MB in %.1f ms: "

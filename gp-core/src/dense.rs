@@ -8,9 +8,15 @@
 //! rows) instead of gathering the kept rows one by one. The sum runs in [`LANES`] independent
 //! f32 accumulators, a multiple of 3 so that lane k always holds channel k mod 3 and of 4 and 8
 //! so that it fills SSE and AVX registers: LLVM vectorises the loop for the compile-time target
-//! features (SSE2 on any x86-64; build with `-C target-cpu=native` for AVX2 and FMA). No
-//! `core::arch`, so the crate stays free of `unsafe`. The order of the sum is fixed by the
-//! block, so every lookup and every bake of a bin gives the same bits whatever the thread.
+//! features (SSE2 on any x86-64; build with `-C target-cpu=native` for AVX2 and FMA), without
+//! `core::arch`. The order of the sum is fixed by the block, so every lookup and every bake of a
+//! bin gives the same bits whatever the thread.
+//!
+//! A single lookup waits for its block's misses; a batch need not. [`prefetch`] asks for a
+//! block's cache lines without waiting for them, so that [`Material::eval_batch`](
+//! crate::Material::eval_batch) and the bakes request the blocks of lookups a few ahead while
+//! they blend the current one. It is this crate's one use of `unsafe` (`core::arch`'s prefetch
+//! hint, x86-64 only; elsewhere it does nothing).
 //!
 //! ```
 //! use gp_core::dense::{blend, Block};
@@ -23,6 +29,8 @@
 //! let coefficients = [0.5f32, 0.5, 0.5, 0.25, 0.25, 0.25];
 //! assert_eq!(blend(Block::F32(&values), &coefficients), [3.0, 6.0, 9.0]);
 //! ```
+
+use wide::f32x8;
 
 /// Accumulator lanes: a multiple of 3 (channels) and of 8 (f32 in an AVX register).
 pub const LANES: usize = 24;
@@ -41,10 +49,10 @@ pub enum Block<'a> {
 #[inline]
 pub fn blend(block: Block<'_>, coefficients: &[f32]) -> [f32; 3] {
     match block {
-        Block::F32(bytes) => blend_with::<4>(bytes, coefficients, |v| {
+        Block::F32(bytes) => blend_with::<4, { 4 * LANES }>(bytes, coefficients, |v| {
             f32::from_le_bytes([v[0], v[1], v[2], v[3]])
         }),
-        Block::F16(bytes) => blend_with::<2>(bytes, coefficients, |v| {
+        Block::F16(bytes) => blend_with::<2, { 2 * LANES }>(bytes, coefficients, |v| {
             f16_to_f32(u16::from_le_bytes([v[0], v[1]]))
         }),
     }
@@ -53,6 +61,26 @@ pub fn blend(block: Block<'_>, coefficients: &[f32]) -> [f32; 3] {
 /// IEEE binary16 to f32 without branches, so that the blend loop vectorises: the exponent and
 /// mantissa move into f32's positions and a multiplication by 2¹¹² rebiases them (subnormals
 /// included, since f32 keeps them); infinities and NaNs are selected apart.
+/// Asks the memory system for every cache line of `bytes` without waiting for them: a hint,
+/// which changes no value and no bit of any result, only when the lines arrive.
+#[inline(always)]
+pub fn prefetch(bytes: &[u8]) {
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse"))]
+    for line in bytes.chunks(64) {
+        // SAFETY: `_mm_prefetch` is unsafe only because it needs the SSE target feature, which
+        // the cfg above proves is enabled for this build. PREFETCHT0 is a hint: it never faults,
+        // whatever the address, and writes nothing; the address is also in bounds (a slice's).
+        #[allow(unsafe_code)]
+        unsafe {
+            core::arch::x86_64::_mm_prefetch::<{ core::arch::x86_64::_MM_HINT_T0 }>(
+                line.as_ptr().cast::<i8>(),
+            );
+        }
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "sse")))]
+    let _ = bytes;
+}
+
 #[inline(always)]
 fn f16_to_f32(h: u16) -> f32 {
     let h = h as u32;
@@ -64,11 +92,12 @@ fn f16_to_f32(h: u16) -> f32 {
 }
 
 #[inline(always)]
-fn blend_with<const BYTES: usize>(
+fn blend_with<const BYTES: usize, const CHUNK: usize>(
     bytes: &[u8],
     coefficients: &[f32],
     decode: impl Fn(&[u8]) -> f32,
 ) -> [f32; 3] {
+    const { assert!(CHUNK == BYTES * LANES) };
     // One read per cache line first: all of the block's misses are then in flight at once,
     // instead of as many as the out-of-order window reaches into the blend loop.
     let mut touched = 0u8;
@@ -76,23 +105,39 @@ fn blend_with<const BYTES: usize>(
         touched ^= line[0];
     }
     core::hint::black_box(touched);
-    let mut lanes = [0.0f32; LANES];
-    let mut values = bytes.chunks_exact(BYTES * LANES);
-    let mut weights = coefficients.chunks_exact(LANES);
-    for (v, w) in (&mut values).zip(&mut weights) {
-        for k in 0..LANES {
-            lanes[k] += w[k] * decode(&v[k * BYTES..(k + 1) * BYTES]);
+    // The lanes as SIMD vectors (`wide`, over core::arch for the build's target features) in
+    // fixed-size chunks: as plain arrays, LLVM's SLP vectoriser grouped them by channel, two at
+    // a time, with scalar gathers.
+    let mut groups = [f32x8::ZERO; LANES / 8];
+    for (v, w) in bytes
+        .chunks_exact(CHUNK)
+        .zip(coefficients.chunks_exact(LANES))
+    {
+        let (Ok(v), Ok(w)) = (<&[u8; CHUNK]>::try_from(v), <&[f32; LANES]>::try_from(w)) else {
+            continue; // chunks_exact's chunks have exactly these lengths
+        };
+        for (g, group) in groups.iter_mut().enumerate() {
+            let x: [f32; 8] = core::array::from_fn(|l| {
+                let k = 8 * g + l;
+                decode(&v[k * BYTES..(k + 1) * BYTES])
+            });
+            let c: [f32; 8] = core::array::from_fn(|l| w[8 * g + l]);
+            *group += f32x8::from(c) * f32x8::from(x);
         }
     }
     let mut rgb = [0.0f32; 3];
-    for (k, lane) in lanes.iter().enumerate() {
-        rgb[k % 3] += lane;
+    for (g, group) in groups.iter().enumerate() {
+        for (l, lane) in group.to_array().iter().enumerate() {
+            rgb[(8 * g + l) % 3] += lane;
+        }
     }
     // The remainders start at a multiple of LANES, so value k is channel k mod 3 again.
-    for (k, (v, w)) in values
-        .remainder()
+    let full = bytes.len().min(coefficients.len() * BYTES) / CHUNK;
+    let values_rest = bytes.get(full * CHUNK..).unwrap_or(&[]);
+    let weights_rest = coefficients.get(full * LANES..).unwrap_or(&[]);
+    for (k, (v, w)) in values_rest
         .chunks_exact(BYTES)
-        .zip(weights.remainder())
+        .zip(weights_rest)
         .enumerate()
     {
         rgb[k % 3] += w * decode(v);

@@ -36,7 +36,8 @@
 //! assert_eq!(table.eval([0.0, 0.0, -1.0], [0.0, 0.0, 1.0], Interpolation::Nearest), [0.0; 3]);
 //! ```
 #![no_std]
-#![forbid(unsafe_code)]
+// One audited exception, `dense::prefetch` (a cache hint); everything else is safe code.
+#![deny(unsafe_code)]
 
 #[cfg(feature = "std")]
 extern crate std;

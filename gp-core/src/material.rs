@@ -45,6 +45,10 @@ pub const STACK_SCRATCH: usize = 2048;
 /// Bins a bake computes at once (and a lazy bake fills on first touch).
 pub const BAKE_BLOCK: usize = 256;
 
+/// Pairs [`Material::eval_batch`] looks ahead: enough outstanding blocks to cover a miss's
+/// latency, few enough that their lines stay in L1 until they are blended.
+const BATCH_AHEAD: usize = 8;
+
 /// How a material is made and evaluated.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MaterialOptions {
@@ -390,6 +394,8 @@ impl<'a, const M: usize> Material<'a, M> {
     }
 
     /// [`eval`](Self::eval) for many pairs; `out.len()` must equal `wi.len()` and `wo.len()`.
+    /// Same values as `eval` pair by pair; faster, since the lookups of a few pairs ahead are
+    /// requested from memory while the current one is blended.
     pub fn eval_batch(
         &self,
         wi: &[[f32; 3]],
@@ -406,8 +412,35 @@ impl<'a, const M: usize> Material<'a, M> {
                 },
             });
         }
-        for ((a, b), o) in wi.iter().zip(wo).zip(out.iter_mut()) {
-            *o = self.eval(*a, *b);
+        if self.options.interpolation != Interpolation::Nearest {
+            for ((a, b), o) in wi.iter().zip(wo).zip(out.iter_mut()) {
+                *o = self.eval(*a, *b);
+            }
+            return Ok(());
+        }
+        // The bins of the next AHEAD pairs are found and their lines requested before the
+        // current pair is blended, so that up to AHEAD lookups' misses overlap.
+        let shape = self.model.shape();
+        let mut ahead = [None; BATCH_AHEAD];
+        let request = |k: usize| {
+            let b = wi
+                .get(k)
+                .zip(wo.get(k))
+                .and_then(|(a, b)| shape.nearest_offset(*a, *b));
+            if let Some(b) = b {
+                self.model.prefetch_bin(b);
+            }
+            b
+        };
+        for (k, slot) in ahead.iter_mut().enumerate() {
+            *slot = request(k);
+        }
+        for (k, o) in out.iter_mut().enumerate() {
+            let bin = core::mem::replace(&mut ahead[k % BATCH_AHEAD], request(k + BATCH_AHEAD));
+            *o = match bin {
+                Some(b) => self.finish(self.bin_value(b).unwrap_or([0.0; 3])),
+                None => [0.0; 3],
+            };
         }
         Ok(())
     }

@@ -530,6 +530,33 @@ impl<'a> Model<'a> {
         })
     }
 
+    /// Asks for the cache lines a lookup of bin `b` reads (its block of rows in a bin-major
+    /// model, the mean's values, the space's scales and the valid mask's byte) without waiting
+    /// for them ([`crate::dense::prefetch`]); out-of-range bins ask for nothing.
+    #[inline]
+    pub fn prefetch_bin(&self, b: usize) {
+        if b >= self.shape().bins() {
+            return;
+        }
+        if let Some(Block::F32(bytes) | Block::F16(bytes)) = self.bin_block(b) {
+            crate::dense::prefetch(bytes);
+        }
+        let size = self.header.precision.dtype().size();
+        let h = &self.header;
+        for (array, start, len) in [
+            (h.mean, 3 * b * size, 3 * size),
+            (h.valid, b / 8, 1),
+            (h.space_scales, 12 * b, 12),
+        ] {
+            let start = array.offset as usize + start;
+            if array.len > 0 {
+                if let Some(bytes) = self.bytes.get(start..start + len) {
+                    crate::dense::prefetch(bytes);
+                }
+            }
+        }
+    }
+
     /// Material `i`'s stored value at channel `c`, bin `b` (physical = stored ×
     /// [`row_scale`](Self::row_scale)(i)).
     #[inline]

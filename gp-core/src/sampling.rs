@@ -363,15 +363,19 @@ impl<'a> Sampler<'a> {
     }
 
     /// The first index whose CDF entry exceeds u, and u's position within it.
+    /// Branch-free (the comparisons are random, so a branch would mispredict half of them):
+    /// the answer stays in `lo .. lo + size`, and is `len − 1` when no entry exceeds u.
     fn search(cdf: &[f32], stride: usize, len: usize, u: f64) -> (usize, f64) {
-        let (mut lo, mut hi) = (0usize, len - 1);
-        while lo < hi {
-            let mid = (lo + hi) / 2;
-            if (cdf[mid * stride] as f64) > u {
-                hi = mid;
+        let (mut lo, mut size) = (0usize, len);
+        while size > 1 {
+            let half = size / 2;
+            let mid = lo + half;
+            lo = if (cdf[(mid - 1) * stride] as f64) <= u {
+                mid
             } else {
-                lo = mid + 1;
-            }
+                lo
+            };
+            size -= half;
         }
         let (a, b) = (Self::before(cdf, stride, lo), cdf[lo * stride] as f64);
         let f = if b > a { (u - a) / (b - a) } else { 0.5 };
@@ -516,11 +520,12 @@ impl<'a> Sampler<'a> {
         if wi[2] <= 0.0 {
             return BrdfSample::NONE;
         }
+        // The BRDF first: its table read (a likely cache miss) then overlaps the pdf's work.
+        let f = brdf.eval(wi32, wo);
         let pdf = self.pdf_in(&frame, wi);
         if !(pdf > 0.0 && pdf.is_finite()) {
             return BrdfSample::NONE;
         }
-        let f = brdf.eval(wi32, wo);
         // cos θi of the unit direction (wi is within f32 rounding of unit length).
         let cos = wi[2] / libm::sqrt(dot(wi, wi));
         let weight = f.map(|v| {

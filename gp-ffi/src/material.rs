@@ -364,29 +364,38 @@ pub unsafe extern "C" fn gpb_material_eval_batch(
                 "gpb_material_eval_batch: pointers must not be NULL",
             );
         }
-        let Some(len) = n.checked_mul(3).filter(|l| *l <= isize::MAX as usize / 4) else {
+        // A slice may span at most isize::MAX bytes.
+        if n.checked_mul(12)
+            .is_none_or(|bytes| bytes > isize::MAX as usize)
+        {
             return fail(
                 GPB_INVALID_ARGUMENT,
                 format!("gpb_material_eval_batch: n = {n} is too large"),
             );
-        };
-        // SAFETY: non-null, valid for `len` floats by the contract, and `rgb` does not alias
-        // the inputs (they are const).
+        }
+        // SAFETY: non-null, valid for 3·n floats (at most isize::MAX bytes, checked above)
+        // by the contract, so for n `[f32; 3]` (same alignment as f32, no padding); `rgb` does
+        // not alias the inputs (they are const).
         let (m, wi, wo, rgb) = unsafe {
             (
                 &*material,
-                std::slice::from_raw_parts(wi, len),
-                std::slice::from_raw_parts(wo, len),
-                std::slice::from_raw_parts_mut(rgb, len),
+                std::slice::from_raw_parts(wi.cast::<[f32; 3]>(), n),
+                std::slice::from_raw_parts(wo.cast::<[f32; 3]>(), n),
+                std::slice::from_raw_parts_mut(rgb.cast::<[f32; 3]>(), n),
             )
         };
-        for ((a, b), out) in wi
-            .chunks_exact(3)
-            .zip(wo.chunks_exact(3))
-            .zip(rgb.chunks_exact_mut(3))
-        {
-            let v = m.eval([a[0], a[1], a[2]], [b[0], b[1], b[2]]);
-            out.copy_from_slice(&v);
+        match m.bake() {
+            Some(lazy) => {
+                for ((a, b), out) in wi.iter().zip(wo).zip(rgb.iter_mut()) {
+                    *out = lazy.eval(*a, *b);
+                }
+            }
+            // The lengths are equal by construction, so this cannot fail.
+            None => {
+                if let Err(e) = m.material.eval_batch(wi, wo, rgb) {
+                    return fail_core("gpb_material_eval_batch", &e);
+                }
+            }
         }
         GPB_OK
     })

@@ -27,3 +27,26 @@ pub(crate) fn ffi_boundary<T>(on_panic: T, body: impl FnOnce() -> T) -> T {
 pub(crate) fn ffi_status(body: impl FnOnce() -> GpbStatus) -> GpbStatus {
     ffi_boundary(GPB_PANIC, body)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::{gpb_last_error_message, GPB_OK};
+
+    /// A panic inside the boundary comes out as GPB_PANIC (or the neutral value) with its
+    /// message, and the next call still works: the test-only entry point is this body.
+    #[test]
+    fn a_panic_becomes_gpb_panic_and_a_message() {
+        let message = || {
+            // SAFETY: the message pointer is a live, NUL-terminated thread-local string.
+            unsafe { std::ffi::CStr::from_ptr(gpb_last_error_message()) }
+                .to_string_lossy()
+                .into_owned()
+        };
+        assert_eq!(ffi_status(|| panic!("probe {}", 7)), GPB_PANIC);
+        assert_eq!(message(), "internal error (please report): probe 7");
+        assert_eq!(ffi_boundary(-1.0f64, || panic!("static probe")), -1.0);
+        assert_eq!(message(), "internal error (please report): static probe");
+        assert_eq!(ffi_status(|| GPB_OK), GPB_OK);
+    }
+}

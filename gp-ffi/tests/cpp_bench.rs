@@ -56,6 +56,7 @@ fn cpp_bench_agrees_with_its_own_merl_reader_and_reports_every_measure() {
     for measure in [
         "client MERL nearest",
         "eval, GPB_BAKE_NONE",
+        "eval_batch of 64, GPB_BAKE_NONE",
         "eval, GPB_BAKE_FULL",
         "sample, GPB_BAKE_NONE",
         "sample, GPB_BAKE_FULL",

@@ -305,6 +305,29 @@ fn bake_concurrency_and_bad_input() {
         m.eval_batch(&wi, &wo, &mut out).unwrap();
         assert!(out == serial);
         assert!(m.eval_batch(&wi[1..], &wo, &mut out).is_err());
+        // The batch looks a few pairs ahead: pairs without a bin (NaN, below the horizon) at
+        // any position, and lengths around the look-ahead, give eval's bits pair by pair.
+        let mut mixed: Vec<([f32; 3], [f32; 3])> = dirs.iter().take(40).cloned().collect();
+        for k in [0, 3, 8, 9, 17] {
+            mixed[k].0 = if k % 2 == 0 {
+                [f32::NAN, 0.0, 1.0]
+            } else {
+                [0.0, 0.0, -1.0]
+            };
+        }
+        for len in [0, 1, 7, 8, 9, 16, 40] {
+            let (wi, wo): (Vec<_>, Vec<_>) = mixed[..len].iter().cloned().unzip();
+            let mut out = vec![[7.0f32; 3]; len];
+            m.eval_batch(&wi, &wo, &mut out).unwrap();
+            for k in 0..len {
+                let want = m.eval(wi[k], wo[k]);
+                assert!(
+                    out[k].map(f32::to_bits) == want.map(f32::to_bits),
+                    "{interpolation:?}, length {len}, pair {k}: {:?} against {want:?}",
+                    out[k]
+                );
+            }
+        }
         for bad in [
             [f32::NAN, 0.0, 1.0],
             [0.0, 0.0, -1.0],

@@ -1,0 +1,180 @@
+//! The C API's edges, called from Rust: NULL arrays with a live material, empty and NULL
+//! batches, bake paths that are NULL or not UTF-8, zero-length bytes; and the bake written to a
+//! file against the material's own evaluations, read back through an independent MERL reader
+//! (gp-train's) and the MERL reference lookup.
+
+mod common;
+
+use std::ffi::{CStr, CString};
+use std::os::unix::ffi::OsStrExt;
+
+use gp_core::{Interpolation, MerlTable};
+use gp_train::io::merl::MerlFile;
+use gpbrdf::error::*;
+use gpbrdf::material::*;
+use gpbrdf::model::*;
+
+use common::*;
+
+fn last_error() -> String {
+    // SAFETY: the message is a live, NUL-terminated thread-local string.
+    unsafe { CStr::from_ptr(gpb_last_error_message()) }
+        .to_string_lossy()
+        .into_owned()
+}
+
+#[test]
+fn null_arrays_empty_batches_bad_paths_and_the_bake_file() {
+    let dir = scratch("c-api-edges");
+    let (model_path, _) = small_model(&dir, 4, 2);
+    let path = CString::new(model_path.as_os_str().as_bytes()).unwrap();
+    let mut model: *mut GpbModel = std::ptr::null_mut();
+    // SAFETY: NUL-terminated path, valid out-pointer.
+    assert_eq!(unsafe { gpb_model_open(path.as_ptr(), &mut model) }, GPB_OK);
+
+    // Zero bytes, from a valid pointer.
+    let mut other: *mut GpbModel = std::ptr::null_mut();
+    let byte = [0u8; 1];
+    // SAFETY: a valid pointer with length 0.
+    let status = unsafe { gpb_model_from_bytes(byte.as_ptr(), 0, &mut other) };
+    assert_eq!(status, GPB_FORMAT);
+    assert!(other.is_null());
+    assert!(last_error().contains("truncated"), "{}", last_error());
+
+    let mut latent = [0.0f32; 2];
+    // SAFETY: live model, two writable floats.
+    let status = unsafe { gpb_model_latent_point(model, 1, latent.as_mut_ptr(), 2) };
+    assert_eq!(status, GPB_OK);
+    latent[0] += 0.2;
+    let mut m: *mut GpbMaterial = std::ptr::null_mut();
+    // SAFETY: live model, 2 latent floats, default options (NULL), valid out-pointer.
+    let status = unsafe { gpb_material_new(model, latent.as_ptr(), 2, std::ptr::null(), &mut m) };
+    assert_eq!(status, GPB_OK);
+
+    let (wi, wo) = ([0.1f32, 0.2, 0.97], [-0.3f32, 0.1, 0.95]);
+    let null = std::ptr::null::<f32>();
+    // NULL directions give 0; NULL rgb does nothing (and does not crash).
+    for (a, b) in [(null, wo.as_ptr()), (wi.as_ptr(), null), (null, null)] {
+        let mut rgb = [7.0f32; 3];
+        // SAFETY: live material; non-NULL arrays hold 3 floats.
+        unsafe { gpb_material_eval(m, a, b, rgb.as_mut_ptr()) };
+        assert_eq!(rgb, [0.0; 3]);
+    }
+    // SAFETY: as above, with rgb NULL.
+    unsafe { gpb_material_eval(m, wi.as_ptr(), wo.as_ptr(), std::ptr::null_mut()) };
+    let mut rgb = [0.0f32; 3];
+    // SAFETY: live material, 3 floats each.
+    unsafe { gpb_material_eval(m, wi.as_ptr(), wo.as_ptr(), rgb.as_mut_ptr()) };
+    assert!(rgb.iter().all(|v| *v > 0.0), "{rgb:?}");
+
+    // Batches: n = 0 is a no-op; NULL arrays are refused whatever n is.
+    let mut out = [9.0f32; 3];
+    // SAFETY: live material, n = 0 (nothing read or written).
+    let status =
+        unsafe { gpb_material_eval_batch(m, 0, wi.as_ptr(), wo.as_ptr(), out.as_mut_ptr()) };
+    assert_eq!((status, out), (GPB_OK, [9.0; 3]));
+    for n in [0, 1] {
+        for k in 0..3 {
+            let arrays = [wi.as_ptr(), wo.as_ptr(), out.as_ptr()];
+            let mut p = arrays;
+            p[k] = null;
+            // SAFETY: live material; the non-NULL arrays hold 3 floats.
+            let status = unsafe { gpb_material_eval_batch(m, n, p[0], p[1], p[2].cast_mut()) };
+            assert_eq!(status, GPB_NULL_POINTER, "n {n}, array {k}");
+            assert!(last_error().contains("NULL"), "{}", last_error());
+        }
+    }
+    // SAFETY: live material, n so large that 12·n bytes overflow.
+    let status = unsafe {
+        gpb_material_eval_batch(
+            m,
+            usize::MAX / 4,
+            wi.as_ptr(),
+            wo.as_ptr(),
+            out.as_mut_ptr(),
+        )
+    };
+    assert_eq!(status, GPB_INVALID_ARGUMENT);
+    assert!(last_error().contains("too large"), "{}", last_error());
+
+    // Bake paths: NULL, not UTF-8, a folder that does not exist.
+    // SAFETY: live material, NULL path.
+    let status = unsafe { gpb_material_bake(m, std::ptr::null()) };
+    assert_eq!(status, GPB_NULL_POINTER);
+    let not_utf8 = CString::new(b"bake-\xff.binary".to_vec()).unwrap();
+    // SAFETY: live material, NUL-terminated path.
+    let status = unsafe { gpb_material_bake(m, not_utf8.as_ptr()) };
+    assert_eq!(status, GPB_INVALID_ARGUMENT);
+    assert!(last_error().contains("UTF-8"), "{}", last_error());
+    let missing = CString::new("/nonexistent/folder/bake.binary").unwrap();
+    // SAFETY: as above.
+    assert_eq!(unsafe { gpb_material_bake(m, missing.as_ptr()) }, GPB_IO);
+    assert!(
+        last_error().contains("/nonexistent/folder"),
+        "{}",
+        last_error()
+    );
+
+    // The bake file against eval: read by gp-train's reader, looked up with the MERL
+    // reference formulas (f64), at pairs spread over the hemisphere.
+    let bake_path = dir.join("bake.binary");
+    let c_bake = CString::new(bake_path.as_os_str().as_bytes()).unwrap();
+    // SAFETY: live material, NUL-terminated path.
+    let status = unsafe { gpb_material_bake(m, c_bake.as_ptr()) };
+    assert_eq!(status, GPB_OK, "{}", last_error());
+    let bytes = std::fs::read(&bake_path).unwrap();
+    let file = MerlFile::parse(&bytes, &bake_path).unwrap();
+    let table = MerlTable::new(file.shape, gp_core::MERL_SCALES, &file.values).unwrap();
+    let (mut compared, mut worst) = (0usize, 0.0f64);
+    for hd in gpbrdf_pairs() {
+        let (a, b) = hd;
+        let want = table.eval(a.map(f64::from), b.map(f64::from), Interpolation::Nearest);
+        let mut got = [0.0f32; 3];
+        // SAFETY: live material, 3 floats each.
+        unsafe { gpb_material_eval(m, a.as_ptr(), b.as_ptr(), got.as_mut_ptr()) };
+        for c in 0..3 {
+            let e = (got[c] as f64 - want[c]).abs() / want[c].abs().max(1e-3);
+            worst = worst.max(e);
+            compared += 1;
+        }
+    }
+    assert!(compared >= 3000);
+    // f32 rounding of the stored value, and pairs within rounding of a bin edge.
+    assert!(
+        worst <= 1e-5,
+        "bake file against eval: worst relative error {worst:e}"
+    );
+
+    // SAFETY: made above, freed once each.
+    unsafe {
+        gpb_material_free(m);
+        gpb_model_free(model);
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Direction pairs at bin centres (so that f32 and f64 geometry agree on the bin), both above
+/// the horizon.
+fn gpbrdf_pairs() -> Vec<([f32; 3], [f32; 3])> {
+    let mut out = Vec::new();
+    for th in 0..10 {
+        for td in 0..10 {
+            for pd in 0..20 {
+                let theta_h = ((th as f64 + 0.5) / 10.0).powi(2) * std::f64::consts::FRAC_PI_2;
+                let theta_d = (td as f64 + 0.5) / 10.0 * std::f64::consts::FRAC_PI_2;
+                let phi_d = (pd as f64 + 0.5) / 20.0 * std::f64::consts::PI;
+                let hd = gp_core::HalfDiff {
+                    theta_h,
+                    phi_h: 0.7,
+                    theta_d,
+                    phi_d,
+                };
+                let (wi, wo) = hd.to_directions();
+                if wi[2] > 1e-3 && wo[2] > 1e-3 {
+                    out.push((wi.map(|v| v as f32), wo.map(|v| v as f32)));
+                }
+            }
+        }
+    }
+    out
+}
