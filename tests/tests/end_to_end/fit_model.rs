@@ -255,3 +255,63 @@ fn an_input_failing_while_the_model_is_written_keeps_its_path_and_offset() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The valid mask bin by bin, and the stored mean value by value, against the input files read
+/// independently (`dense_z_and_bins`). The inputs miss different bins, in different materials
+/// and on each of the three channels, including runs across the chunks the Gram pass reads.
+#[test]
+fn valid_mask_and_mean_match_the_inputs_bin_by_bin() {
+    let (dir, paths) = database("fit-mask", 5, "8x8x16");
+    let bins = 8 * 8 * 16;
+    // (material, channel, bins it misses)
+    let holes: [(usize, usize, Vec<usize>); 5] = [
+        (0, 0, vec![0, 3, 100]),
+        (1, 1, vec![100, 200, 511, 512]),
+        (2, 2, vec![7, bins - 1]),
+        (3, 1, (300..340).collect()),
+        (4, 2, vec![650, 651, 900]),
+    ];
+    let (_, natural) = gpbrdf_tests::dense::dense_z_and_bins(&paths);
+    for (i, c, missing) in &holes {
+        let mut bytes = std::fs::read(&paths[*i]).unwrap();
+        for b in missing {
+            let at = 12 + 8 * (c * bins + b);
+            bytes[at..at + 8].copy_from_slice(&(-1.0f64).to_le_bytes());
+        }
+        std::fs::write(&paths[*i], bytes).unwrap();
+    }
+    let (z, valid) = gpbrdf_tests::dense::dense_z_and_bins(&paths);
+    let expected_missing: std::collections::BTreeSet<usize> =
+        holes.iter().flat_map(|h| h.2.iter().copied()).collect();
+    let expected: Vec<usize> = natural
+        .into_iter()
+        .filter(|b| !expected_missing.contains(b))
+        .collect();
+    assert_eq!(valid, expected, "the set-up's own mask");
+    assert!(valid.len() < bins - expected_missing.len() + 1);
+    let model_path = dir.join("m.gpb");
+    let opts = FitOptions {
+        max_evals: 100,
+        ..FitOptions::paper()
+    };
+    fit_to_file(&[dir.join("db")], &model_path, &opts, &Progress::hidden()).unwrap();
+    let bytes = std::fs::read(&model_path).unwrap();
+    let model = Model::from_bytes(&bytes).unwrap();
+    let mask: Vec<usize> = (0..bins).filter(|&b| model.is_valid_bin(b)).collect();
+    assert_eq!(mask, valid, "the model's valid bins against the inputs'");
+    assert_eq!(model.header().valid_bins, valid.len() as u64);
+    // The mean of the inputs (the paper's space is physical), at every valid bin and channel.
+    let n = z.len();
+    let mean_scale = model.row_scale(n);
+    for c in 0..3 {
+        for (k, &b) in valid.iter().enumerate() {
+            let want = (0..n).map(|i| z[i][c * valid.len() + k]).sum::<f64>() / n as f64;
+            let got = model.mean_value(c, b) as f64 * mean_scale;
+            assert!(
+                (got - want).abs() <= 1e-6 * want.abs().max(1e-6),
+                "mean at bin {b} channel {c}: {got} against {want}"
+            );
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
