@@ -758,3 +758,92 @@ fn report_and_picture_commands_through_the_binary() {
     fails(&["evaluate", &db, "--dims", "0"], "--dims [0]");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `fit`'s error paths: each exits with code 1 and a message that names what is wrong.
+#[test]
+fn fit_errors_exit_1_and_say_what_is_wrong() {
+    let dir = tempdir("fit-errors");
+    let synth = |name: &str, count: &str, resolution: &str| {
+        let folder = dir.join(name);
+        let args = [
+            "synth",
+            "--out",
+            folder.to_str().unwrap(),
+            "--count",
+            count,
+            "--resolution",
+            resolution,
+        ];
+        let status = gp_train(&args);
+        assert!(
+            status.status.success(),
+            "{}",
+            String::from_utf8_lossy(&status.stderr)
+        );
+        folder
+    };
+    let (db, other) = (synth("db", "3", "4x4x8"), synth("other", "2", "4x4x4"));
+    let file = |dir: &PathBuf, k: usize| {
+        let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "binary"))
+            .collect();
+        files.sort();
+        files[k].to_str().unwrap().to_string()
+    };
+    let (a, b, c) = (file(&db, 0), file(&db, 1), file(&db, 2));
+    let small = file(&other, 0);
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    // Two tables of the same shape with no bin valid in both.
+    let holes = dir.join("holes");
+    std::fs::create_dir_all(&holes).unwrap();
+    let shape = TableShape::new(4, 4, 8, 3).unwrap();
+    let bins = shape.bins();
+    for k in 0..2 {
+        let values: Vec<f64> = (0..3 * bins)
+            .map(|v| if (v % bins) % 2 == k { -1.0 } else { 0.01 })
+            .collect();
+        MerlFile::new(shape, values)
+            .unwrap()
+            .write(&holes.join(format!("h{k}.binary")))
+            .unwrap();
+    }
+    let out = dir.join("m.gpb");
+    let out = out.to_str().unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec![&a, &b, &c, "--dim", "0"], "--dim 0 is not in 1..=16"),
+        (vec![&a, &b, &c, "--dim", "17"], "--dim 17 is not in 1..=16"),
+        (vec![&a, &b, &c, "--nugget=-1"], "nugget"),
+        (vec![&a, &b, &c, "--nugget", "NaN"], "nugget"),
+        (vec![&a, &b, &c, "--nugget", "0"], "nugget"),
+        (vec![&a, &b, &c, "--max-evals", "0"], "max-evals"),
+        (vec![&a, &small], "table is 4x4x4 but"),
+        (vec![&a], "at least 2"),
+        (vec![empty.to_str().unwrap()], "holds no .binary files"),
+        (
+            vec![holes.to_str().unwrap()],
+            "no bin is measured in every input",
+        ),
+        (vec![&a, &b, "--out", db.to_str().unwrap()], "db"),
+        (vec![&a, "/nonexistent/x.binary"], "/nonexistent/x.binary"),
+    ];
+    for (args, needle) in cases {
+        let mut full = vec!["fit"];
+        full.extend(args.iter().copied());
+        if !args.contains(&"--out") {
+            full.extend(["--out", out]);
+        }
+        let result = gp_train(&full);
+        let err = String::from_utf8_lossy(&result.stderr);
+        eprintln!("{args:?}: {err}");
+        assert_eq!(result.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err} (wanted {needle:?})");
+        assert!(
+            !std::path::Path::new(out).exists(),
+            "{args:?} wrote a model"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
