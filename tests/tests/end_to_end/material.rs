@@ -574,3 +574,105 @@ fn explicit_weights_mix_the_input_files() {
     assert_eq!(bad, Error::InvalidOption { option: "weights" });
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Interior materials of the paper's construction against a dense f64 recomputation from the
+/// input files alone: μ as the mean of the files' values, Zc, K by the definition and w(x) by
+/// an LU solve, assembled into a table at the query point; `Material`'s nearest and trilinear
+/// lookups are compared with that table's (the MERL reference lookup), for both precisions and
+/// both layouts. A wrong stored mean fails here, although its weight is 0 at every training
+/// point.
+#[test]
+fn interior_materials_match_a_dense_recomputation_in_every_precision_and_layout() {
+    use gp_core::format::{Layout, Precision};
+    use gp_core::MerlTable;
+    use gpbrdf_tests::dense::dense_z_and_bins;
+    let (dir, paths) = gpbrdf_tests::database("mat-dense-interior", 8, "8x8x16");
+    let (z, bins) = dense_z_and_bins(&paths);
+    let (n, nb) = (z.len(), bins.len());
+    let mu: Vec<f64> = (0..z[0].len())
+        .map(|k| z.iter().map(|r| r[k]).sum::<f64>() / n as f64)
+        .collect();
+    let shape = gp_core::TableShape::new(8, 8, 16, 3).unwrap();
+    let pairs: Vec<([f32; 3], [f32; 3])> = gpbrdf_tests::spread_half_diffs(600, 1.5)
+        .into_iter()
+        .map(|hd| {
+            let (wi, wo) = hd.to_directions();
+            (wi.map(|v| v as f32), wo.map(|v| v as f32))
+        })
+        .collect();
+    for precision in [Precision::F32, Precision::F16] {
+        for layout in [Layout::BinMajor, Layout::RowMajor] {
+            let opts = FitOptions {
+                dim: 2,
+                max_evals: 300,
+                precision,
+                layout,
+                ..FitOptions::paper()
+            };
+            let path = dir.join(format!("{precision:?}-{layout:?}.gpb"));
+            fit_to_file(&[dir.join("db")], &path, &opts, &Progress::hidden()).unwrap();
+            let bytes = std::fs::read(&path).unwrap();
+            let model = Model::from_bytes(&bytes).unwrap();
+            let h = model.header();
+            let x: Vec<Vec<f64>> = (0..n).map(|i| latent_of(&model, i)).collect();
+            let diag = h.nugget + h.fit.jitter;
+            let k_matrix = kernel_matrix(&x, diag);
+            // f16 keeps 11 bits: ~5e-4 relative per stored value.
+            let tol = if precision == Precision::F16 {
+                2e-3
+            } else {
+                2e-5
+            };
+            for (a, b, t) in [(0, 1, 0.5), (2, 7, 0.3), (5, 3, 0.6)] {
+                let q: Vec<f64> = x[a]
+                    .iter()
+                    .zip(&x[b])
+                    .map(|(p, r)| p + t * (r - p))
+                    .collect();
+                let (_, w) = lu_logdet_solve(&k_matrix, &kernel_vector(&x, &q, diag), n, 1);
+                // The dense table at q: physical, clamped at 0, −1 where any input is missing.
+                // Beside it, what rounding the stored values can change a value by, per unit of
+                // relative rounding: |1 − Σw|·|μ| + Σ |wᵢ|·|zᵢ| (large where weights cancel).
+                let mut table = vec![-1.0f64; 3 * shape.bins()];
+                let mut bound = vec![-1.0f64; 3 * shape.bins()];
+                let rest = 1.0 - w.iter().sum::<f64>();
+                for (kb, &bin) in bins.iter().enumerate() {
+                    for c in 0..3 {
+                        let col = c * nb + kb;
+                        let v = mu[col] + (0..n).map(|i| w[i] * (z[i][col] - mu[col])).sum::<f64>();
+                        table[c * shape.bins() + bin] = v.max(0.0);
+                        bound[c * shape.bins() + bin] = rest.abs() * mu[col].abs()
+                            + (0..n).map(|i| (w[i] * z[i][col]).abs()).sum::<f64>();
+                    }
+                }
+                let reference = MerlTable::new(shape, [1.0; 3], &table).unwrap();
+                let bound = MerlTable::new(shape, [1.0; 3], &bound).unwrap();
+                for interpolation in [Interpolation::Nearest, Interpolation::Trilinear] {
+                    let options = MaterialOptions {
+                        interpolation,
+                        threshold: 0.0,
+                        ..MaterialOptions::default()
+                    };
+                    let m: Material<'_, 16> = Material::new(&model, &q, options).unwrap();
+                    for (wi, wo) in &pairs {
+                        let got = m.eval(*wi, *wo);
+                        let want =
+                            reference.eval(wi.map(f64::from), wo.map(f64::from), interpolation);
+                        let limit = bound.eval(wi.map(f64::from), wo.map(f64::from), interpolation);
+                        for c in 0..3 {
+                            let err = (got[c] as f64 - want[c]).abs();
+                            assert!(
+                                err <= tol * limit[c] + 1e-9,
+                                "{precision:?} {layout:?} {interpolation:?} at {q:?}, channel \
+                                 {c}: {} against {}",
+                                got[c],
+                                want[c]
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -3,10 +3,12 @@
 //! Fits must finish with finite likelihoods, the jitter ladder must report what it added,
 //! training points must reproduce exactly, and kriging weights must match a dense f64 LU solve
 //! within `1e-12 · cond(K)` (relative to max(1, |w|∞)): the bound for a backward-stable solve.
+//! cond(K) comes from the test's own SVD (nalgebra), the stored Cholesky factor is checked
+//! against K rebuilt from the stored latent points, and the jitter against the ladder's rungs.
 //! `--ignored` runs larger sizes.
 
 use gp_core::{Error, Material, MaterialOptions, Model, TableShape};
-use gp_train::fit::likelihood::{condition_number, Likelihood};
+use gp_train::fit::likelihood::{factor_with_ladder, Likelihood, MAX_JITTER};
 use gp_train::fit::{fit_to_file, FitOptions};
 use gp_train::io::merl::MerlFile;
 use gp_train::progress::Progress;
@@ -37,17 +39,27 @@ fn fit_and_check(
     nugget: f64,
     value: impl Fn(usize, usize, usize) -> f64,
 ) -> gp_core::format::FitReport {
-    let dir = scratch_dir(tag);
-    let db = dir.join("db");
-    std::fs::create_dir_all(&db).unwrap();
-    write_tables(&db, n, &value);
-    let path = dir.join("m.gpb");
     let opts = FitOptions {
         dim: 2,
         nugget,
         max_evals: 400,
         ..FitOptions::paper()
     };
+    fit_with_and_check(tag, n, opts, value)
+}
+
+/// [`fit_and_check`] with any options (d = 2).
+fn fit_with_and_check(
+    tag: &str,
+    n: usize,
+    opts: FitOptions,
+    value: impl Fn(usize, usize, usize) -> f64,
+) -> gp_core::format::FitReport {
+    let dir = scratch_dir(tag);
+    let db = dir.join("db");
+    std::fs::create_dir_all(&db).unwrap();
+    write_tables(&db, n, &value);
+    let path = dir.join("m.gpb");
     fit_to_file(std::slice::from_ref(&db), &path, &opts, &Progress::hidden()).unwrap();
     let bytes = std::fs::read(&path).unwrap();
     let model = Model::from_bytes(&bytes).unwrap();
@@ -84,8 +96,31 @@ fn fit_and_check(
     let x: Vec<Vec<f64>> = (0..n).map(|i| latent_of(&model, i)).collect();
     let diag = h.nugget + h.fit.jitter;
     let k = kernel_matrix(&x, diag);
-    let flat: Vec<f64> = x.iter().flatten().copied().collect();
-    let cond = condition_number(&flat, 2, diag);
+    let cond = svd_condition_number(&k, n);
+    // σ_min is known to about ε·σ_max, so cond to about ε·cond relative.
+    assert!(
+        (h.fit.cond_k - cond).abs() <= (1e-6 + 10.0 * f64::EPSILON * cond) * cond,
+        "{tag}: reported cond(K) {:e} against the SVD's {cond:e}",
+        h.fit.cond_k
+    );
+    assert!(
+        on_the_ladder(h.fit.jitter, h.nugget),
+        "{tag}: jitter {:e}",
+        h.fit.jitter
+    );
+    // The stored factor: L Lᵀ = K(x) + (δ + jitter) I, with K rebuilt from the stored points.
+    for i in 0..n {
+        for j in 0..=i {
+            let llt: f64 = (0..=j)
+                .map(|t| model.factor(i, t) * model.factor(j, t))
+                .sum();
+            assert!(
+                (llt - k[i * n + j]).abs() <= 1e-12 * (1.0 + k[i * n + j].abs()),
+                "{tag}: (L Lᵀ)[{i},{j}] {llt} against {}",
+                k[i * n + j]
+            );
+        }
+    }
     for q in 0..5 {
         let t = q as f64 / 5.0 + 0.1;
         let query: Vec<f64> = (0..2)
@@ -121,6 +156,27 @@ fn fit_and_check(
     h.fit
 }
 
+/// cond₂ of the n × n matrix `k` (row-major) from its singular values.
+fn svd_condition_number(k: &[f64], n: usize) -> f64 {
+    let s = nalgebra::DMatrix::from_row_slice(n, n, k).singular_values();
+    s.max() / s.min()
+}
+
+/// Whether `jitter` is 0 or a rung of the ladder: 10·max(δ, 1e-15) · 10ᵏ, k ≥ 0, ≤ MAX_JITTER.
+fn on_the_ladder(jitter: f64, nugget: f64) -> bool {
+    let mut rung = 10.0 * nugget.max(1e-15);
+    if jitter == 0.0 {
+        return true;
+    }
+    while rung <= MAX_JITTER {
+        if jitter == rung {
+            return true;
+        }
+        rung *= 10.0;
+    }
+    false
+}
+
 /// A smooth family of materials: diffuse-like value varying with material and bin.
 fn family(m: usize, b: usize, c: usize) -> f64 {
     0.05 + 0.3 * ((m as f64 * 0.7 + b as f64 * 0.013 + c as f64).sin() + 1.0)
@@ -138,6 +194,65 @@ fn duplicates_and_near_duplicates() {
         "duplicates: L {:e}, cond(K) {:e}, jitter {:e}",
         r.log_likelihood, r.cond_k, r.jitter
     );
+    assert_eq!(r.jitter, 0.0, "δ = 1e-4 keeps K positive definite");
+    // The same with a nugget below f64 resolution at 1 and the PCA placement alone, unperturbed
+    // (seed 0), which puts the two identical materials at one point: K is singular in floating
+    // point, so the
+    // model is stored with the jitter the ladder added, and still reproduces every material.
+    let opts = FitOptions {
+        dim: 2,
+        nugget: 1e-17,
+        optimizer: gp_core::format::Optimizer::None,
+        seed: 0,
+        ..FitOptions::paper()
+    };
+    let r = fit_with_and_check("stress-dup-jitter", 6, opts, |m, b, c| match m {
+        1 => family(0, b, c),
+        _ => family(m, b, c),
+    });
+    assert!(r.jitter > 0.0, "duplicates at δ = 1e-17: no jitter stored");
+    eprintln!("duplicates at one point, δ = 1e-17: jitter {:e}", r.jitter);
+}
+
+/// The ladder's rungs: the jitter it returns is the first rung whose K + (δ + jitter) I has a
+/// Cholesky factor, the rung before it has none, and non-finite points end in the MAX_JITTER
+/// error.
+#[test]
+fn the_jitter_ladder_takes_the_first_rung_that_factors() {
+    let factors = |k: &nalgebra::DMatrix<f64>, diagonal: f64| {
+        let n = k.nrows();
+        (k + nalgebra::DMatrix::identity(n, n) * diagonal)
+            .cholesky()
+            .is_some()
+    };
+    for (n, nugget) in [(2usize, 1e-18), (50, 1e-17), (400, 1e-16), (3, 1e-3)] {
+        // All points at one place: K is the all-ones matrix, singular.
+        let x = vec![0.0; n];
+        let (_, jitter) = factor_with_ladder(&x, 1, nugget).unwrap();
+        let k = nalgebra::DMatrix::from_element(n, n, 1.0);
+        assert!(on_the_ladder(jitter, nugget), "n {n}: jitter {jitter:e}");
+        assert!(
+            factors(&k, nugget + jitter),
+            "n {n}: the returned rung does not factor"
+        );
+        let first = 10.0 * nugget.max(1e-15);
+        let before = if jitter == 0.0 {
+            None
+        } else if jitter == first {
+            Some(0.0)
+        } else {
+            Some(jitter / 10.0)
+        };
+        if let Some(before) = before {
+            assert!(
+                !factors(&k, nugget + before),
+                "n {n}: the rung before {jitter:e} factors too"
+            );
+        }
+        eprintln!("ladder: n {n}, δ {nugget:e}: jitter {jitter:e}");
+    }
+    let e = factor_with_ladder(&[0.0, f64::NAN, 1.0], 1, 1e-4).unwrap_err();
+    assert!(e.to_string().contains("jitter 0.1"), "{e}");
 }
 
 #[test]
