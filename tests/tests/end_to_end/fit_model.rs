@@ -94,36 +94,121 @@ fn optimisers_raise_the_likelihood_and_lbfgs_needs_fewer_evaluations() {
 }
 
 #[test]
-fn models_are_byte_identical_across_runs_memory_modes_and_layouts() {
+fn models_are_byte_identical_across_runs_memory_modes_threads_and_layouts() {
     // More than one streaming chunk of bins (16,384).
     let (dir, _) = database("fit-determinism", 8, "24x24x48");
     let inputs = [dir.join("db")];
-    for (layout, precision, placement) in [
-        (Layout::RowMajor, Precision::F32, PlacementWeight::None),
-        (Layout::BinMajor, Precision::F16, PlacementWeight::Cosine),
-        (Layout::RowMajor, Precision::F16, PlacementWeight::Log),
+    let pool = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+    };
+    let (one, two) = (pool(1), pool(2));
+    let paper = FitOptions {
+        dim: 2,
+        max_evals: 500,
+        ..FitOptions::paper()
+    };
+    let default = FitOptions {
+        dim: 2,
+        max_evals: 500,
+        ..FitOptions::default()
+    };
+    for (opts, layout, precision) in [
+        // The default construction: softplus space, cosine placement, bin-major f32.
+        (default, Layout::BinMajor, Precision::F32),
+        (
+            FitOptions {
+                placement: PlacementWeight::None,
+                ..paper
+            },
+            Layout::RowMajor,
+            Precision::F32,
+        ),
+        (
+            FitOptions {
+                placement: PlacementWeight::Cosine,
+                ..paper
+            },
+            Layout::BinMajor,
+            Precision::F16,
+        ),
+        (
+            FitOptions {
+                placement: PlacementWeight::Log,
+                ..paper
+            },
+            Layout::RowMajor,
+            Precision::F16,
+        ),
     ] {
         let mut files = Vec::new();
-        for (k, low_memory) in [false, false, true].into_iter().enumerate() {
+        // Two runs, --low-memory, and one and two rayon threads.
+        for (k, (low_memory, threads)) in
+            [(false, 0), (false, 0), (true, 0), (false, 1), (false, 2)]
+                .into_iter()
+                .enumerate()
+        {
             let path = dir.join(format!("m{k}.gpb"));
             let opts = FitOptions {
-                dim: 2,
                 layout,
                 precision,
-                placement,
                 low_memory,
-                max_evals: 500,
-                ..FitOptions::paper()
+                ..opts
             };
-            fit_to_file(&inputs, &path, &opts, &Progress::hidden()).unwrap();
+            let fit = || {
+                fit_to_file(&inputs, &path, &opts, &Progress::hidden()).unwrap();
+            };
+            match threads {
+                1 => one.install(fit),
+                2 => two.install(fit),
+                _ => fit(),
+            }
             files.push(std::fs::read(&path).unwrap());
         }
-        assert!(files[0] == files[1], "{layout:?}: two runs differ");
-        assert!(files[0] == files[2], "{layout:?}: --low-memory differs");
+        let what = format!("{layout:?} {precision:?} {:?}", opts.space);
+        assert!(files[0] == files[1], "{what}: two runs differ");
+        assert!(files[0] == files[2], "{what}: --low-memory differs");
+        assert!(files[3] == files[4], "{what}: 1 and 2 threads differ");
+        assert!(
+            files[0] == files[3],
+            "{what}: 1 thread differs from the default pool"
+        );
         let model = Model::from_bytes(&files[0]).unwrap();
         model.verify_payload().unwrap();
         assert_eq!((model.layout(), model.precision()), (layout, precision));
+        // convert to the other layout gives the bytes of a direct fit in that layout.
+        let other = match layout {
+            Layout::RowMajor => Layout::BinMajor,
+            Layout::BinMajor => Layout::RowMajor,
+        };
+        let converted =
+            gp_train::model_file::convert::converted_bytes(&model, precision, other).unwrap();
+        let direct = dir.join("direct.gpb");
+        let opts = FitOptions {
+            layout: other,
+            precision,
+            ..opts
+        };
+        fit_to_file(&inputs, &direct, &opts, &Progress::hidden()).unwrap();
+        assert!(
+            converted == std::fs::read(&direct).unwrap(),
+            "{what}: convert to {other:?} differs from a direct {other:?} fit"
+        );
     }
+    // The Gram matrix itself, with one and with two threads.
+    let grams: Vec<Vec<f64>> = [&one, &two]
+        .iter()
+        .map(|pool| pool.install(|| raw_pass(&dir.join("db")).1.gram))
+        .collect();
+    assert!(
+        grams[0]
+            .iter()
+            .map(|v| v.to_bits())
+            .eq(grams[1].iter().map(|v| v.to_bits())),
+        "the Gram matrix differs between 1 and 2 threads"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
