@@ -14,16 +14,29 @@ pub fn scratch_dir(tag: &str) -> PathBuf {
     dir
 }
 
-/// The NBRDF networks: `$GPBRDF_NBRDF_DIR`, else `../shared/data/merl-nbrdf` beside the
-/// repository. `None`, with a SKIPPED message, when the folder is absent.
+/// The NBRDF networks: `$GPBRDF_NBRDF_DIR`, else `shared/data/merl-nbrdf` beside the
+/// repository (`../shared`) or beside a folder above it. `None`, with a SKIPPED message, when the folder is absent; under `CI=true`
+/// (where the data is always present) a missing folder fails the test instead.
 pub fn nbrdf_dir() -> Option<PathBuf> {
+    // `shared/` beside the repository, or beside any folder above it (a clone made deeper).
+    let beside = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .ancestors()
+        .skip(2)
+        .map(|a| a.join("shared/data/merl-nbrdf"))
+        .find(|d| d.is_dir());
     let dir = std::env::var_os("GPBRDF_NBRDF_DIR")
         .map(PathBuf::from)
+        .or(beside)
         .unwrap_or_else(|| {
             Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/merl-nbrdf")
         });
     if dir.is_dir() {
         Some(dir)
+    } else if std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!(
+            "CI=true, but the NBRDF networks are not at {} (set GPBRDF_NBRDF_DIR)",
+            dir.display()
+        );
     } else {
         eprintln!(
             "SKIPPED: NBRDF networks not found at {} (set GPBRDF_NBRDF_DIR)",
