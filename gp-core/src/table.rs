@@ -423,9 +423,26 @@ mod tests {
 
     #[test]
     fn shape_validation() {
-        assert!(TableShape::new(0, 90, 180, 3).is_err());
-        assert!(TableShape::new(90, 90, 180, 2).is_err());
-        assert!(TableShape::new(u32::MAX, u32::MAX, u32::MAX, 3).is_err());
+        assert_eq!(
+            TableShape::new(0, 90, 180, 3),
+            Err(Error::InvalidShape {
+                theta_h: 0,
+                theta_d: 90,
+                phi_d: 180
+            })
+        );
+        assert_eq!(
+            TableShape::new(90, 90, 180, 2),
+            Err(Error::UnsupportedChannels { channels: 2 })
+        );
+        assert_eq!(
+            TableShape::new(u32::MAX, u32::MAX, u32::MAX, 3),
+            Err(Error::InvalidShape {
+                theta_h: u32::MAX,
+                theta_d: u32::MAX,
+                phi_d: u32::MAX
+            })
+        );
         assert_eq!(TableShape::new(90, 90, 180, 3).unwrap().values(), 4_374_000);
     }
 

@@ -161,7 +161,7 @@ fn lcg_table(shape: TableShape) -> Vec<f64> {
 fn reciprocity_and_rotation_invariance() {
     let data = lcg_table(MERL_SHAPE);
     let table = MerlTable::new(MERL_SHAPE, MERL_SCALES, &data).unwrap();
-    let mut checked = 0;
+    let mut informative = 0;
     for i in 0..2000 {
         let t = i as f64;
         let wi = sph((t * 0.618).fract() * 1.5, (t * 0.414).fract() * 2.0 * PI);
@@ -190,7 +190,13 @@ fn reciprocity_and_rotation_invariance() {
                 );
             }
         }
-        checked += 1;
+        // A pair where both lookups are 0 (a missing bin) checks nothing.
+        if table.eval(wi, wo, Interpolation::Nearest)[0] > 0.0 {
+            informative += 1;
+        }
     }
-    assert_eq!(checked, 2000);
+    assert!(
+        informative >= 1900,
+        "only {informative} of 2,000 pairs had a value"
+    );
 }

@@ -210,8 +210,18 @@ mod tests {
             msg.contains("short.npy") && msg.contains("data bytes"),
             "{msg}"
         );
-        assert!(parse_npy(b"hello world!", Path::new("x")).is_err());
-        let big_endian = String::from_utf8_lossy(&bytes).replace("<f4", ">f4");
-        assert!(parse_npy(big_endian.as_bytes(), Path::new("x")).is_err());
+        let msg = parse_npy(b"hello world!", Path::new("x.npy"))
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("x.npy") && msg.contains("magic"), "{msg}");
+        // Byte by byte: a lossy UTF-8 round trip would also destroy the \x93 magic, which made
+        // this case test the magic rather than the byte order.
+        let mut big_endian = bytes.clone();
+        let at = big_endian.windows(3).position(|w| w == b"<f4").unwrap();
+        big_endian[at] = b'>';
+        let msg = parse_npy(&big_endian, Path::new("x.npy"))
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("x.npy") && msg.contains(">f4"), "{msg}");
     }
 }

@@ -112,10 +112,20 @@ fn bench_reports_every_setting_with_errors_where_precision_puts_them() {
                 > find(Precision::F32, Some(6), i).error_mean
         );
     }
-    assert!(r
-        .settings
-        .iter()
-        .all(|s| s.median_ns > 0.0 && s.ratio > 0.0));
+    // Each ratio is the median over rounds of the setting's time over the baseline's in the
+    // same round: close to the ratio of the medians (within the rounds' spread).
+    for s in &r.settings {
+        assert!(s.median_ns > 0.0, "{}", s.label);
+        let of_medians = s.median_ns / r.baseline_ns;
+        assert!(
+            (0.5..=2.0).contains(&(s.ratio / of_medians)),
+            "{}: ratio {} against {} / {}",
+            s.label,
+            s.ratio,
+            s.median_ns,
+            r.baseline_ns
+        );
+    }
     let printed = String::from_utf8(text).unwrap();
     assert!(printed.contains("f16 M=N(6) trilinear") && printed.contains("baseline"));
     let j: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
@@ -127,14 +137,16 @@ fn bench_reports_every_setting_with_errors_where_precision_puts_them() {
         pairs: 0,
         ..options
     };
-    assert!(bench(
+    let e = bench(
         &dir.join("m.gpb"),
         bad,
         &outputs,
         &Progress::hidden(),
-        &mut Vec::new()
+        &mut Vec::new(),
     )
-    .is_err());
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("pairs"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -393,7 +393,14 @@ fn refitting_without_the_material_and_more_dimensions_do_not_hurt_the_gp() {
             .chain(&d.pca)
             .all(|e| e.is_finite() && *e >= 0.0));
         assert!((0.0..=1.0).contains(&d.negative_fraction.max));
-        assert!(d.max_albedo.is_finite());
+        // The points lie between the inputs, so some albedo is positive; the paper's
+        // construction may overshoot the inputs, but not without bound.
+        assert!(
+            d.max_albedo > 0.0 && d.max_albedo <= 10.0 * r.input_max_albedo,
+            "{} against the inputs' {}",
+            d.max_albedo,
+            r.input_max_albedo
+        );
     }
     // More components can only explain more: PCA's residual never grows with d.
     for j in 0..8 {
@@ -408,7 +415,11 @@ fn refitting_without_the_material_and_more_dimensions_do_not_hurt_the_gp() {
         .to_string()
         .contains("--dims"));
     let two = InputSet::open(&set.paths[..2]).unwrap();
-    assert!(evaluate(&two, &options, &Progress::hidden()).is_err());
+    let e = evaluate(&two, &options, &Progress::hidden())
+        .unwrap_err()
+        .to_string();
+    eprintln!("two materials: {e}");
+    assert!(e.contains("materials"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -18,17 +18,18 @@ use gp_train::fit::FitOptions;
 use gp_train::io::merl::MerlFile;
 use gpbrdf_tests::{fitted, latent_of};
 
-/// The system allocator, recording per thread the largest single request and the count.
+/// The system allocator, recording per thread the total bytes requested and the count (a
+/// reallocation counts its whole new size, as if it were a fresh allocation).
 struct Counting;
 
 thread_local! {
-    static LARGEST: Cell<usize> = const { Cell::new(0) };
+    static TOTAL: Cell<usize> = const { Cell::new(0) };
     static COUNT: Cell<usize> = const { Cell::new(0) };
 }
 
 fn record(size: usize) {
     // try_with: thread-local storage may already be gone while a thread shuts down.
-    let _ = LARGEST.try_with(|l| l.set(l.get().max(size)));
+    let _ = TOTAL.try_with(|t| t.set(t.get().saturating_add(size)));
     let _ = COUNT.try_with(|c| c.set(c.get() + 1));
 }
 
@@ -56,12 +57,12 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static ALLOCATOR: Counting = Counting;
 
-/// Runs `f`, returning its result, the largest single allocation and the number of allocations.
+/// Runs `f`, returning its result, the total bytes it allocated and the number of allocations.
 fn measured<T>(f: impl FnOnce() -> T) -> (T, usize, usize) {
-    LARGEST.with(|l| l.set(0));
+    TOTAL.with(|t| t.set(0));
     COUNT.with(|c| c.set(0));
     let out = f();
-    (out, LARGEST.with(Cell::get), COUNT.with(Cell::get))
+    (out, TOTAL.with(Cell::get), COUNT.with(Cell::get))
 }
 
 struct Mutator(u64);
@@ -163,11 +164,11 @@ fn run(mutations: usize) {
             }
         }
         let bytes = m.mutate(&good_merl, 12);
-        let (parsed, largest, _) =
+        let (parsed, total, _) =
             measured(|| MerlFile::parse(&bytes, std::path::Path::new("mutated.binary")));
         assert!(
-            largest <= bytes.len() + 4096,
-            "MerlFile::parse allocated {largest} bytes for a {}-byte input",
+            total <= bytes.len() + 4096,
+            "MerlFile::parse allocated {total} bytes in all for a {}-byte input",
             bytes.len()
         );
         if let Ok(table) = parsed {

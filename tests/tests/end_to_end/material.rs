@@ -304,7 +304,13 @@ fn bake_concurrency_and_bad_input() {
         let (wi, wo): (Vec<_>, Vec<_>) = dirs.iter().cloned().unzip();
         m.eval_batch(&wi, &wo, &mut out).unwrap();
         assert!(out == serial);
-        assert!(m.eval_batch(&wi[1..], &wo, &mut out).is_err());
+        assert_eq!(
+            m.eval_batch(&wi[1..], &wo, &mut out),
+            Err(Error::LengthMismatch {
+                expected: out.len(),
+                actual: out.len() - 1
+            })
+        );
         // The batch looks a few pairs ahead: pairs without a bin (NaN, below the horizon) at
         // any position, and lengths around the look-ahead, give eval's bits pair by pair.
         let mut mixed: Vec<([f32; 3], [f32; 3])> = dirs.iter().take(40).cloned().collect();

@@ -297,7 +297,10 @@ fn an_environment_png_decodes_to_linear_radiance_and_bad_files_are_errors() {
             "{e}"
         );
     }
-    assert!(Environment::read_png(&png, f64::NAN).is_err());
+    let e = Environment::read_png(&png, f64::NAN)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("--environment-scale NaN must be finite"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
