@@ -63,6 +63,10 @@ pub(super) struct HeldOut {
     pub(super) physical_latent: Vec<f64>,
     /// The kriging weights there, over the other materials in order.
     pub(super) physical_weights: Vec<f64>,
+    /// The fit without j: the other materials' latent points, in order (N − 1 × d); what the
+    /// tests check the refinement and the projection against.
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub(super) others: Vec<f64>,
 }
 
 /// Leave-one-out of material j: the N − 1 fit, j's projection on Gram quantities, and with a
@@ -157,5 +161,102 @@ pub(super) fn leave_one_out(
         latent: best.1,
         physical_latent,
         physical_weights,
+        others: x,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fit::gram::gram_pass;
+    use crate::fit::{place, FitOptions};
+    use crate::io::inputs::InputSet;
+    use crate::progress::Progress;
+    use gp_core::format::PlacementWeight;
+    use gp_core::DataSpace;
+
+    /// On a small synthetic database in the paper's space: the N − 1 refinement never lowers
+    /// the N − 1 likelihood below that of its start (the full fit's points), and the projection
+    /// is a local minimum of j's error: no step of ±h along any axis or diagonal lowers it by
+    /// more than a part in 10⁶.
+    #[test]
+    fn refinement_raises_the_likelihood_and_projections_are_local_minima() {
+        let dir = std::env::temp_dir().join(format!("gpbrdf-loo-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let shape = crate::brdf::tabulate::parse_resolution("8x8x16").unwrap();
+        crate::synth::write_database(&dir, 8, 5, shape, &Progress::hidden()).unwrap();
+        let inputs = InputSet::open(std::slice::from_ref(&dir)).unwrap();
+        let pass = gram_pass(
+            &inputs,
+            PlacementWeight::None,
+            DataSpace::Linear,
+            false,
+            &Progress::hidden(),
+        )
+        .unwrap();
+        let dim = 2;
+        let fit_options = FitOptions {
+            dim,
+            max_evals: 300,
+            ..FitOptions::paper()
+        };
+        let fit = place(&pass, &fit_options, &Progress::hidden()).unwrap();
+        let options = EvaluateOptions {
+            loo_evals: 200,
+            projection_evals: 400,
+            ..EvaluateOptions::paper()
+        };
+        let n = pass.n;
+        for j in 0..n {
+            let held = leave_one_out(&pass, &pass.gram, &fit, dim, j, &options, None).unwrap();
+            let (b_raw, _, _) = leave_out(pass.placement(), n, j);
+            let lik = Likelihood::new(&b_raw, n - 1, pass.d(), dim, options.nugget);
+            let start: Vec<f64> = (0..n)
+                .filter(|&i| i != j)
+                .flat_map(|i| fit.latent[i * dim..(i + 1) * dim].iter().copied())
+                .collect();
+            let before = lik.evaluate(&start, false).unwrap().value;
+            let after = lik.evaluate(&held.others, false).unwrap().value;
+            assert!(
+                after >= before,
+                "j {j}: refinement lowered L from {before} to {after}"
+            );
+
+            let (b, by, yy) = leave_out(&pass.gram, n, j);
+            let (b, by) = (
+                DMatrix::from_row_slice(n - 1, n - 1, &b),
+                DVector::from_vec(by),
+            );
+            let (chol, jitter) = factor_with_ladder(&held.others, dim, options.nugget).unwrap();
+            let diagonal = options.nugget + jitter;
+            let error = |q: &[f64]| {
+                let w = crate::fit::likelihood::weights_with(&chol, &held.others, dim, diagonal, q);
+                residual(&b, &by, yy, &w)
+            };
+            let at = error(&held.latent);
+            assert!(
+                (at - held.residual).abs() <= 1e-9 * at.max(1e-300),
+                "j {j}: residual"
+            );
+            for h in [1e-2, 1e-3] {
+                let r = std::f64::consts::FRAC_1_SQRT_2;
+                for direction in [[1.0, 0.0], [0.0, 1.0], [r, r], [r, -r]] {
+                    for sign in [1.0, -1.0] {
+                        let q: Vec<f64> = held
+                            .latent
+                            .iter()
+                            .zip(direction)
+                            .map(|(x, d)| x + sign * h * d)
+                            .collect();
+                        let e = error(&q);
+                        assert!(
+                            e >= at * (1.0 - 1e-6),
+                            "j {j}: a step of {h} along {direction:?}·{sign} lowers the error from {at:e} to {e:e}"
+                        );
+                    }
+                }
+            }
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
