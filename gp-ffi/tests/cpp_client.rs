@@ -71,6 +71,29 @@ fn cpp_renderer_builds_and_renders() {
             px(cx, 20)
         );
     }
+    // No holes: a NaN or an infinite weight would leave a black pixel among lit ones. Inside
+    // each disc (0.8 of the sphere's radius of 0.45 cell), no black pixel has four lit
+    // neighbours.
+    let lit = |x: usize, y: usize| px(x, y).iter().any(|&v| v > 0);
+    let (mut inside, mut holes) = (0, 0);
+    for s in 0..5 {
+        let (cx, cy) = (s as f64 * 40.0 + 20.0, 20.0);
+        for y in 1..h - 1 {
+            for x in s * 40 + 1..s * 40 + 39 {
+                let (u, v) = (x as f64 + 0.5 - cx, y as f64 + 0.5 - cy);
+                if (u * u + v * v).sqrt() > 0.8 * 0.45 * 40.0 {
+                    continue;
+                }
+                inside += 1;
+                let neighbours = [(x - 1, y), (x + 1, y), (x, y - 1), (x, y + 1)];
+                if !lit(x, y) && neighbours.iter().all(|&(a, b)| lit(a, b)) {
+                    holes += 1;
+                }
+            }
+        }
+    }
+    assert!(inside > 5 * 600, "{inside} pixels inside the discs");
+    assert_eq!(holes, 0, "{holes} isolated black pixels inside the spheres");
     // The sky at equal samples: importance sampling is closer to a 256-sample reference than
     // cosine sampling (8-bit tone-mapped pixels, so a coarse but independent check).
     let run = |name: &str, spp: &str, mode: &str| {
