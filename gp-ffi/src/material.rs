@@ -156,10 +156,21 @@ fn fill_in_parallel(lazy: LazyBake<'_, '_, 'static, { GPB_MAX_CAPACITY as usize 
         .map_or(1, |n| n.get())
         .clamp(1, 16);
     std::thread::scope(|scope| {
-        for t in 1..threads {
-            scope.spawn(move || lazy.fill_blocks(t * blocks / threads..(t + 1) * blocks / threads));
-        }
+        let others: Vec<_> = (1..threads)
+            .map(|t| {
+                scope.spawn(move || {
+                    lazy.fill_blocks(t * blocks / threads..(t + 1) * blocks / threads)
+                })
+            })
+            .collect();
         lazy.fill_blocks(0..blocks / threads);
+        // Joined one by one (pthread_join), not only at the scope's end (a futex), so that
+        // race checkers such as helgrind see the fill happen before every later lookup.
+        for handle in others {
+            if let Err(panic) = handle.join() {
+                std::panic::resume_unwind(panic);
+            }
+        }
     });
 }
 

@@ -2,11 +2,14 @@
 //! unbaked, fully baked and lazily baked material, each result compared bit for bit with a
 //! single-threaded evaluation made first) beside churn threads that open and free models and
 //! create and free materials of every bake kind, for a bounded time. Natively with 4 + 2 threads
-//! for 2 s, then under valgrind memcheck at 2 + 1 threads for 0.3 s.
+//! for 2 s; under valgrind memcheck at 2 + 1 threads for 0.3 s; and under helgrind at 2 + 1
+//! threads for 0.3 s without the shared lazy material, which must report no race.
 //!
-//! Not run under helgrind or drd: neither models atomics, so they report every access to the
-//! lazy bake's atomics and to std's futex-based `OnceLock` as a race (207,351 reports from 48
-//! contexts in a 0.5 s run), which would need an annotation at each atomic to be of use.
+//! helgrind does not model atomics: the lazy bake's blocks are claimed and published with
+//! compare-and-swap and acquire/release, so every cross-thread read of a lazily filled block
+//! looks like a race to it (207,351 reports from 48 contexts in a 0.5 s run). The shared lazy
+//! material is checked natively (bit-exact against one thread) and under memcheck instead; the
+//! churn threads still create and use lazy materials of their own under helgrind.
 
 mod common;
 
@@ -61,8 +64,24 @@ fn threads_agree_with_one_thread_while_others_create_and_free() {
             String::from_utf8_lossy(&out.stderr)
         );
         summary(&out.stdout);
+        let out = run_under_helgrind(
+            &exe,
+            &[
+                model.clone(),
+                "0.3".into(),
+                "2".into(),
+                "1".into(),
+                "0".into(),
+            ],
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        summary(&out.stdout);
     } else {
-        eprintln!("SKIPPED: valgrind not installed; memcheck not run");
+        eprintln!("SKIPPED: valgrind not installed; memcheck and helgrind not run");
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

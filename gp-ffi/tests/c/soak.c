@@ -4,8 +4,10 @@
 // churn threads meanwhile open and free models and create and free materials (of every bake
 // kind), some on a model of their own freed before its material, some on the evaluators' model.
 //
-// usage: soak MODEL.gpb SECONDS EVALUATORS CHURNERS
-// Prints one summary line; exits 1 on the first mismatch or failed call.
+// usage: soak MODEL.gpb SECONDS EVALUATORS CHURNERS [SHARED_LAZY]
+// SHARED_LAZY 0 leaves the shared lazy material out of the evaluators' loop (for helgrind, which
+// does not model the atomics its concurrent fill synchronises with). Prints one summary line;
+// exits 1 on the first mismatch or failed call.
 #include <pthread.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -19,6 +21,7 @@
 
 static const char *model_path;
 static double seconds;
+static unsigned materials = 3;  // shared materials the evaluators use
 static GpbMaterial *shared[3];
 static const GpbModel *shared_model;
 static float wi[PAIRS][3], wo[PAIRS][3], us[PAIRS][2];
@@ -65,7 +68,7 @@ static void *evaluator(void *arg) {
     float batch[PAIRS][3];
     double end = now() + seconds;
     while (now() < end) {
-        for (unsigned m = 0; m < 3; m++) {
+        for (unsigned m = 0; m < materials; m++) {
             for (unsigned j = 0; j < PAIRS; j++) {
                 unsigned k = (j * 7 + id * 13 + rounds) % PAIRS;  // each thread its own order
                 float e[3], d[3], p, w[3], q;
@@ -115,10 +118,11 @@ static void *churner(void *arg) {
 }
 
 int main(int argc, char **argv) {
-    if (argc != 5) {
-        fprintf(stderr, "usage: %s MODEL.gpb SECONDS EVALUATORS CHURNERS\n", argv[0]);
+    if (argc != 5 && argc != 6) {
+        fprintf(stderr, "usage: %s MODEL.gpb SECONDS EVALUATORS CHURNERS [SHARED_LAZY]\n", argv[0]);
         return 2;
     }
+    if (argc == 6 && atoi(argv[5]) == 0) materials = 2;
     model_path = argv[1];
     seconds = atof(argv[2]);
     unsigned evaluators = (unsigned)atoi(argv[3]), churners = (unsigned)atoi(argv[4]);
@@ -177,8 +181,8 @@ int main(int argc, char **argv) {
     }
     for (unsigned m = 0; m < 3; m++) gpb_material_free(shared[m]);
     gpb_model_free(model);
-    printf("soak: %u evaluator and %u churn threads for %.2f s: %lu evaluation rounds (%lu results compared), %lu "
-           "create/free rounds\n",
-           evaluators, churners, seconds, evaluated, evaluated * 3 * PAIRS * 5 + evaluated * 3 * PAIRS, churned);
+    printf("soak: %u evaluator and %u churn threads on %u shared materials for %.2f s: %lu evaluation rounds (%lu "
+           "results compared), %lu create/free rounds\n",
+           evaluators, churners, materials, seconds, evaluated, evaluated * materials * PAIRS * 6, churned);
     return 0;
 }

@@ -110,3 +110,20 @@ pub fn run_under_valgrind(program: &Path, args: &[PathBuf]) -> Output {
     );
     output
 }
+
+/// Runs `program` under valgrind helgrind; fails the test on any error it reports.
+pub fn run_under_helgrind(program: &Path, args: &[PathBuf]) -> Output {
+    let output = Command::new("valgrind")
+        .args(["--tool=helgrind", "--error-exitcode=97", "-q"])
+        .arg(program)
+        .args(args)
+        .output()
+        .unwrap();
+    assert_ne!(
+        output.status.code(),
+        Some(97),
+        "helgrind found errors:\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    output
+}
