@@ -845,5 +845,19 @@ fn fit_errors_exit_1_and_say_what_is_wrong() {
             "{args:?} wrote a model"
         );
     }
+    // A folder where a file is expected: a MERL table to evaluate, a model to inspect.
+    let folder = db.to_str().unwrap();
+    for args in [
+        vec!["eval", "--merl", folder, "--wi", "0,0,1", "--wo", "0,0,1"],
+        vec!["inspect", folder],
+    ] {
+        let result = gp_train(&args);
+        let err = String::from_utf8_lossy(&result.stderr);
+        assert_eq!(result.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains(&format!("{folder}: Is a directory")),
+            "{args:?}: {err}"
+        );
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
