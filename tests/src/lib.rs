@@ -303,6 +303,17 @@ pub fn spread_half_diffs(count: usize, max_theta: f64) -> Vec<HalfDiff> {
         .collect()
 }
 
+/// [`spread_half_diffs`] as the f32 direction pairs (ωi, ωo) a renderer passes.
+pub fn spread_pairs(count: usize, max_theta: f64) -> Vec<([f32; 3], [f32; 3])> {
+    spread_half_diffs(count, max_theta)
+        .into_iter()
+        .map(|hd| {
+            let (wi, wo) = hd.to_directions();
+            (wi.map(|v| v as f32), wo.map(|v| v as f32))
+        })
+        .collect()
+}
+
 /// A synthetic database (as [`database`]) fitted with `opts` into `<folder>/m.gpb`:
 /// (folder, tables, model bytes).
 pub fn fitted(

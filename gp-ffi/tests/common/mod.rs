@@ -91,30 +91,23 @@ pub fn valgrind_available() -> bool {
 
 /// Runs `program` under valgrind memcheck; fails the test on any memcheck error.
 pub fn run_under_valgrind(program: &Path, args: &[PathBuf]) -> Output {
-    let output = Command::new("valgrind")
-        .args([
-            "--error-exitcode=97",
-            "--leak-check=full",
-            "--errors-for-leak-kinds=definite",
-            "-q",
-        ])
-        .arg(program)
-        .args(args)
-        .output()
-        .unwrap();
-    assert_ne!(
-        output.status.code(),
-        Some(97),
-        "valgrind found errors:\n{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    output
+    run_under(
+        &["--leak-check=full", "--errors-for-leak-kinds=definite"],
+        program,
+        args,
+    )
 }
 
 /// Runs `program` under valgrind helgrind; fails the test on any error it reports.
 pub fn run_under_helgrind(program: &Path, args: &[PathBuf]) -> Output {
+    run_under(&["--tool=helgrind"], program, args)
+}
+
+/// Runs `program` under valgrind with `tool` options; any error fails the test.
+fn run_under(tool: &[&str], program: &Path, args: &[PathBuf]) -> Output {
     let output = Command::new("valgrind")
-        .args(["--tool=helgrind", "--error-exitcode=97", "-q"])
+        .args(tool)
+        .args(["--error-exitcode=97", "-q"])
         .arg(program)
         .args(args)
         .output()
@@ -122,7 +115,7 @@ pub fn run_under_helgrind(program: &Path, args: &[PathBuf]) -> Output {
     assert_ne!(
         output.status.code(),
         Some(97),
-        "helgrind found errors:\n{}",
+        "valgrind {tool:?} found errors:\n{}",
         String::from_utf8_lossy(&output.stderr)
     );
     output

@@ -274,13 +274,7 @@ fn bake_concurrency_and_bad_input() {
         .unwrap();
         let mut buf = vec![0.0f32; m.baked_len()];
         let baked: BakedMaterial<'_> = m.bake(&mut buf).unwrap();
-        let dirs: Vec<([f32; 3], [f32; 3])> = gpbrdf_tests::spread_half_diffs(4000, 1.4)
-            .into_iter()
-            .map(|hd| {
-                let (wi, wo) = hd.to_directions();
-                (wi.map(|v| v as f32), wo.map(|v| v as f32))
-            })
-            .collect();
+        let dirs = gpbrdf_tests::spread_pairs(4000, 1.4);
         for (wi, wo) in &dirs {
             let a = m.eval(*wi, *wo);
             let b = baked.eval(*wi, *wo);
@@ -599,13 +593,7 @@ fn interior_materials_match_a_dense_recomputation_in_every_precision_and_layout(
         .map(|k| z.iter().map(|r| r[k]).sum::<f64>() / n as f64)
         .collect();
     let shape = gp_core::TableShape::new(8, 8, 16, 3).unwrap();
-    let pairs: Vec<([f32; 3], [f32; 3])> = gpbrdf_tests::spread_half_diffs(600, 1.5)
-        .into_iter()
-        .map(|hd| {
-            let (wi, wo) = hd.to_directions();
-            (wi.map(|v| v as f32), wo.map(|v| v as f32))
-        })
-        .collect();
+    let pairs = gpbrdf_tests::spread_pairs(600, 1.5);
     for precision in [Precision::F32, Precision::F16] {
         for layout in [Layout::BinMajor, Layout::RowMajor] {
             let opts = FitOptions {
