@@ -9,6 +9,11 @@ use gp_train::progress::Progress;
 use gpbrdf_tests::dense::{kernel_matrix, kernel_vector, lu_logdet_solve};
 use gpbrdf_tests::{fitted, latent_of};
 
+/// The point a fraction `t` of the way from `p` to `r`.
+fn between(p: &[f64], r: &[f64], t: f64) -> Vec<f64> {
+    p.iter().zip(r).map(|(p, r)| p + t * (r - p)).collect()
+}
+
 /// A deterministic spread of query points around the training points.
 fn queries(model: &Model<'_>, count: usize) -> Vec<Vec<f64>> {
     (0..count)
@@ -478,11 +483,7 @@ fn softplus_space_matches_a_dense_recomputation_between_materials() {
         (3, 5, 0.5),
         (8, 6, 0.4),
     ] {
-        let q: Vec<f64> = x[a]
-            .iter()
-            .zip(&x[b])
-            .map(|(p, r)| p + t * (r - p))
-            .collect();
+        let q = between(&x[a], &x[b], t);
         let (_, w) = lu_logdet_solve(&k_matrix, &kernel_vector(&x, &q, diag), n, 1);
         let m: Material<'_, 16> = Material::new(&model, &q, options).unwrap();
         assert!(m.uses_dense_kernel());
@@ -611,18 +612,15 @@ fn interior_materials_match_a_dense_recomputation_in_every_precision_and_layout(
             let x: Vec<Vec<f64>> = (0..n).map(|i| latent_of(&model, i)).collect();
             let diag = h.nugget + h.fit.jitter;
             let k_matrix = kernel_matrix(&x, diag);
-            // f16 keeps 11 bits: ~5e-4 relative per stored value.
+            // Relative rounding of a stored value (f16: 2⁻¹¹ ≈ 4.9e-4; f32: 6e-8) and of the f32
+            // sums, with margin, per unit of the rounding bound below.
             let tol = if precision == Precision::F16 {
-                2e-3
+                1e-3
             } else {
-                2e-5
+                1e-6
             };
             for (a, b, t) in [(0, 1, 0.5), (2, 7, 0.3), (5, 3, 0.6)] {
-                let q: Vec<f64> = x[a]
-                    .iter()
-                    .zip(&x[b])
-                    .map(|(p, r)| p + t * (r - p))
-                    .collect();
+                let q = between(&x[a], &x[b], t);
                 let (_, w) = lu_logdet_solve(&k_matrix, &kernel_vector(&x, &q, diag), n, 1);
                 // The dense table at q: physical, clamped at 0, −1 where any input is missing.
                 // Beside it, what rounding the stored values can change a value by, per unit of
