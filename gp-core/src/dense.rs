@@ -15,7 +15,7 @@
 //! A single lookup waits for its block's misses; a batch need not. [`prefetch`] asks for a
 //! block's cache lines without waiting for them, so that [`Material::eval_batch`](
 //! crate::Material::eval_batch) requests the blocks of lookups a few ahead while it blends the
-//! current one. (The bakes read their blocks in order, which the hardware prefetcher follows.) It is this crate's one use of `unsafe` (`core::arch`'s prefetch
+//! current one, and a bake the blocks 32 bins ahead of the one it blends. It is this crate's one use of `unsafe` (`core::arch`'s prefetch
 //! hint, x86-64 only; elsewhere it does nothing).
 //!
 //! ```

@@ -49,6 +49,10 @@ pub const BAKE_BLOCK: usize = 256;
 /// latency, few enough that their lines stay in L1 until they are blended.
 const BATCH_AHEAD: usize = 8;
 
+/// Bins a bake's sequential pass asks for ahead of the one it blends: 38 KB, several pages, at
+/// N = 100 (the hardware prefetcher stops at page ends). 8 bins gave no measurable gain.
+const BAKE_AHEAD: usize = 32;
+
 /// How a material is made and evaluated.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MaterialOptions {
@@ -470,6 +474,7 @@ impl<'a, const M: usize> Material<'a, M> {
         if !self.dense.is_empty() {
             // Bin-major blocks are contiguous: one sequential pass, the lookups' own sums.
             for (k, group) in acc.chunks_exact_mut(3).enumerate() {
+                self.model.prefetch_bin(start + k + BAKE_AHEAD);
                 if let Some(v) = self.dense_value(start + k) {
                     group.copy_from_slice(&v);
                 }

@@ -22,8 +22,8 @@
 //! `cosine_fraction` of the samples is cosine-distributed, which keeps the pdf positive wherever
 //! `cos θi > 0` and bounds the weight by `π f / cosine_fraction`.
 //!
-//! Memory: `slices × (theta_cells × (phi_cells + 1) + 1)` f32 (the defaults,
-//! 32 × (64 × 33 + 1): 270 KB); building evaluates the BRDF `4 × slices × theta_cells ×
+//! Memory: `slices × (theta_cells × (phi_cells + 1) + 1) + theta_cells + 1` f32 (the defaults,
+//! 32 × (64 × 33 + 1) + 65: 270 KB); building evaluates the BRDF `4 × slices × theta_cells ×
 //! phi_cells` times.
 //!
 //! ```
@@ -73,11 +73,20 @@ impl SamplerOptions {
         cosine_fraction: 0.05,
     };
 
-    /// The `f32` a table needs: `slices × (theta_cells × (phi_cells + 1) + 1)` (0 when invalid).
+    /// The `f32` a table needs: `slices × (theta_cells × (phi_cells + 1) + 1) + theta_cells + 1`
+    /// (0 when invalid).
     pub const fn storage_len(&self) -> usize {
         if !self.sizes_valid() {
             return 0;
         }
+        self.edges_start() + self.theta_cells as usize + 1
+    }
+
+    /// Where the θh cells' edges lie in the storage: `1 − cos θh` at each of the
+    /// `theta_cells + 1` edges, after the slices and their shares. Stored once, so that a
+    /// sample and a pdf read them instead of computing six cosines, and as `1 − cos`, so that
+    /// f32 keeps the solid angle of the smallest cells (7e-8 sr at the pole).
+    const fn edges_start(&self) -> usize {
         self.slices as usize * (self.slice_len() + 1)
     }
 
@@ -204,7 +213,13 @@ impl<'a> Sampler<'a> {
         storage: &'a mut [f32],
     ) -> Result<Self, Error> {
         let needed = options.check_storage(storage.len())?;
-        let table = &mut storage[..needed];
+        let (table, edges) = storage[..needed].split_at_mut(options.edges_start());
+        for (a, e) in edges.iter_mut().enumerate() {
+            // 1 − cos x = 2 sin²(x/2), exact where x is small.
+            let half = FRAC_PI_2 * Self::edge_fraction(options, a) / 2.0;
+            *e = (2.0 * libm::sin(half) * libm::sin(half)) as f32;
+        }
+        let edges: &[f32] = edges;
         let (t, p) = (options.theta_cells as usize, options.phi_cells as usize);
         let row = p + 1;
         let slices = options.slices as usize;
@@ -215,7 +230,7 @@ impl<'a> Sampler<'a> {
             // The geometric weight of a sub-cell of θh row a at h, ωi = reflect_folded(ωo, h):
             // cos θi · 4|ωo·h| · its solid angle.
             let weight = |a: usize, h: Vec3, wi: Vec3| {
-                wi[2] * 4.0 * libm::fabs(dot(wo, h)) * 0.25 * Self::cell_solid_angle(options, a)
+                wi[2] * 4.0 * libm::fabs(dot(wo, h)) * 0.25 * Self::cell_solid_angle(edges, p, a)
             };
             let slice = &mut table[options.slice_range(s)];
             // Pass 1: Σ luminance × weight per cell, and the smallest luminance (the floor that
@@ -225,7 +240,7 @@ impl<'a> Sampler<'a> {
                 for b in 0..p {
                     let mut mass = 0.0;
                     for (su, sv) in SUB {
-                        let h = Self::cell_point(options, a, b, su, sv);
+                        let h = Self::cell_point(edges, p, a, b, su, sv);
                         let wi = reflect_folded(wo, h);
                         let y = luminance(brdf.eval_f64(wi, wo));
                         floor = libm::fmin(floor, y);
@@ -243,7 +258,7 @@ impl<'a> Sampler<'a> {
                     let geometric: f64 = SUB
                         .iter()
                         .map(|&(su, sv)| {
-                            let h = Self::cell_point(options, a, b, su, sv);
+                            let h = Self::cell_point(edges, p, a, b, su, sv);
                             weight(a, h, reflect_folded(wo, h))
                         })
                         .sum();
@@ -314,23 +329,31 @@ impl<'a> Sampler<'a> {
     }
 
     /// cos θh at the edge `a` of the θh cells (θh = 90° · (a / cells)²).
-    fn cos_edge(options: SamplerOptions, a: usize) -> f64 {
+    /// θh / 90° at cell edge `a`: (a / cells)².
+    fn edge_fraction(options: SamplerOptions, a: usize) -> f64 {
         let t = a as f64 / options.theta_cells as f64;
-        libm::cos(FRAC_PI_2 * t * t)
+        t * t
     }
 
-    fn cell_solid_angle(options: SamplerOptions, a: usize) -> f64 {
-        (Self::cos_edge(options, a) - Self::cos_edge(options, a + 1)) * TAU
-            / options.phi_cells as f64
+    /// The solid angle of a cell of θh row `a`, from the stored edges (`1 − cos θh`), for
+    /// `phi_cells` cells a row.
+    fn cell_solid_angle(edges: &[f32], phi_cells: usize, a: usize) -> f64 {
+        (edges[a + 1] as f64 - edges[a] as f64) * TAU / phi_cells as f64
     }
 
     /// The half vector at fractions (u, v) of cell (a, b): uniform in solid angle within it.
-    fn cell_point(options: SamplerOptions, a: usize, b: usize, u: f64, v: f64) -> Vec3 {
-        let (c0, c1) = (Self::cos_edge(options, a), Self::cos_edge(options, a + 1));
-        let c = c0 + u * (c1 - c0);
-        let s = libm::sqrt(libm::fmax(1.0 - c * c, 0.0));
-        let phi = (b as f64 + v) / options.phi_cells as f64 * TAU;
-        [s * libm::cos(phi), s * libm::sin(phi), c]
+    fn cell_point(edges: &[f32], phi_cells: usize, a: usize, b: usize, u: f64, v: f64) -> Vec3 {
+        let (o0, o1) = (edges[a] as f64, edges[a + 1] as f64);
+        // o = 1 − cos θh, uniform between the edges; sin θh = √(o (2 − o)), exact near the pole.
+        let o = o0 + u * (o1 - o0);
+        let s = libm::sqrt(libm::fmax(o * (2.0 - o), 0.0));
+        let phi = (b as f64 + v) / phi_cells as f64 * TAU;
+        [s * libm::cos(phi), s * libm::sin(phi), 1.0 - o]
+    }
+
+    /// The stored cell edges.
+    fn edges(&self) -> &[f32] {
+        &self.table[self.options.edges_start()..]
     }
 
     /// The options the table was built with.
@@ -399,7 +422,7 @@ impl<'a> Sampler<'a> {
             phi += TAU;
         }
         let b = ((phi / TAU * p as f64) as usize).min(p - 1);
-        let j = 4.0 * libm::fabs(dot(wo, h)) * Self::cell_solid_angle(self.options, a);
+        let j = 4.0 * libm::fabs(dot(wo, h)) * Self::cell_solid_angle(self.edges(), p, a);
         (j > 0.0).then(|| (a, b, 1.0 / j))
     }
 
@@ -594,7 +617,7 @@ impl<'a> Sampler<'a> {
             let slice = &self.table[self.options.slice_range(slice_index)];
             let (a, fa) = Self::search(slice, row, tc, u0);
             let (b, fb) = Self::search(&slice[a * row + 1..a * row + row], 1, p, u1);
-            let h = Self::cell_point(self.options, a, b, fa, fb);
+            let h = Self::cell_point(self.edges(), p, a, b, fa, fb);
             reflect_folded(wo_l, h)
         };
         // Back to the caller's frame: rotate by φo.
