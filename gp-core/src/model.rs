@@ -548,11 +548,15 @@ impl<'a> Model<'a> {
             (h.valid, b / 8, 1),
             (h.space_scales, 12 * b, 12),
         ] {
-            let start = array.offset as usize + start;
-            if array.len > 0 {
-                if let Some(bytes) = self.bytes.get(start..start + len) {
-                    crate::dense::prefetch(bytes);
-                }
+            // An empty array's offset is not validated (a hostile one may be near usize::MAX).
+            if array.len == 0 {
+                continue;
+            }
+            let range = (array.offset as usize)
+                .checked_add(start)
+                .and_then(|s| Some(s..s.checked_add(len)?));
+            if let Some(bytes) = range.and_then(|r| self.bytes.get(r)) {
+                crate::dense::prefetch(bytes);
             }
         }
     }
