@@ -69,6 +69,77 @@ pub(super) struct HeldOut {
     pub(super) others: Vec<f64>,
 }
 
+/// The fit without j: the other materials' full-fit points (in order, N − 1 × d), refined on
+/// their own likelihood with `loo_evals` L-BFGS evaluations. The leave-one-out fit optimises
+/// the same data the full fit did.
+fn fit_without(
+    pass: &crate::fit::gram::GramPass,
+    fit: &crate::fit::Placement,
+    dim: usize,
+    j: usize,
+    options: &EvaluateOptions,
+) -> Vec<f64> {
+    let n = pass.n;
+    let x: Vec<f64> = (0..n)
+        .filter(|&i| i != j)
+        .flat_map(|i| fit.latent[i * dim..(i + 1) * dim].iter().copied())
+        .collect();
+    if options.loo_evals == 0 {
+        return x;
+    }
+    let (b_raw, _, _) = leave_out(pass.placement(), n, j);
+    let lik = Likelihood::new(&b_raw, n - 1, pass.d(), dim, options.nugget);
+    let budget = OptimizeOptions {
+        max_evals: options.loo_evals,
+    };
+    lbfgs::maximize(&lik, &x, budget, &|_, _| {}).x
+}
+
+/// The squared error of held-out material j's reconstruction from the N − 1 fit `others`, in
+/// the norm of the Gram matrix it was made from: what the projection minimises.
+struct HeldOutError<'x> {
+    b: DMatrix<f64>,
+    by: DVector<f64>,
+    yy: f64,
+    others: &'x [f64],
+    dim: usize,
+    chol: nalgebra::Cholesky<f64, nalgebra::Dyn>,
+    diagonal: f64,
+}
+
+impl<'x> HeldOutError<'x> {
+    fn new(
+        g: &[f64],
+        n: usize,
+        j: usize,
+        others: &'x [f64],
+        dim: usize,
+        nugget: f64,
+    ) -> Result<Self> {
+        let (b, by, yy) = leave_out(g, n, j);
+        let (chol, jitter) = factor_with_ladder(others, dim, nugget)?;
+        Ok(HeldOutError {
+            b: DMatrix::from_row_slice(n - 1, n - 1, &b),
+            by: DVector::from_vec(by),
+            yy,
+            others,
+            dim,
+            chol,
+            diagonal: nugget + jitter,
+        })
+    }
+
+    /// The kriging weights over the other materials at latent q.
+    fn weights(&self, q: &[f64]) -> DVector<f64> {
+        crate::fit::likelihood::weights_with(&self.chol, self.others, self.dim, self.diagonal, q)
+    }
+
+    /// The squared residual at latent q.
+    fn at(&self, q: &[f64]) -> f64 {
+        residual(&self.b, &self.by, self.yy, &self.weights(q))
+    }
+}
+
 /// Leave-one-out of material j: the N − 1 fit, j's projection on Gram quantities, and with a
 /// bin sample its refinement on the physical error ([`super::projection`]).
 pub(super) fn leave_one_out(
@@ -81,55 +152,27 @@ pub(super) fn leave_one_out(
     sample: Option<&BinSample>,
 ) -> Result<HeldOut> {
     let n = pass.n;
-    // The leave-one-out fit optimises the same data the full fit did.
-    let (b_raw, _, _) = leave_out(pass.placement(), n, j);
-    let (b, by, yy) = leave_out(gw, n, j);
-    let (b, by) = (
-        DMatrix::from_row_slice(n - 1, n - 1, &b),
-        DVector::from_vec(by),
-    );
-    let pca = pca_residual(&b, &by, yy, dim);
-
-    // The fit without j: the other points, refined on their own likelihood.
-    let mut x: Vec<f64> = (0..n)
-        .filter(|&i| i != j)
-        .flat_map(|i| fit.latent[i * dim..(i + 1) * dim].iter().copied())
-        .collect();
-    if options.loo_evals > 0 {
-        let lik = Likelihood::new(&b_raw, n - 1, pass.d(), dim, options.nugget);
-        let budget = OptimizeOptions {
-            max_evals: options.loo_evals,
-        };
-        x = lbfgs::maximize(&lik, &x, budget, &|_, _| {}).x;
-    }
-    let (chol, jitter) = factor_with_ladder(&x, dim, options.nugget)?;
-    let diagonal = options.nugget + jitter;
-    let error = |q: &[f64]| {
-        residual(
-            &b,
-            &by,
-            yy,
-            &crate::fit::likelihood::weights_with(&chol, &x, dim, diagonal, q),
-        )
-    };
+    let x = fit_without(pass, fit, dim, j, options);
+    let error = HeldOutError::new(gw, n, j, &x, dim, options.nugget)?;
+    let pca = pca_residual(&error.b, &error.by, error.yy, dim);
     // Starts: j's own full-fit point, and the three training points that reproduce j best.
     let mut starts: Vec<(f64, Vec<f64>)> = (0..n - 1)
         .map(|i| {
             let p = x[i * dim..(i + 1) * dim].to_vec();
-            (error(&p), p)
+            (error.at(&p), p)
         })
         .collect();
     starts.sort_by(|a, b| a.0.total_cmp(&b.0));
     starts.truncate(3);
     let own = fit.latent[j * dim..(j + 1) * dim].to_vec();
-    starts.push((error(&own), own));
+    starts.push((error.at(&own), own));
     let budget = OptimizeOptions {
         max_evals: options.projection_evals.max(1),
     };
     let mut ends: Vec<(f64, Vec<f64>)> = starts
         .iter()
         .map(|(_, s)| {
-            let (q, v, _) = hooke_jeeves::maximize_fn(&mut |q| -error(q), s, 0.25, budget);
+            let (q, v, _) = hooke_jeeves::maximize_fn(&mut |q| -error.at(q), s, 0.25, budget);
             (-v, q)
         })
         .collect();
@@ -141,20 +184,18 @@ pub(super) fn leave_one_out(
             pass,
             j,
             &x,
-            &chol,
-            diagonal,
+            &error.chol,
+            error.diagonal,
             dim,
             &ends.iter().map(|e| e.1.clone()).collect::<Vec<_>>(),
             options.projection_evals,
         ),
         None => (
             best.1.clone(),
-            crate::fit::likelihood::weights_with(&chol, &x, dim, diagonal, &best.1)
-                .iter()
-                .copied()
-                .collect(),
+            error.weights(&best.1).iter().copied().collect(),
         ),
     };
+    drop(error); // it borrows x, which HeldOut takes
     Ok(HeldOut {
         residual: best.0,
         pca,
@@ -207,14 +248,15 @@ mod tests {
             ..EvaluateOptions::paper()
         };
         let n = pass.n;
+        let unrefined = EvaluateOptions {
+            loo_evals: 0,
+            ..options.clone()
+        };
         for j in 0..n {
             let held = leave_one_out(&pass, &pass.gram, &fit, dim, j, &options, None).unwrap();
             let (b_raw, _, _) = leave_out(pass.placement(), n, j);
             let lik = Likelihood::new(&b_raw, n - 1, pass.d(), dim, options.nugget);
-            let start: Vec<f64> = (0..n)
-                .filter(|&i| i != j)
-                .flat_map(|i| fit.latent[i * dim..(i + 1) * dim].iter().copied())
-                .collect();
+            let start = fit_without(&pass, &fit, dim, j, &unrefined);
             let before = lik.evaluate(&start, false).unwrap().value;
             let after = lik.evaluate(&held.others, false).unwrap().value;
             assert!(
@@ -222,18 +264,9 @@ mod tests {
                 "j {j}: refinement lowered L from {before} to {after}"
             );
 
-            let (b, by, yy) = leave_out(&pass.gram, n, j);
-            let (b, by) = (
-                DMatrix::from_row_slice(n - 1, n - 1, &b),
-                DVector::from_vec(by),
-            );
-            let (chol, jitter) = factor_with_ladder(&held.others, dim, options.nugget).unwrap();
-            let diagonal = options.nugget + jitter;
-            let error = |q: &[f64]| {
-                let w = crate::fit::likelihood::weights_with(&chol, &held.others, dim, diagonal, q);
-                residual(&b, &by, yy, &w)
-            };
-            let at = error(&held.latent);
+            let error =
+                HeldOutError::new(&pass.gram, n, j, &held.others, dim, options.nugget).unwrap();
+            let at = error.at(&held.latent);
             assert!(
                 (at - held.residual).abs() <= 1e-9 * at.max(1e-300),
                 "j {j}: residual"
@@ -248,7 +281,7 @@ mod tests {
                             .zip(direction)
                             .map(|(x, d)| x + sign * h * d)
                             .collect();
-                        let e = error(&q);
+                        let e = error.at(&q);
                         assert!(
                             e >= at * (1.0 - 1e-6),
                             "j {j}: a step of {h} along {direction:?}·{sign} lowers the error from {at:e} to {e:e}"
