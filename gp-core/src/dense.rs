@@ -6,17 +6,17 @@
 //! f16. A [`Material`](crate::Material) that keeps most rows blends such a block with one f32
 //! coefficient per value (the row's coefficient repeated for its three channels, 0 for dropped
 //! rows) instead of gathering the kept rows one by one. The sum runs in [`LANES`] independent
-//! f32 accumulators, a multiple of 3 so that lane k always holds channel k mod 3 and of 4 and 8
-//! so that it fills SSE and AVX registers: LLVM vectorises the loop for the compile-time target
-//! features (SSE2 on any x86-64; build with `-C target-cpu=native` for AVX2 and FMA), without
-//! `core::arch`. The order of the sum is fixed by the block, so every lookup and every bake of a
-//! bin gives the same bits whatever the thread.
+//! f32 accumulators, a multiple of 3 so that lane k always holds channel k mod 3 and of 8 so
+//! that they are three `wide::f32x8` vectors, which map to the compile-time target features'
+//! registers (two SSE registers each on any x86-64; one AVX register with `-C
+//! target-cpu=native`). The order of the sum is fixed by the block, so every lookup and every
+//! bake of a bin gives the same bits whatever the thread.
 //!
 //! A single lookup waits for its block's misses; a batch need not. [`prefetch`] asks for a
 //! block's cache lines without waiting for them, so that [`Material::eval_batch`](
 //! crate::Material::eval_batch) requests the blocks of lookups a few ahead while it blends the
-//! current one, and a bake the blocks 32 bins ahead of the one it blends. It is this crate's one use of `unsafe` (`core::arch`'s prefetch
-//! hint, x86-64 only; elsewhere it does nothing).
+//! current one, and a bake the blocks 32 bins ahead of the one it blends. It is this crate's one
+//! use of `unsafe` (`core::arch`'s prefetch hint, x86-64 only; elsewhere it does nothing).
 //!
 //! ```
 //! use gp_core::dense::{blend, Block};
@@ -58,9 +58,6 @@ pub fn blend(block: Block<'_>, coefficients: &[f32]) -> [f32; 3] {
     }
 }
 
-/// IEEE binary16 to f32 without branches, so that the blend loop vectorises: the exponent and
-/// mantissa move into f32's positions and a multiplication by 2¹¹² rebiases them (subnormals
-/// included, since f32 keeps them); infinities and NaNs are selected apart.
 /// Asks the memory system for every cache line of `bytes` without waiting for them: a hint,
 /// which changes no value and no bit of any result, only when the lines arrive.
 #[inline(always)]
@@ -81,6 +78,9 @@ pub fn prefetch(bytes: &[u8]) {
     let _ = bytes;
 }
 
+/// IEEE binary16 to f32 without branches, so that the blend loop vectorises: the exponent and
+/// mantissa move into f32's positions and a multiplication by 2¹¹² rebiases them (subnormals
+/// included, since f32 keeps them); infinities and NaNs are selected apart.
 #[inline(always)]
 fn f16_to_f32(h: u16) -> f32 {
     let h = h as u32;

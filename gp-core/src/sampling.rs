@@ -216,8 +216,8 @@ impl<'a> Sampler<'a> {
         let (table, edges) = storage[..needed].split_at_mut(options.edges_start());
         for (a, e) in edges.iter_mut().enumerate() {
             // 1 − cos x = 2 sin²(x/2), exact where x is small.
-            let half = FRAC_PI_2 * Self::edge_fraction(options, a) / 2.0;
-            *e = (2.0 * libm::sin(half) * libm::sin(half)) as f32;
+            let sin_half = libm::sin(FRAC_PI_2 * Self::edge_fraction(options, a) / 2.0);
+            *e = (2.0 * sin_half * sin_half) as f32;
         }
         let edges: &[f32] = edges;
         let (t, p) = (options.theta_cells as usize, options.phi_cells as usize);
@@ -328,7 +328,6 @@ impl<'a> Sampler<'a> {
         slice[(t - 1) * row] = 1.0;
     }
 
-    /// cos θh at the edge `a` of the θh cells (θh = 90° · (a / cells)²).
     /// θh / 90° at cell edge `a`: (a / cells)².
     fn edge_fraction(options: SamplerOptions, a: usize) -> f64 {
         let t = a as f64 / options.theta_cells as f64;
