@@ -384,16 +384,22 @@ impl<'a, const M: usize> Material<'a, M> {
     /// local frame (z = normal). Below the horizon, zero-length or non-finite directions give 0.
     pub fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3] {
         if self.options.interpolation == Interpolation::Nearest {
-            return match self.model.shape().nearest_offset(wi, wo) {
-                Some(b) => self.finish(self.bin_value(b).unwrap_or([0.0; 3])),
-                None => [0.0; 3],
-            };
+            return self.nearest(self.model.shape().nearest_offset(wi, wo));
         }
         let wi = [wi[0] as f64, wi[1] as f64, wi[2] as f64];
         let wo = [wo[0] as f64, wo[1] as f64, wo[2] as f64];
         match HalfDiff::from_directions(wi, wo) {
             Ok(hd) => self.lookup(&hd),
             Err(_) => [0.0; 3],
+        }
+    }
+
+    /// The nearest lookup at bin offset `bin` (0 without a bin: no direction pair maps there).
+    #[inline]
+    fn nearest(&self, bin: Option<usize>) -> [f32; 3] {
+        match bin {
+            Some(b) => self.finish(self.bin_value(b).unwrap_or([0.0; 3])),
+            None => [0.0; 3],
         }
     }
 
@@ -441,10 +447,7 @@ impl<'a, const M: usize> Material<'a, M> {
         }
         for (k, o) in out.iter_mut().enumerate() {
             let bin = core::mem::replace(&mut ahead[k % BATCH_AHEAD], request(k + BATCH_AHEAD));
-            *o = match bin {
-                Some(b) => self.finish(self.bin_value(b).unwrap_or([0.0; 3])),
-                None => [0.0; 3],
-            };
+            *o = self.nearest(bin);
         }
         Ok(())
     }
