@@ -116,7 +116,7 @@ fn null_arrays_empty_batches_bad_paths_and_the_bake_file() {
     );
 
     // The bake file against eval: read by gp-train's reader, looked up with the MERL
-    // reference formulas (f64), at pairs spread over the hemisphere.
+    // reference formulas (f64), at a pair inside every bin.
     let bake_path = dir.join("bake.binary");
     let c_bake = CString::new(bake_path.as_os_str().as_bytes()).unwrap();
     // SAFETY: live material, NUL-terminated path.
@@ -126,8 +126,9 @@ fn null_arrays_empty_batches_bad_paths_and_the_bake_file() {
     let file = MerlFile::parse(&bytes, &bake_path).unwrap();
     let table = MerlTable::new(file.shape, gp_core::MERL_SCALES, &file.values).unwrap();
     let (mut compared, mut worst) = (0usize, 0.0f64);
-    for hd in gpbrdf_pairs() {
-        let (a, b) = hd;
+    let shape = table.shape();
+    let pairs = (0..shape.bins()).filter_map(|b| bin_pair(shape, shape.bin_at(b)));
+    for (a, b) in pairs {
         let want = table.eval(a.map(f64::from), b.map(f64::from), Interpolation::Nearest);
         let mut got = [0.0f32; 3];
         // SAFETY: live material, 3 floats each.
@@ -151,30 +152,4 @@ fn null_arrays_empty_batches_bad_paths_and_the_bake_file() {
         gpb_model_free(model);
     }
     std::fs::remove_dir_all(&dir).unwrap();
-}
-
-/// Direction pairs at bin centres (so that f32 and f64 geometry agree on the bin), both above
-/// the horizon.
-fn gpbrdf_pairs() -> Vec<([f32; 3], [f32; 3])> {
-    let mut out = Vec::new();
-    for th in 0..10 {
-        for td in 0..10 {
-            for pd in 0..20 {
-                let theta_h = ((th as f64 + 0.5) / 10.0).powi(2) * std::f64::consts::FRAC_PI_2;
-                let theta_d = (td as f64 + 0.5) / 10.0 * std::f64::consts::FRAC_PI_2;
-                let phi_d = (pd as f64 + 0.5) / 20.0 * std::f64::consts::PI;
-                let hd = gp_core::HalfDiff {
-                    theta_h,
-                    phi_h: 0.7,
-                    theta_d,
-                    phi_d,
-                };
-                let (wi, wo) = hd.to_directions();
-                if wi[2] > 1e-3 && wo[2] > 1e-3 {
-                    out.push((wi.map(|v| v as f32), wo.map(|v| v as f32)));
-                }
-            }
-        }
-    }
-    out
 }

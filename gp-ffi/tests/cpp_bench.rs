@@ -15,14 +15,7 @@ fn cpp_bench_agrees_with_its_own_merl_reader_and_reports_every_measure() {
     let exe = dir.join("bench");
     compile(
         "c++",
-        &[
-            "-std=c++17",
-            "-O2",
-            "-pthread",
-            "-Wall",
-            "-Wextra",
-            "-Werror",
-        ],
+        &["-std=c++17", "-O2"],
         &[root().join("examples/cpp-bench/bench.cpp")],
         &lib_dir,
         &exe,

@@ -32,15 +32,7 @@ fn cpp_renderer_builds_and_renders() {
     let exe = dir.join("render");
     compile(
         "c++",
-        &[
-            "-std=c++17",
-            "-O2",
-            "-g",
-            "-pthread",
-            "-Wall",
-            "-Wextra",
-            "-Werror",
-        ],
+        &["-std=c++17", "-O2", "-g"],
         &[root().join("examples/cpp-render/render.cpp")],
         &lib_dir,
         &exe,

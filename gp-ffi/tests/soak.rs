@@ -39,7 +39,7 @@ fn threads_agree_with_one_thread_while_others_create_and_free() {
     let exe = dir.join("soak");
     compile(
         "cc",
-        &["-std=c11", "-O2", "-pthread", "-Wall", "-Wextra", "-Werror"],
+        &["-std=c11", "-O2"],
         &[root().join("gp-ffi/tests/c/soak.c")],
         &lib_dir,
         &exe,

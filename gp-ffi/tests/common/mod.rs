@@ -2,10 +2,12 @@
 
 #![allow(dead_code)]
 
+use std::f64::consts::{FRAC_PI_2, PI};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use gp_core::format::Optimizer;
+use gp_core::{BinIndex, HalfDiff, TableShape};
 use gp_train::fit::{fit_to_file, FitOptions};
 use gp_train::progress::Progress;
 
@@ -57,9 +59,11 @@ pub fn small_model(dir: &Path, count: usize, dim: usize) -> (PathBuf, Vec<PathBu
     (model, tables)
 }
 
-/// Compiles `sources` with `compiler` (cc or c++) against the static library.
+/// Compiles `sources` with `compiler` (cc or c++) and `flags` against the static library, as
+/// every program here is built: threads on, and every warning an error.
 pub fn compile(compiler: &str, flags: &[&str], sources: &[PathBuf], lib_dir: &Path, out: &Path) {
     let output = Command::new(compiler)
+        .args(["-pthread", "-Wall", "-Wextra", "-Werror"])
         .args(flags)
         .arg("-I")
         .arg(root().join("include"))
@@ -119,4 +123,22 @@ fn run_under(tool: &[&str], program: &Path, args: &[PathBuf]) -> Output {
         String::from_utf8_lossy(&output.stderr)
     );
     output
+}
+
+/// A direction pair (ωi, ωo) in f32 inside `bin`: the bin's centre, or for bins at the horizon
+/// (whose centre lies below it) a point just above the lower edge. It lands in its own bin
+/// after rounding to f32; `None` where no such point does.
+pub fn bin_pair(shape: TableShape, bin: BinIndex) -> Option<([f32; 3], [f32; 3])> {
+    [0.5, 0.1, 0.02].into_iter().find_map(|f| {
+        let hd = HalfDiff {
+            theta_h: ((bin.theta_h as f64 + f) / shape.theta_h as f64).powi(2) * FRAC_PI_2,
+            phi_h: 0.3,
+            theta_d: (bin.theta_d as f64 + f) / shape.theta_d as f64 * FRAC_PI_2,
+            phi_d: (bin.phi_d as f64 + f) / shape.phi_d as f64 * PI,
+        };
+        let (wi, wo) = hd.to_directions();
+        let (wi, wo) = (wi.map(|v| v as f32), wo.map(|v| v as f32));
+        let back = HalfDiff::from_directions(wi.map(|v| v as f64), wo.map(|v| v as f64));
+        (back.map(|h| shape.bin_of(&h)) == Ok(bin)).then_some((wi, wo))
+    })
 }
