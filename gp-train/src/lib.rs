@@ -10,7 +10,9 @@
 //! - [`brdf`]: BRDFs as functions (NBRDF networks) and tables of them, albedo;
 //!   [`synth`]: the built-in analytic material database.
 //! - [`model_file`]: what a model holds, where its rows come from, the writer, convert.
-//! - [`fit`]: the Gram pass, the likelihood, the optimisers, placement, the whole fit.
+//! - [`fit`]: the Gram pass, the likelihood, the optimisers, placement, projection from Gram
+//!   quantities, the whole fit.
+//! - [`project`]: new measurements placed in a model's manifold.
 //! - [`report`]: `bench` and `evaluate`, with their shared sampling and statistics.
 //! - [`picture`]: sphere renders, the latent map, charts, PNG canvases.
 //! - [`cli`]: one module per command: its arguments, what it runs, what it prints.
@@ -23,6 +25,7 @@ pub mod io;
 pub mod model_file;
 pub mod picture;
 pub mod progress;
+pub mod project;
 pub mod random;
 pub mod report;
 pub mod synth;

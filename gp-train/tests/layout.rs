@@ -9,12 +9,13 @@ use std::path::{Path, PathBuf};
 const MAX_LINES: usize = 500;
 
 /// The stages in data-flow order; a stage may use earlier stages and the shared modules only.
-const STAGES: [&str; 8] = [
+const STAGES: [&str; 9] = [
     "io",
     "brdf",
     "synth",
     "model_file",
     "fit",
+    "project",
     "picture",
     "report",
     "cli",

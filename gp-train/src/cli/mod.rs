@@ -28,6 +28,7 @@ pub mod map;
 pub mod open;
 pub mod output;
 pub mod path;
+pub mod project;
 pub mod render;
 pub mod synth;
 
@@ -80,6 +81,9 @@ pub enum Command {
     Convert(convert::Args),
     /// Print a model's header and materials.
     Inspect(inspect::Args),
+    /// Place measured materials in a model's manifold: for each file, the latent point that
+    /// reproduces it best, its error, the nearest training material and its neighbours.
+    Project(project::Args),
     /// The main job on the built-in synthetic database: synthesise, fit d = 2, evaluate, bake, draw
     /// the map and a path, in the default space and in the paper's linear space.
     Demo(demo::Args),
@@ -102,6 +106,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         Command::Gram(a) => gram::run(a, &progress, out),
         Command::Convert(a) => convert::run(a, out),
         Command::Inspect(a) => inspect::run(a, out),
+        Command::Project(a) => project::run(a, &progress, out),
         Command::Demo(a) => demo::run(a, &progress, out),
     }
 }

@@ -11,9 +11,10 @@ pub mod likelihood;
 pub mod optimize;
 pub mod options;
 pub mod placement;
+pub mod projection;
 
 pub use options::FitOptions;
-pub use placement::{place, Placement};
+pub use placement::{place, place_from, Placement};
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;

@@ -24,8 +24,20 @@ pub struct Placement {
     pub report: FitReport,
 }
 
-/// Places the latent points for a finished Gram pass.
+/// Places the latent points for a finished Gram pass, from the PCA start.
 pub fn place(pass: &GramPass, opts: &FitOptions, progress: &Progress) -> Result<Placement> {
+    place_from(pass, opts, None, progress)
+}
+
+/// As [`place`], from `start` (N × d) when given: a warm start (`fit --init`) that the
+/// optimiser refines from that one point (L-BFGS without its rescaled restarts), or, with
+/// `Optimizer::None`, keeps as it is.
+pub fn place_from(
+    pass: &GramPass,
+    opts: &FitOptions,
+    start: Option<&[f64]>,
+    progress: &Progress,
+) -> Result<Placement> {
     opts.check()?;
     let (n, dim) = (pass.n, opts.dim);
     if pass.valid_bins == 0 {
@@ -33,7 +45,16 @@ pub fn place(pass: &GramPass, opts: &FitOptions, progress: &Progress) -> Result<
     }
     let raw = Likelihood::new(&pass.gram, n, pass.d(), dim, opts.nugget);
     let placement = Likelihood::new(pass.placement(), n, pass.d(), dim, opts.nugget);
-    let x0 = pca_init(pass.placement(), n, dim, opts.seed);
+    let x0 = match start {
+        Some(x) if x.len() != n * dim || x.iter().any(|v| !v.is_finite()) => {
+            return Err(Error::InvalidArgument(format!(
+                "a start needs {n} × {dim} finite coordinates, got {}",
+                x.len()
+            )))
+        }
+        Some(x) => x.to_vec(),
+        None => pca_init(pass.placement(), n, dim, opts.seed),
+    };
     let initial = raw.evaluate(&x0, false)?.value;
     let bar = progress.bar(opts.max_evals as u64, "optimising");
     let on_eval = |evals: usize, best: f64| {
@@ -53,6 +74,7 @@ pub fn place(pass: &GramPass, opts: &FitOptions, progress: &Progress) -> Result<
             max_jitter: 0.0,
         },
         Optimizer::HookeJeeves => hooke_jeeves::maximize(&placement, &x0, budget, &on_eval),
+        Optimizer::Lbfgs if start.is_some() => lbfgs::maximize(&placement, &x0, budget, &on_eval),
         Optimizer::Lbfgs => lbfgs::maximize_from_starts(&placement, &x0, budget, &on_eval),
     };
     bar.finish_and_clear();

@@ -41,6 +41,11 @@ impl InputSet {
     /// Expands `inputs` (files, or folders whose `*.binary` files are taken in name order) and
     /// checks that every file's header is valid and all shapes agree.
     pub fn open(inputs: &[PathBuf]) -> Result<Self> {
+        Self::open_at_least(inputs, 2)
+    }
+
+    /// As [`open`](Self::open), for `minimum` files or more (a fit needs 2, a projection 1).
+    pub fn open_at_least(inputs: &[PathBuf], minimum: usize) -> Result<Self> {
         let mut paths = Vec::new();
         for input in inputs {
             if input.is_dir() {
@@ -61,9 +66,10 @@ impl InputSet {
                 paths.push(input.clone());
             }
         }
-        if paths.len() < 2 {
+        if paths.len() < minimum {
             return Err(Error::InvalidArgument(format!(
-                "a fit needs at least 2 materials, got {}",
+                "needs at least {minimum} material{}, got {}",
+                if minimum == 1 { "" } else { "s" },
                 paths.len()
             )));
         }
@@ -108,7 +114,7 @@ impl InputSet {
         Ok(InputSet {
             names,
             paths,
-            shape: shape.expect("at least two paths"),
+            shape: shape.ok_or_else(|| Error::InvalidArgument("no input files".into()))?,
         })
     }
 

@@ -10,6 +10,7 @@ mod material;
 mod merl_files;
 mod nbrdf_import;
 mod numerical_stress;
+mod projection;
 mod render;
 mod sampling;
 mod synth_database;

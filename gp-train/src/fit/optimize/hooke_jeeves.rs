@@ -48,6 +48,17 @@ pub fn maximize_fn(
     start_step: f64,
     opts: OptimizeOptions,
 ) -> (Vec<f64>, f64, usize) {
+    maximize_fn_to(f, x0, start_step, MIN_STEP, opts)
+}
+
+/// As [`maximize_fn`], stopping once the step falls below `min_step` instead of [`MIN_STEP`].
+pub fn maximize_fn_to(
+    f: &mut dyn FnMut(&[f64]) -> f64,
+    x0: &[f64],
+    start_step: f64,
+    min_step: f64,
+    opts: OptimizeOptions,
+) -> (Vec<f64>, f64, usize) {
     let mut evals = 0usize;
     let mut eval = |x: &[f64], evals: &mut usize| {
         *evals += 1;
@@ -91,7 +102,7 @@ pub fn maximize_fn(
         (y, fy)
     };
 
-    while step >= MIN_STEP && evals < opts.max_evals {
+    while step >= min_step && evals < opts.max_evals {
         let (mut y, mut fy) = explore(&x, fx, step, &mut evals, &mut eval);
         if fy > fx {
             // Pattern moves: keep going in the direction that worked while it keeps working.

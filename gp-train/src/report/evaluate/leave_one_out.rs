@@ -3,36 +3,22 @@
 //! PCA with as many components as the comparison.
 
 use crate::error::Result;
-use crate::fit::likelihood::{factor_with_ladder, Likelihood};
-use crate::fit::optimize::{hooke_jeeves, lbfgs, OptimizeOptions};
+use crate::fit::likelihood::Likelihood;
+use crate::fit::optimize::{lbfgs, OptimizeOptions};
+use crate::fit::projection::{Projector, Target};
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 
 use super::options::EvaluateOptions;
 use super::projection::{refine, BinSample};
 
-/// Gram matrices of the N − 1 materials other than j, centred on their own mean, and their
-/// products with j: with Σᵢ Zcᵢ = 0, `Yᵢ = Zcᵢ + Zcⱼ/(N−1)` and `y = Zcⱼ · N/(N−1)`.
-fn leave_out(g: &[f64], n: usize, j: usize) -> (Vec<f64>, Vec<f64>, f64) {
-    let m = (n - 1) as f64;
+/// The Gram matrix of the N − 1 materials other than j, centred on their own mean (row-major).
+fn others_gram(g: &[f64], n: usize, j: usize) -> Vec<f64> {
     let others: Vec<usize> = (0..n).filter(|&i| i != j).collect();
-    let gjj = g[j * n + j];
-    let mut b = Vec::with_capacity(others.len() * others.len());
-    for &i in &others {
-        for &k in &others {
-            b.push(g[i * n + k] + (g[i * n + j] + g[k * n + j]) / m + gjj / (m * m));
-        }
-    }
-    let scale = n as f64 / m;
-    let by: Vec<f64> = others
-        .iter()
-        .map(|&i| scale * (g[i * n + j] + gjj / m))
-        .collect();
-    (b, by, gjj * scale * scale)
-}
-
-/// ‖Σ wᵢ Yᵢ − y‖² from Gram quantities.
-fn residual(b: &DMatrix<f64>, by: &DVector<f64>, yy: f64, w: &DVector<f64>) -> f64 {
-    ((w.transpose() * b * w)[(0, 0)] - 2.0 * w.dot(by) + yy).max(0.0)
+    // Symmetric, so its column-major storage is its row-major one.
+    Target::from_gram(g, n, &others, j)
+        .members_gram()
+        .as_slice()
+        .to_vec()
 }
 
 /// PCA with `dim` components of the N − 1 materials: the squared residual of y.
@@ -87,57 +73,17 @@ fn fit_without(
     if options.loo_evals == 0 {
         return x;
     }
-    let (b_raw, _, _) = leave_out(pass.placement(), n, j);
-    let lik = Likelihood::new(&b_raw, n - 1, pass.d(), dim, options.nugget);
+    let lik = Likelihood::new(
+        &others_gram(pass.placement(), n, j),
+        n - 1,
+        pass.d(),
+        dim,
+        options.nugget,
+    );
     let budget = OptimizeOptions {
         max_evals: options.loo_evals,
     };
     lbfgs::maximize(&lik, &x, budget, &|_, _| {}).x
-}
-
-/// The squared error of held-out material j's reconstruction from the N − 1 fit `others`, in
-/// the norm of the Gram matrix it was made from: what the projection minimises.
-struct HeldOutError<'x> {
-    b: DMatrix<f64>,
-    by: DVector<f64>,
-    yy: f64,
-    others: &'x [f64],
-    dim: usize,
-    chol: nalgebra::Cholesky<f64, nalgebra::Dyn>,
-    diagonal: f64,
-}
-
-impl<'x> HeldOutError<'x> {
-    fn new(
-        g: &[f64],
-        n: usize,
-        j: usize,
-        others: &'x [f64],
-        dim: usize,
-        nugget: f64,
-    ) -> Result<Self> {
-        let (b, by, yy) = leave_out(g, n, j);
-        let (chol, jitter) = factor_with_ladder(others, dim, nugget)?;
-        Ok(HeldOutError {
-            b: DMatrix::from_row_slice(n - 1, n - 1, &b),
-            by: DVector::from_vec(by),
-            yy,
-            others,
-            dim,
-            chol,
-            diagonal: nugget + jitter,
-        })
-    }
-
-    /// The kriging weights over the other materials at latent q.
-    fn weights(&self, q: &[f64]) -> DVector<f64> {
-        crate::fit::likelihood::weights_with(&self.chol, self.others, self.dim, self.diagonal, q)
-    }
-
-    /// The squared residual at latent q.
-    fn at(&self, q: &[f64]) -> f64 {
-        residual(&self.b, &self.by, self.yy, &self.weights(q))
-    }
 }
 
 /// Leave-one-out of material j: the N − 1 fit, j's projection on Gram quantities, and with a
@@ -153,53 +99,44 @@ pub(super) fn leave_one_out(
 ) -> Result<HeldOut> {
     let n = pass.n;
     let x = fit_without(pass, fit, dim, j, options);
-    let error = HeldOutError::new(gw, n, j, &x, dim, options.nugget)?;
-    let pca = pca_residual(&error.b, &error.by, error.yy, dim);
-    // Starts: j's own full-fit point, and the three training points that reproduce j best.
-    let mut starts: Vec<(f64, Vec<f64>)> = (0..n - 1)
-        .map(|i| {
-            let p = x[i * dim..(i + 1) * dim].to_vec();
-            (error.at(&p), p)
-        })
-        .collect();
-    starts.sort_by(|a, b| a.0.total_cmp(&b.0));
-    starts.truncate(3);
-    let own = fit.latent[j * dim..(j + 1) * dim].to_vec();
-    starts.push((error.at(&own), own));
-    let budget = OptimizeOptions {
-        max_evals: options.projection_evals.max(1),
-    };
-    let mut ends: Vec<(f64, Vec<f64>)> = starts
-        .iter()
-        .map(|(_, s)| {
-            let (q, v, _) = hooke_jeeves::maximize_fn(&mut |q| -error.at(q), s, 0.25, budget);
-            (-v, q)
-        })
-        .collect();
-    ends.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let best = ends[0].clone();
+    let others: Vec<usize> = (0..n).filter(|&i| i != j).collect();
+    let error = Projector::new(
+        Target::from_gram(gw, n, &others, j),
+        &x,
+        dim,
+        options.nugget,
+    )?;
+    let target = error.target();
+    let pca = pca_residual(
+        target.members_gram(),
+        target.products(),
+        target.target_norm2(),
+        dim,
+    );
+    let best = error.project(options.projection_evals);
+    let (chol, diagonal) = error.factor();
     let (physical_latent, physical_weights) = match sample {
         Some(sample) => refine(
             sample,
             pass,
             j,
             &x,
-            &error.chol,
-            error.diagonal,
+            chol,
+            diagonal,
             dim,
-            &ends.iter().map(|e| e.1.clone()).collect::<Vec<_>>(),
+            &best.ends.iter().map(|e| e.1.clone()).collect::<Vec<_>>(),
             options.projection_evals,
         ),
         None => (
-            best.1.clone(),
-            error.weights(&best.1).iter().copied().collect(),
+            best.latent.clone(),
+            error.weights(&best.latent).iter().copied().collect(),
         ),
     };
     drop(error); // it borrows x, which HeldOut takes
     Ok(HeldOut {
-        residual: best.0,
+        residual: best.residual,
         pca,
-        latent: best.1,
+        latent: best.latent,
         physical_latent,
         physical_weights,
         others: x,
@@ -254,8 +191,13 @@ mod tests {
         };
         for j in 0..n {
             let held = leave_one_out(&pass, &pass.gram, &fit, dim, j, &options, None).unwrap();
-            let (b_raw, _, _) = leave_out(pass.placement(), n, j);
-            let lik = Likelihood::new(&b_raw, n - 1, pass.d(), dim, options.nugget);
+            let lik = Likelihood::new(
+                &others_gram(pass.placement(), n, j),
+                n - 1,
+                pass.d(),
+                dim,
+                options.nugget,
+            );
             let start = fit_without(&pass, &fit, dim, j, &unrefined);
             let before = lik.evaluate(&start, false).unwrap().value;
             let after = lik.evaluate(&held.others, false).unwrap().value;
@@ -264,9 +206,10 @@ mod tests {
                 "j {j}: refinement lowered L from {before} to {after}"
             );
 
-            let error =
-                HeldOutError::new(&pass.gram, n, j, &held.others, dim, options.nugget).unwrap();
-            let at = error.at(&held.latent);
+            let others: Vec<usize> = (0..n).filter(|&i| i != j).collect();
+            let target = Target::from_gram(&pass.gram, n, &others, j);
+            let error = Projector::new(target, &held.others, dim, options.nugget).unwrap();
+            let at = error.residual(&held.latent);
             assert!(
                 (at - held.residual).abs() <= 1e-9 * at.max(1e-300),
                 "j {j}: residual"
@@ -281,13 +224,109 @@ mod tests {
                             .zip(direction)
                             .map(|(x, d)| x + sign * h * d)
                             .collect();
-                        let e = error.at(&q);
+                        let e = error.residual(&q);
                         assert!(
                             e >= at * (1.0 - 1e-6),
                             "j {j}: a step of {h} along {direction:?}·{sign} lowers the error from {at:e} to {e:e}"
                         );
                     }
                 }
+            }
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Leave-one-out through `gp-train project`: a model file of the N − 1 fit (the points the
+    /// leave-one-out refined, the other materials' files) and material j's own file projected
+    /// into it give leave-one-out's error, to the model's f32 rounding, in the linear and a
+    /// power space. The norm ‖Zⱼ‖_W is recomputed from the file. (Spaces whose scales come from
+    /// the data, softplus and log, are defined by all N materials in `evaluate` and by the
+    /// N − 1 in the refit, so there the two differ by that.)
+    #[test]
+    fn leave_one_out_through_project_gives_the_same_error() {
+        let dir = std::env::temp_dir().join(format!("gpbrdf-loo-project-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let shape = crate::brdf::tabulate::parse_resolution("8x8x16").unwrap();
+        crate::synth::write_database(&dir, 10, 3, shape, &Progress::hidden()).unwrap();
+        let inputs = InputSet::open(std::slice::from_ref(&dir)).unwrap();
+        for space in [DataSpace::Linear, DataSpace::Power { exponent: 0.5 }] {
+            let pass = gram_pass(
+                &inputs,
+                PlacementWeight::Cosine,
+                space,
+                false,
+                &Progress::hidden(),
+            )
+            .unwrap();
+            let gw = pass.placement_gram.clone().unwrap();
+            let dim = 2;
+            let fit_options = FitOptions {
+                dim,
+                max_evals: 300,
+                space,
+                ..FitOptions::paper()
+            };
+            let fit = place(&pass, &fit_options, &Progress::hidden()).unwrap();
+            let options = EvaluateOptions {
+                loo_evals: 100,
+                ..EvaluateOptions::paper()
+            };
+            let n = pass.n;
+            for j in [0, 4, 9] {
+                let held = leave_one_out(&pass, &gw, &fit, dim, j, &options, None).unwrap();
+                let others: Vec<std::path::PathBuf> = (0..n)
+                    .filter(|&i| i != j)
+                    .map(|i| inputs.paths[i].clone())
+                    .collect();
+                let set = InputSet::open(&others).unwrap();
+                let without = gram_pass(
+                    &set,
+                    PlacementWeight::None,
+                    space,
+                    true,
+                    &Progress::hidden(),
+                )
+                .unwrap();
+                let keep = FitOptions {
+                    optimizer: gp_core::format::Optimizer::None,
+                    nugget: options.nugget,
+                    ..fit_options
+                };
+                let placement = crate::fit::place_from(
+                    &without,
+                    &keep,
+                    Some(&held.others),
+                    &Progress::hidden(),
+                )
+                .unwrap();
+                let path = dir.join(format!("without-{j}.gpb"));
+                crate::fit::write_fitted(&path, &set, &without, &placement, &keep).unwrap();
+                let bytes = std::fs::read(&path).unwrap();
+                let model = gp_core::Model::from_bytes(&bytes).unwrap();
+                let held_out = InputSet::open_at_least(&inputs.paths[j..=j], 1).unwrap();
+                let projected = crate::project::project(
+                    &model,
+                    &held_out,
+                    options.projection_evals,
+                    &Progress::hidden(),
+                )
+                .unwrap();
+                // ‖Zⱼ‖_W from the file, in the model's space.
+                let z = held_out.read_chunk(0..shape.bins()).unwrap();
+                let mut norm2 = 0.0;
+                for b in (0..shape.bins()).filter(|&b| model.is_valid_bin(b)) {
+                    for c in 0..3 {
+                        let v = space
+                            .from_physical(z[0][c * shape.bins() + b], model.space_scale(c, b));
+                        norm2 += crate::fit::gram::cosine_weight(shape, b) * v * v;
+                    }
+                }
+                let loo = (held.residual / norm2).sqrt();
+                let got = projected[0].error;
+                assert!(
+                    (got - loo).abs() <= 1e-5 * loo,
+                    "{space:?} j {j}: project {got} against leave-one-out {loo}"
+                );
             }
         }
         std::fs::remove_dir_all(&dir).unwrap();

@@ -15,10 +15,9 @@
 //! - **Placement**: on the raw data by default, as `fit` does, or on the cosine-weighted data.
 //! - **Leave-one-out**: for each material j, the fit without j (warm-started from the full fit's
 //!   other points and refined with `loo_evals` L-BFGS evaluations; a fit from scratch per j would
-//!   cost N times the whole fit), then the latent point that best reproduces j (Hooke–Jeeves on
-//!   the error itself, from j's full-fit point and the three best training points; outside the
-//!   linear space each of the four is then refined on the physical error, `projection`), and
-//!   its error. PCA with d components on the same N − 1 materials, in the same weighted norm, is the
+//!   cost N times the whole fit), then the latent point that best reproduces j: the projection
+//!   `gp-train project` makes ([`crate::fit::projection`]; outside the linear space each of its
+//!   ends is then refined on the physical error, `projection`), and its error. PCA with d components on the same N − 1 materials, in the same weighted norm, is the
 //!   comparison.
 //! - **Plausibility**: at random latent points between materials (as `gp-train bench` picks
 //!   them), the fraction of negative values over all valid bins and channels, and the largest
