@@ -184,6 +184,26 @@ uint32_t gpb_material_row_count(const struct GpbMaterial *material);
 // `material` is NULL or live.
 double gpb_material_error_bound(const struct GpbMaterial *material);
 
+// Writes attachment `index` at the material's point into `out[0..len]`; `len` must equal
+// `gpb_model_attachment_len`. The material's kept rows and weights apply, as for its BRDF, so
+// a training material's own attachment comes back (to f32 rounding) and a truncated material's
+// stays consistent with its lookups; `gpb_material_attachment_error_bound` bounds the
+// truncation's effect.
+//
+// # Safety
+// `material` is NULL or live; `out` is NULL or writable for `len` floats.
+GpbStatus gpb_material_attachment(const struct GpbMaterial *material,
+                                  uint32_t index,
+                                  float *out,
+                                  size_t len);
+
+// Bound on the error the dropped rows cause at any value of attachment `index` (0 for NULL,
+// an index out of range, or a material that kept every row).
+//
+// # Safety
+// `material` is NULL or live.
+double gpb_material_attachment_error_bound(const struct GpbMaterial *material, uint32_t index);
+
 // Opens and validates the model file at `path` (NUL-terminated, UTF-8) by memory-mapping it.
 // On success `*out` receives the model; free it with `gpb_model_free`. The file must not be
 // modified while the model (or a material made from it) is alive.
@@ -224,6 +244,27 @@ uint32_t gpb_model_material_count(const struct GpbModel *model);
 // # Safety
 // `model` is NULL or a live model.
 const char *gpb_model_material_name(const struct GpbModel *model, uint32_t index);
+
+// Number of attachments (per-material vectors such as `"albedo"`) the model carries; 0 for
+// NULL.
+//
+// # Safety
+// `model` is NULL or a live model.
+uint32_t gpb_model_attachment_count(const struct GpbModel *model);
+
+// Name of attachment `index` (NUL-terminated UTF-8, owned by the model, valid while it lives),
+// or NULL when `model` is NULL or `index` is out of range.
+//
+// # Safety
+// `model` is NULL or a live model.
+const char *gpb_model_attachment_name(const struct GpbModel *model, uint32_t index);
+
+// Values per material of attachment `index` (0 when `model` is NULL or `index` is out of
+// range): the `len` `gpb_material_attachment` takes.
+//
+// # Safety
+// `model` is NULL or a live model.
+uint64_t gpb_model_attachment_len(const struct GpbModel *model, uint32_t index);
 
 // Writes material `index`'s latent point into `out[0..dim]`; `dim` must equal the model's
 // latent dimension.

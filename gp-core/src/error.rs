@@ -129,6 +129,13 @@ pub enum Error {
         /// The option.
         option: &'static str,
     },
+    /// An attachment index is not below the model's attachment count.
+    NoSuchAttachment {
+        /// The index asked for.
+        index: u32,
+        /// Attachments in the model.
+        count: u32,
+    },
 }
 
 impl fmt::Display for Error {
@@ -212,6 +219,10 @@ impl fmt::Display for Error {
                 f64::from_bits(bits)
             ),
             Error::InvalidOption { option } => write!(f, "material option `{option}` is out of range"),
+            Error::NoSuchAttachment { index, count } => write!(
+                f,
+                "attachment {index} does not exist (the model has {count})"
+            ),
         }
     }
 }

@@ -23,9 +23,16 @@
 //! the model's data space (not centred), so a training material is reproduced without
 //! cancellation: `m(x) = T⁻¹(μ · (1 − Σ wᵢ) + Σ wᵢ Zᵢ)`.
 //!
+//! Attachments (version 4): named per-material vectors (directional albedo, images, basis
+//! coefficients) interpolated with a material's own weights, `a(x) = ā (1 − Σ wᵢ) + Σ wᵢ aᵢ`.
+//! Their names (NUL-terminated UTF-8, back to back, unique), their lengths K (u32), their values
+//! (f32; per attachment the N rows aᵢ then the mean ā, each K long, row-major) and, per
+//! attachment and material, max |aᵢ − ā| (f64) for truncation bounds.
+//!
 //! Version 2 added the data space (`space`, `space_scales`); version 3 stores the log space as
-//! `ln(1 + ρ/ε)` instead of `ln(ρ + ε)` (the same interpolant, exact in f32 where ρ ≪ ε). Other
-//! versions are refused with [`crate::Error::UnsupportedVersion`].
+//! `ln(1 + ρ/ε)` instead of `ln(ρ + ε)` (the same interpolant, exact in f32 where ρ ≪ ε);
+//! version 4 added attachments. Other versions are refused with
+//! [`crate::Error::UnsupportedVersion`].
 
 use serde::{Deserialize, Serialize};
 
@@ -35,7 +42,7 @@ use crate::table::TableShape;
 /// File magic.
 pub const MAGIC: [u8; 8] = *b"GPBMODEL";
 /// The format version this crate reads and writes.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 /// Bytes before the header.
 pub const PREAMBLE_BYTES: usize = 32;
 /// Alignment of every array.
@@ -48,6 +55,10 @@ pub const MAX_LATENT_DIM: u32 = 16;
 pub const MAX_MATERIALS: u32 = 1 << 16;
 /// Largest total size of the material names.
 pub const MAX_NAME_BYTES: u64 = 1 << 24;
+/// Largest number of attachments in a model.
+pub const MAX_ATTACHMENTS: u32 = 256;
+/// Largest total size of the attachment names.
+pub const MAX_ATTACHMENT_NAME_BYTES: u64 = 1 << 16;
 
 /// Element type of an array.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -226,6 +237,16 @@ pub struct Header {
     /// The space's scale per value (F32, bins × 3, channel-interleaved; empty when the space
     /// has none).
     pub space_scales: ArrayRef,
+    /// Number of attachments A (format version 4).
+    pub attachments: u32,
+    /// Attachment names, NUL-terminated UTF-8, back to back (U8).
+    pub attachment_names: ArrayRef,
+    /// Each attachment's length K (U32, A; every K ≥ 1).
+    pub attachment_lens: ArrayRef,
+    /// Attachment values (F32, Σ (N + 1) · K): per attachment, rows a₀ … a_{N−1} then ā.
+    pub attachment_values: ArrayRef,
+    /// max |aᵢ − ā| per attachment and material (F64, A × N).
+    pub attachment_deviation_max: ArrayRef,
 }
 
 /// FNV-1a, 64-bit: a small, fully specified hash for corruption checks (not for security).

@@ -12,6 +12,8 @@
 //! - [`material`] makes a [`Material`] at a latent point (top-M rows, error bounds) and
 //!   evaluates or bakes it; [`kernel`] computes the kriging weights; [`dense`] is the lookup
 //!   kernel that blends one bin's block of all rows.
+//! - [`attachment`]: per-material vectors (albedo, images, coefficients) a model carries,
+//!   interpolated with a material's weights.
 //! - [`lazy`] bakes a material block by block on first touch, lock-free ([`lazy::LazyBake`]).
 //! - [`sampling`] draws ωi in proportion to `f cos θi` for any [`Brdf`] ([`Sampler`]), from a
 //!   table in caller-provided storage, and gives its pdf.
@@ -44,6 +46,7 @@ extern crate std;
 
 #[cfg(feature = "std")]
 pub mod atomic;
+pub mod attachment;
 
 pub mod brdf;
 pub mod dense;

@@ -41,7 +41,7 @@ pub struct Model<'a> {
 /// `N` bytes at `offset`, or zeros if out of range (never the case after validation; this keeps
 /// the accessors free of panics).
 #[inline(always)]
-fn le<const N: usize>(bytes: &[u8], offset: usize) -> [u8; N] {
+pub(crate) fn le<const N: usize>(bytes: &[u8], offset: usize) -> [u8; N] {
     match bytes.get(offset..offset.wrapping_add(N)) {
         Some(s) => {
             let mut out = [0u8; N];
@@ -52,11 +52,11 @@ fn le<const N: usize>(bytes: &[u8], offset: usize) -> [u8; N] {
     }
 }
 
-fn u32_at(bytes: &[u8], offset: usize) -> u32 {
+pub(crate) fn u32_at(bytes: &[u8], offset: usize) -> u32 {
     u32::from_le_bytes(le::<4>(bytes, offset))
 }
 
-fn f64_at(bytes: &[u8], offset: usize) -> f64 {
+pub(crate) fn f64_at(bytes: &[u8], offset: usize) -> f64 {
     f64::from_le_bytes(le::<8>(bytes, offset))
 }
 
@@ -197,6 +197,7 @@ impl<'a> Model<'a> {
             }
         }
         self.check_names()?;
+        self.check_attachments()?;
         for k in 0..n * d {
             if !f64_at(self.bytes, (h.latent.offset + 8 * k) as usize).is_finite() {
                 return Err(Error::InvalidValue {
@@ -243,7 +244,7 @@ impl<'a> Model<'a> {
         Ok(())
     }
 
-    fn check_array(
+    pub(crate) fn check_array(
         &self,
         array: &'static str,
         a: ArrayRef,
@@ -296,7 +297,7 @@ impl<'a> Model<'a> {
         Ok(())
     }
 
-    fn array_bytes(&self, a: ArrayRef) -> &'a [u8] {
+    pub(crate) fn array_bytes(&self, a: ArrayRef) -> &'a [u8] {
         let start = a.offset as usize;
         let end = start + a.len as usize * a.dtype.size();
         self.bytes.get(start..end).unwrap_or(&[])

@@ -561,3 +561,70 @@ pub unsafe extern "C" fn gpb_material_error_bound(material: *const GpbMaterial) 
         unsafe { material.as_ref() }.map_or(0.0, |m| m.material.error_bound_max())
     })
 }
+
+/// Writes attachment `index` at the material's point into `out[0..len]`; `len` must equal
+/// `gpb_model_attachment_len`. The material's kept rows and weights apply, as for its BRDF, so
+/// a training material's own attachment comes back (to f32 rounding) and a truncated material's
+/// stays consistent with its lookups; `gpb_material_attachment_error_bound` bounds the
+/// truncation's effect.
+///
+/// # Safety
+/// `material` is NULL or live; `out` is NULL or writable for `len` floats.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_material_attachment(
+    material: *const GpbMaterial,
+    index: u32,
+    out: *mut f32,
+    len: usize,
+) -> GpbStatus {
+    ffi_status(|| {
+        if material.is_null() || out.is_null() {
+            return fail(
+                GPB_NULL_POINTER,
+                "gpb_material_attachment: material and out must not be NULL",
+            );
+        }
+        // SAFETY: non-null and live by the contract.
+        let m = unsafe { &*material };
+        let model = m.material.model();
+        let count = model.attachment_count();
+        if index as usize >= count {
+            return fail(
+                GPB_INVALID_ARGUMENT,
+                format!(
+                    "gpb_material_attachment: index {index}, but the model has {count} attachments"
+                ),
+            );
+        }
+        let want = model.attachment_len(index as usize);
+        if len != want {
+            return fail(
+                GPB_INVALID_ARGUMENT,
+                format!("gpb_material_attachment: len {len}, but attachment {index} holds {want} values"),
+            );
+        }
+        // SAFETY: non-null and writable for `len` floats by the contract.
+        let out = unsafe { std::slice::from_raw_parts_mut(out, len) };
+        match m.material.attachment(index as usize, out) {
+            Ok(()) => GPB_OK,
+            Err(e) => fail_core("gpb_material_attachment", &e),
+        }
+    })
+}
+
+/// Bound on the error the dropped rows cause at any value of attachment `index` (0 for NULL,
+/// an index out of range, or a material that kept every row).
+///
+/// # Safety
+/// `material` is NULL or live.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_material_attachment_error_bound(
+    material: *const GpbMaterial,
+    index: u32,
+) -> f64 {
+    ffi_boundary(0.0, || {
+        // SAFETY: NULL or live by the contract.
+        unsafe { material.as_ref() }
+            .map_or(0.0, |m| m.material.attachment_error_bound(index as usize))
+    })
+}

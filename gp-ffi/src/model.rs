@@ -204,6 +204,53 @@ pub unsafe extern "C" fn gpb_model_material_name(
     })
 }
 
+/// Number of attachments (per-material vectors such as `"albedo"`) the model carries; 0 for
+/// NULL.
+///
+/// # Safety
+/// `model` is NULL or a live model.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_model_attachment_count(model: *const GpbModel) -> u32 {
+    ffi_boundary(0, || {
+        // SAFETY: NULL or live, by the contract.
+        unsafe { model_ref(model) }.map_or(0, |m| m.model.attachment_count() as u32)
+    })
+}
+
+/// Name of attachment `index` (NUL-terminated UTF-8, owned by the model, valid while it lives),
+/// or NULL when `model` is NULL or `index` is out of range.
+///
+/// # Safety
+/// `model` is NULL or a live model.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_model_attachment_name(
+    model: *const GpbModel,
+    index: u32,
+) -> *const c_char {
+    ffi_boundary(std::ptr::null(), || {
+        // SAFETY: NULL or live, by the contract.
+        let Some(m) = (unsafe { model_ref(model) }) else {
+            return std::ptr::null();
+        };
+        m.model
+            .attachment_name_with_nul(index as usize)
+            .map_or(std::ptr::null(), |s| s.as_ptr().cast())
+    })
+}
+
+/// Values per material of attachment `index` (0 when `model` is NULL or `index` is out of
+/// range): the `len` `gpb_material_attachment` takes.
+///
+/// # Safety
+/// `model` is NULL or a live model.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_model_attachment_len(model: *const GpbModel, index: u32) -> u64 {
+    ffi_boundary(0, || {
+        // SAFETY: NULL or live, by the contract.
+        unsafe { model_ref(model) }.map_or(0, |m| m.model.attachment_len(index as usize) as u64)
+    })
+}
+
 /// Writes material `index`'s latent point into `out[0..dim]`; `dim` must equal the model's
 /// latent dimension.
 ///

@@ -90,7 +90,7 @@ fn field_mutations(h: &Header, file_len: u64) -> Vec<Mutation> {
     let n = h.materials as u64;
     let bins = h.table.theta_h as u64 * h.table.theta_d as u64 * h.table.phi_d as u64;
     let mut out: Vec<Mutation> = Vec::new();
-    let arrays: [Field<ArrayRef>; 13] = [
+    let arrays: [Field<ArrayRef>; 17] = [
         ("names", |h| &mut h.names),
         ("name_offsets", |h| &mut h.name_offsets),
         ("latent", |h| &mut h.latent),
@@ -102,6 +102,12 @@ fn field_mutations(h: &Header, file_len: u64) -> Vec<Mutation> {
         ("deviation_max", |h| &mut h.deviation_max),
         ("row_scales", |h| &mut h.row_scales),
         ("space_scales", |h| &mut h.space_scales),
+        ("attachment_names", |h| &mut h.attachment_names),
+        ("attachment_lens", |h| &mut h.attachment_lens),
+        ("attachment_values", |h| &mut h.attachment_values),
+        ("attachment_deviation_max", |h| {
+            &mut h.attachment_deviation_max
+        }),
         // The mean and the rows swapped with others' places: overlapping arrays.
         ("rows", |h| &mut h.rows),
         ("mean", |h| &mut h.mean),
@@ -134,7 +140,8 @@ fn field_mutations(h: &Header, file_len: u64) -> Vec<Mutation> {
             }
         }
     }
-    let u32_fields: [Field<u32>; 6] = [
+    let u32_fields: [Field<u32>; 7] = [
+        ("attachments", |h| &mut h.attachments),
         ("latent_dim", |h| &mut h.latent_dim),
         ("materials", |h| &mut h.materials),
         ("table.theta_h", |h| &mut h.table.theta_h),
@@ -235,6 +242,18 @@ fn exercise(model: &Model<'_>, bytes: &[u8], what: &str, c_api: bool) {
                 let baked = m.bake(&mut table).unwrap();
                 finite(baked.eval(pairs[0].0, pairs[0].1), "baked eval");
                 assert!(table.iter().all(|x| x.is_finite()), "{what}: bake");
+            }
+        }
+        if let Ok(m) = Material::<16>::new(model, latent, MaterialOptions::default()) {
+            for a in 0..model.attachment_count() {
+                assert!(
+                    model.attachment_name(a).is_some(),
+                    "{what}: attachment name"
+                );
+                let mut out = vec![0.0f32; model.attachment_len(a).min(1 << 16)];
+                if m.attachment(a, &mut out).is_ok() {
+                    assert!(out.iter().all(|x| x.is_finite()), "{what}: attachment {a}");
+                }
             }
         }
         let m = Material::<16>::new(model, latent, MaterialOptions::default());

@@ -341,7 +341,9 @@ fn fingerprint(path: &std::path::Path) -> String {
 /// the stage-folder refactor (issue 10), and the `.gpb` ones again when format version 2 added
 /// the data space to the header (the baked tables, which read those models, kept theirs), and
 /// when version 3 changed the log space's stored form (every `.gpb`: the version field), with
-/// the bin-major bakes that keep most rows, which the dense kernel now sums in f32. A
+/// the bin-major bakes that keep most rows, which the dense kernel now sums in f32; and every
+/// `.gpb` again when version 4 added attachments and `fit` began attaching each material's
+/// albedo (the bakes, synth tables and Gram matrix, which read the same values, kept theirs). A
 /// change to any byte of any output fails here; when a change is meant to alter the files, the
 /// fingerprints are updated in the same commit and the commit says why.
 #[test]
@@ -555,20 +557,20 @@ synth-002-matte-beckmann.binary b5df50d89e785349
 synth-003-coated-gold-ggx.binary 6d21f882d4e8974e
 synth-004-fabric-ggx.binary cec28be89d9548fe
 synth-005-retro-beckmann.binary 48c1d48a876d47a1
-a.gpb d42dbf66ba9269a8
-a-low.gpb d42dbf66ba9269a8
-b.gpb 99f0dccbfa29e7da
-c.gpb 16e3c376f84b0ae0
-a-f16-row.gpb 353e1f7a127bf00e
-b-f32-bin.gpb 9a5c61f0563b89e7
+a.gpb 95f3c33a599d1407
+a-low.gpb 95f3c33a599d1407
+b.gpb db9ecc8fea97e12a
+c.gpb a95c15e900e1ff4f
+a-f16-row.gpb 6dffb9673edd2daa
+b-f32-bin.gpb 312f03d2ca7b6494
 baked.binary 6cc4facf9d5bdd67
 baked-f16.binary b32086395df1a639
 gram.npy 80ffb722f99bd3dd
-d.gpb 49dc644b4a85be29
-s.gpb 84da6bf96be85f47
-s-low-bin.gpb 84da6bf96be85f47
-s-bin.gpb 9e923613f5b5924e
-p.gpb b25a4392e6a83f79
+d.gpb f93a9753f46ab6b5
+s.gpb 6738a30eed766147
+s-low-bin.gpb 6738a30eed766147
+s-bin.gpb 09cc433bed05e810
+p.gpb 7bdb1993110d98f3
 baked-softplus.binary 78d6e1c3fbb9a3d3
 ";
 

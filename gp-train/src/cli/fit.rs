@@ -4,9 +4,10 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::cli::args::{LayoutArg, OptimizerArg, PlacementArg, PrecisionArg, SpaceArgs};
+use crate::cli::open::with_model;
 use crate::cli::output::report;
 use crate::error::Result;
-use crate::fit::{fit_to_file, FitOptions, FitSummary};
+use crate::fit::{fit_to_file_from, FitOptions, FitSummary};
 use crate::progress::Progress;
 
 /// `gp-train fit`.
@@ -48,6 +49,10 @@ pub struct Args {
     /// The data space.
     #[command(flatten)]
     pub space: SpaceArgs,
+    /// Warm-start from this model: its materials (matched by name) start at their latent
+    /// points, new ones at their projections.
+    #[arg(long)]
+    pub init: Option<PathBuf>,
 }
 
 /// Runs `gp-train fit`.
@@ -64,7 +69,13 @@ pub fn run(a: Args, progress: &Progress, out: &mut dyn Write) -> Result<()> {
         low_memory: a.low_memory,
         space: a.space.space(),
     };
-    fit(&a.inputs, &a.out, &opts, progress, out).map(drop)
+    match &a.init {
+        Some(init) => with_model(init, true, |model| {
+            fit_from(&a.inputs, &a.out, &opts, Some(model), progress, out)
+        }),
+        None => fit(&a.inputs, &a.out, &opts, progress, out),
+    }
+    .map(drop)
 }
 
 /// Fits a model of `inputs` to the file `model` and reports what it did.
@@ -75,14 +86,35 @@ pub fn fit(
     progress: &Progress,
     out: &mut dyn Write,
 ) -> Result<FitSummary> {
-    let s = fit_to_file(inputs, model, opts, progress)?;
+    fit_from(inputs, model, opts, None, progress, out)
+}
+
+/// As [`fit`], warm-started from `init` when given, reporting how far its materials moved.
+pub fn fit_from(
+    inputs: &[PathBuf],
+    model: &Path,
+    opts: &FitOptions,
+    init: Option<&gp_core::Model<'_>>,
+    progress: &Progress,
+    out: &mut dyn Write,
+) -> Result<FitSummary> {
+    let s = fit_to_file_from(inputs, model, opts, init, progress)?;
+    if let Some(m) = &s.moved {
+        report(
+            out,
+            format_args!(
+                "warm start: {} materials at their old points, {} projected; the old points moved {:.3e} RMS, at most {:.3e} ({})\n",
+                m.kept, m.projected, m.rms, m.max.0, m.max.1
+            ),
+        )?;
+    }
     let r = &s.placement.report;
     let shape = s.inputs.shape;
     report(
         out,
         format_args!(
             "fit {} materials ({}x{}x{}, {} valid bins, D = {}), d = {}, {:?}, placement {:?}, space {:?}\n\
-             log-likelihood: PCA start {:.9e} -> final {:.9e} ({} evaluations)\n\
+             log-likelihood: {} {:.9e} -> final {:.9e} ({} evaluations)\n\
              cond(K) = {:.3e}, jitter = {:e}\n\
              time: reading + Gram {:.2} s, optimising {:.2} s, writing {:.2} s\n\
              wrote {} ({} bytes, {:?}, {:?})\n",
@@ -96,6 +128,11 @@ pub fn fit(
             r.optimizer,
             r.placement_weight,
             opts.space,
+            if s.moved.is_some() {
+                "warm start"
+            } else {
+                "PCA start"
+            },
             r.initial_log_likelihood,
             r.log_likelihood,
             r.evaluations,

@@ -74,6 +74,12 @@ fn print(
             "channels": h.table.channels,
         },
         "materials": materials,
+        "attachments": (0..model.attachment_count())
+            .map(|a| serde_json::json!({
+                "name": model.attachment_name(a).unwrap_or(""),
+                "len": model.attachment_len(a),
+            }))
+            .collect::<Vec<_>>(),
     });
     if json {
         let text = serde_json::to_string_pretty(&value)
@@ -127,6 +133,20 @@ fn print(
                 i,
                 model.material_name(i).unwrap_or("?"),
                 latent.join(", ")
+            ),
+        )?;
+    }
+    if model.attachment_count() > 0 {
+        report(out, format_args!("attachments:\n"))?;
+    }
+    for a in 0..model.attachment_count() {
+        report(
+            out,
+            format_args!(
+                "  {:4} {:40} {} values per material\n",
+                a,
+                model.attachment_name(a).unwrap_or("?"),
+                model.attachment_len(a)
             ),
         )?;
     }

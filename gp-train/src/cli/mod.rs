@@ -14,6 +14,7 @@ use crate::error::Result;
 use crate::progress::Progress;
 
 pub mod args;
+pub mod attach;
 pub mod bake;
 pub mod bench;
 pub mod convert;
@@ -79,6 +80,9 @@ pub enum Command {
     Gram(gram::Args),
     /// Write a model again in another precision and/or layout.
     Convert(convert::Args),
+    /// Attach per-material vectors (an N x K .npy) to a model, interpolated with each
+    /// material's weights.
+    Attach(attach::Args),
     /// Print a model's header and materials.
     Inspect(inspect::Args),
     /// Place measured materials in a model's manifold: for each file, the latent point that
@@ -105,6 +109,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         Command::Evaluate(a) => evaluate::run(a, &progress, out),
         Command::Gram(a) => gram::run(a, &progress, out),
         Command::Convert(a) => convert::run(a, out),
+        Command::Attach(a) => attach::run(a, out),
         Command::Inspect(a) => inspect::run(a, out),
         Command::Project(a) => project::run(a, &progress, out),
         Command::Demo(a) => demo::run(a, &progress, out),

@@ -12,6 +12,7 @@ pub mod optimize;
 pub mod options;
 pub mod placement;
 pub mod projection;
+pub mod warm_start;
 
 pub use options::FitOptions;
 pub use placement::{place, place_from, Placement};
@@ -22,7 +23,8 @@ use std::time::Instant;
 use crate::error::Result;
 use crate::fit::gram::{gram_pass, GramPass};
 use crate::io::inputs::InputSet;
-use crate::model_file::{write_model, ModelContents, RowSource};
+use crate::model_file::albedo::albedo_attachment;
+use crate::model_file::{write_model, Attachment, ModelContents, RowSource};
 use crate::progress::Progress;
 
 /// What a whole fit did, for the command's report.
@@ -42,6 +44,8 @@ pub struct FitSummary {
     pub write_seconds: f64,
     /// Model file size.
     pub model_bytes: u64,
+    /// With a warm start (`fit --init`): how far the model's materials moved.
+    pub moved: Option<warm_start::Moved>,
 }
 
 /// Reads `inputs`, places the latent points and writes the model to `out`.
@@ -51,13 +55,31 @@ pub fn fit_to_file(
     opts: &FitOptions,
     progress: &Progress,
 ) -> Result<FitSummary> {
+    fit_to_file_from(inputs, out, opts, None, progress)
+}
+
+/// As [`fit_to_file`], warm-started from the model `init` when given ([`warm_start`]).
+pub fn fit_to_file_from(
+    inputs: &[PathBuf],
+    out: &Path,
+    opts: &FitOptions,
+    init: Option<&gp_core::Model<'_>>,
+    progress: &Progress,
+) -> Result<FitSummary> {
     opts.check()?;
     let set = InputSet::open(inputs)?;
     let t0 = Instant::now();
     let pass = gram_pass(&set, opts.placement, opts.space, !opts.low_memory, progress)?;
     let gram_seconds = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let placement = place(&pass, opts, progress)?;
+    let start = match init {
+        Some(model) => Some(warm_start::warm_start(&pass, &set.names, model, opts)?),
+        None => None,
+    };
+    let placement = place_from(&pass, opts, start.as_ref().map(|s| &s.start[..]), progress)?;
+    let moved = start
+        .as_ref()
+        .map(|s| warm_start::moved(s, &placement.latent, &set.names, opts.dim));
     let optimize_seconds = t1.elapsed().as_secs_f64();
     let t2 = Instant::now();
     let model_bytes = write_fitted(out, &set, &pass, &placement, opts)?;
@@ -69,11 +91,13 @@ pub fn fit_to_file(
         optimize_seconds,
         write_seconds: t2.elapsed().as_secs_f64(),
         model_bytes,
+        moved,
     })
 }
 
-/// Writes the model of a finished placement to `out`: rows from memory when the Gram pass kept
-/// them, else read from the inputs again. Returns the file's size.
+/// Writes the model of a finished placement to `out`, with the albedo attachment
+/// ([`crate::model_file::albedo`]): rows from memory when the Gram pass kept them, else read
+/// from the inputs again. Returns the file's size.
 pub fn write_fitted(
     out: &Path,
     set: &InputSet,
@@ -81,9 +105,10 @@ pub fn write_fitted(
     placement: &Placement,
     opts: &FitOptions,
 ) -> Result<u64> {
+    let albedo = albedo_attachment(set, &pass.valid, &Progress::hidden())?;
     write_model(
         out,
-        &contents(set, pass, placement),
+        &contents(set, pass, placement, std::slice::from_ref(&albedo)),
         &rows(set, pass),
         opts.precision,
         opts.layout,
@@ -95,6 +120,7 @@ pub fn contents<'a>(
     set: &'a InputSet,
     pass: &'a GramPass,
     placement: &'a Placement,
+    attachments: &'a [Attachment],
 ) -> ModelContents<'a> {
     ModelContents {
         names: &set.names,
@@ -111,6 +137,7 @@ pub fn contents<'a>(
         value_max: &pass.value_max,
         space: pass.space,
         space_scales: &pass.space_scales,
+        attachments,
     }
 }
 

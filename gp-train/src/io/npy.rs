@@ -20,16 +20,25 @@ pub struct NpyArray {
     pub data: Vec<f64>,
 }
 
-/// Reads a `.npy` file.
+/// Largest `.npy` file `gp-train attach` reads (a hundred materials' images at 512 × 512 in
+/// f64 are 630 MB).
+pub const MAX_ATTACHMENT_NPY_BYTES: u64 = 4 << 30;
+
+/// Reads a `.npy` file of at most [`MAX_NPY_BYTES`].
 pub fn read_npy(path: &Path) -> Result<NpyArray> {
+    read_npy_up_to(path, MAX_NPY_BYTES)
+}
+
+/// Reads a `.npy` file of at most `limit` bytes (checked before reading).
+pub fn read_npy_up_to(path: &Path, limit: u64) -> Result<NpyArray> {
     let len = std::fs::metadata(path)
         .map_err(|e| Error::read(path, e))?
         .len();
-    if len > MAX_NPY_BYTES {
+    if len > limit {
         return Err(Error::format(
             path,
             0,
-            format!("file is {len} bytes; .npy weight files over {MAX_NPY_BYTES} are refused"),
+            format!("file is {len} bytes; .npy files over {limit} bytes are refused here"),
         ));
     }
     let bytes = std::fs::read(path).map_err(|e| Error::read(path, e))?;

@@ -42,6 +42,69 @@ pub struct ModelContents<'a> {
     pub space: DataSpace,
     /// Its scale per value, channel-interleaved (3 · bins), or empty when it has none.
     pub space_scales: &'a [f32],
+    /// Per-material vectors stored with the model ([`gp_core::attachment`]).
+    pub attachments: &'a [Attachment],
+}
+
+/// A per-material vector stored with a model: N rows of `len` values, interpolated with each
+/// material's kriging weights.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Attachment {
+    /// Its name: unique in the model, non-empty, no NUL.
+    pub name: String,
+    /// Values per material, K.
+    pub len: usize,
+    /// The rows, N × K row-major, in the model's material order.
+    pub rows: Vec<f64>,
+    /// The mean row ā (K), which takes the weight the rows do not.
+    pub mean: Vec<f64>,
+}
+
+impl Attachment {
+    /// An attachment of N = `rows.len() / len` rows, its mean the rows' mean (in f64).
+    pub fn new(name: impl Into<String>, len: usize, rows: Vec<f64>) -> Self {
+        let n = if len == 0 { 0 } else { rows.len() / len };
+        let mut mean = vec![0.0; len];
+        for row in rows.chunks_exact(len.max(1)) {
+            mean.iter_mut().zip(row).for_each(|(m, v)| *m += v);
+        }
+        mean.iter_mut().for_each(|m| *m /= n.max(1) as f64);
+        Attachment {
+            name: name.into(),
+            len,
+            rows,
+            mean,
+        }
+    }
+
+    /// max_k |aᵢ[k] − ā[k]| per material, of the values as stored (f32), so that a model
+    /// written again (`convert`, `attach`) stores the same bounds.
+    pub fn deviation_max(&self) -> Vec<f64> {
+        let stored = |v: f64| v as f32 as f64;
+        self.rows
+            .chunks_exact(self.len.max(1))
+            .map(|row| {
+                row.iter()
+                    .zip(&self.mean)
+                    .fold(0.0f64, |m, (v, a)| m.max((stored(*v) - stored(*a)).abs()))
+            })
+            .collect()
+    }
+
+    /// Attachment `a` of `model`, as stored (f32 values, widened).
+    pub fn of_model(model: &Model<'_>, a: usize) -> Self {
+        let (n, len) = (model.material_count(), model.attachment_len(a));
+        Attachment {
+            name: model.attachment_name(a).unwrap_or("").to_string(),
+            len,
+            rows: (0..n * len)
+                .map(|ik| model.attachment_value(a, ik / len, ik % len) as f64)
+                .collect(),
+            mean: (0..len)
+                .map(|k| model.attachment_value(a, n, k) as f64)
+                .collect(),
+        }
+    }
 }
 
 /// The scale of channel `c`, bin `b` in channel-interleaved space scales (1 where there are
@@ -80,6 +143,49 @@ impl ModelContents<'_> {
             if got != want {
                 return Err(Error::Internal(format!(
                     "model contents: {what} holds {got} values, not {want}"
+                )));
+            }
+        }
+        if self.attachments.len() > gp_core::format::MAX_ATTACHMENTS as usize {
+            return Err(Error::InvalidArgument(format!(
+                "a model holds at most {} attachments",
+                gp_core::format::MAX_ATTACHMENTS
+            )));
+        }
+        for (k, a) in self.attachments.iter().enumerate() {
+            if a.name.is_empty() || a.name.contains('\0') {
+                return Err(Error::InvalidArgument(format!(
+                    "attachment name {:?} must be non-empty and hold no NUL",
+                    a.name
+                )));
+            }
+            if self.attachments[..k].iter().any(|b| b.name == a.name) {
+                return Err(Error::InvalidArgument(format!(
+                    "the model already has an attachment named {:?}; names must be unique",
+                    a.name
+                )));
+            }
+            if a.len == 0
+                || a.len > u32::MAX as usize
+                || a.rows.len() != n * a.len
+                || a.mean.len() != a.len
+            {
+                return Err(Error::Internal(format!(
+                    "attachment {:?}: {} rows of {} values for {n} materials",
+                    a.name,
+                    a.rows.len(),
+                    a.len
+                )));
+            }
+            if let Some(i) = a
+                .rows
+                .iter()
+                .chain(&a.mean)
+                .position(|v| !(*v as f32).is_finite())
+            {
+                return Err(Error::InvalidArgument(format!(
+                    "attachment {:?}: value {i} is not finite in f32",
+                    a.name
                 )));
             }
         }

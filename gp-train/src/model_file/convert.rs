@@ -8,7 +8,7 @@ use gp_core::format::{Layout, Precision};
 use gp_core::Model;
 
 use crate::error::Result;
-use crate::model_file::contents::{physical, ModelContents, RowSource};
+use crate::model_file::contents::{physical, Attachment, ModelContents, RowSource};
 use crate::model_file::writer::{model_bytes, write_model};
 
 /// What a model holds, as owned arrays that [`ModelContents`] borrows.
@@ -22,6 +22,7 @@ struct Owned {
     deviation_max: Vec<f64>,
     value_max: Vec<f64>,
     space_scales: Vec<f32>,
+    attachments: Vec<Attachment>,
 }
 
 fn owned(model: &Model<'_>) -> Owned {
@@ -57,6 +58,9 @@ fn owned(model: &Model<'_>) -> Owned {
         } else {
             Vec::new()
         },
+        attachments: (0..model.attachment_count())
+            .map(|a| Attachment::of_model(model, a))
+            .collect(),
     }
 }
 
@@ -76,6 +80,7 @@ fn contents<'a>(model: &Model<'_>, o: &'a Owned) -> ModelContents<'a> {
         value_max: &o.value_max,
         space: model.space(),
         space_scales: &o.space_scales,
+        attachments: &o.attachments,
     }
 }
 
@@ -104,5 +109,19 @@ pub fn converted_bytes(model: &Model<'_>, precision: Precision, layout: Layout) 
         &RowSource::Model(model),
         precision,
         layout,
+    )
+}
+
+/// Writes `model` to `path` again with `extra` attached after its own attachments (same
+/// precision and layout, so its stored values are copied unchanged); returns the file's size.
+pub fn write_attached(path: &Path, model: &Model<'_>, extra: Attachment) -> Result<u64> {
+    let mut o = owned(model);
+    o.attachments.push(extra);
+    write_model(
+        path,
+        &contents(model, &o),
+        &RowSource::Model(model),
+        model.precision(),
+        model.layout(),
     )
 }

@@ -5,9 +5,11 @@
 //! A fit describes its inputs and placement; `convert` and `bench`'s f16 twin describe an
 //! existing model. The writer never looks further upstream than this description.
 
+pub mod albedo;
+pub mod attach;
 pub mod contents;
 pub mod convert;
 pub mod writer;
 
-pub use contents::{ModelContents, RowSource};
+pub use contents::{Attachment, ModelContents, RowSource};
 pub use writer::{model_bytes, write_model};

@@ -14,7 +14,7 @@ use gp_core::MERL_SCALES;
 use crate::error::{Error, Result};
 use crate::io::atomic::write_atomically;
 use crate::io::inputs::bin_chunks;
-use crate::model_file::contents::{ModelContents, RowSource};
+use crate::model_file::contents::{Attachment, ModelContents, RowSource};
 
 /// Largest value f16 can hold.
 pub const F16_MAX: f32 = 65504.0;
@@ -111,6 +111,12 @@ fn layout_arrays(
     header.deviation_max = next(n, DType::F64);
     header.row_scales = next(n + 1, DType::F64);
     header.space_scales = next(contents.space_scales.len() as u64, DType::F32);
+    let a = contents.attachments;
+    header.attachments = a.len() as u32;
+    header.attachment_names = next(a.iter().map(|x| x.name.len() as u64 + 1).sum(), DType::U8);
+    header.attachment_lens = next(a.len() as u64, DType::U32);
+    header.attachment_values = next(a.iter().map(|x| (n + 1) * x.len as u64).sum(), DType::F32);
+    header.attachment_deviation_max = next(a.len() as u64 * n, DType::F64);
 }
 
 /// Writes the model to `path` atomically; returns its size in bytes.
@@ -195,6 +201,11 @@ fn encode_model<W: Write + Seek>(
         row_scales: empty,
         space: contents.space,
         space_scales: empty,
+        attachments: 0,
+        attachment_names: empty,
+        attachment_lens: empty,
+        attachment_values: empty,
+        attachment_deviation_max: empty,
     };
     header.nugget = contents.nugget;
     // Offsets depend on the header length, which depends (postcard varints) on the offsets:
@@ -294,6 +305,7 @@ fn encode_model<W: Write + Seek>(
                 w.put(&v.to_le_bytes())?;
             }
         }
+        write_attachments(&mut w, &header, contents.attachments)?;
         let total = w.written;
         let payload_hash = w.hash.finish();
         preamble[24..32].copy_from_slice(&payload_hash.to_le_bytes());
@@ -308,6 +320,42 @@ fn encode_model<W: Write + Seek>(
     })()
     .map_err(io_error)?;
     Ok(total)
+}
+
+/// The attachment arrays, when there are any.
+fn write_attachments<W: Write>(
+    w: &mut Hashing<W>,
+    header: &Header,
+    attachments: &[Attachment],
+) -> io::Result<()> {
+    if attachments.is_empty() {
+        return Ok(());
+    }
+    w.pad_to(header.attachment_names.offset)?;
+    for a in attachments {
+        w.put(a.name.as_bytes())?;
+        w.put(&[0])?;
+    }
+    w.pad_to(header.attachment_lens.offset)?;
+    for a in attachments {
+        w.put(&(a.len as u32).to_le_bytes())?;
+    }
+    w.pad_to(header.attachment_values.offset)?;
+    let mut buf = Vec::new();
+    for a in attachments {
+        buf.clear();
+        for v in a.rows.iter().chain(&a.mean) {
+            buf.extend_from_slice(&(*v as f32).to_le_bytes());
+        }
+        w.put(&buf)?;
+    }
+    w.pad_to(header.attachment_deviation_max.offset)?;
+    for a in attachments {
+        for v in a.deviation_max() {
+            w.put(&v.to_le_bytes())?;
+        }
+    }
+    Ok(())
 }
 
 /// Rows in the chosen layout, from the row source (in memory, the inputs again, or a model).

@@ -358,7 +358,7 @@ pub fn evaluate(
             .fold(f64::NEG_INFINITY, f64::max);
         // Plausibility through gp-core, on the model this fit writes (held in memory).
         let bytes = model_bytes(
-            &crate::fit::contents(inputs, &pass, fit),
+            &crate::fit::contents(inputs, &pass, fit, &[]),
             &crate::fit::rows(inputs, &pass),
             Precision::F32,
             Layout::BinMajor,

@@ -1,0 +1,125 @@
+//! A fit warm-started from an existing model (`fit --init`): inputs the model already has (by
+//! name) start at their latent points; new ones start at their projections into the GP of those
+//! points ([`crate::fit::projection`], on the fit's own placement Gram matrix, so in the norm the
+//! fit optimises); then the optimiser refines from that one start. Everything is deterministic,
+//! so the same inputs, model and seed give the same file.
+
+use gp_core::Model;
+
+use crate::error::{Error, Result};
+use crate::fit::gram::GramPass;
+use crate::fit::options::FitOptions;
+use crate::fit::projection::{Projector, Target, EVALS};
+
+/// The start, and which inputs the model had.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WarmStart {
+    /// Latent points, N × d, in input order.
+    pub start: Vec<f64>,
+    /// Per input: its index in the model, or None for a new material (projected).
+    pub in_model: Vec<Option<usize>>,
+}
+
+/// How far the refit moved the materials the model already had.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Moved {
+    /// Materials that started at their old points.
+    pub kept: usize,
+    /// Materials that started at their projections.
+    pub projected: usize,
+    /// RMS over the kept ones of |x_new − x_old|.
+    pub rms: f64,
+    /// The largest |x_new − x_old| and whose it is.
+    pub max: (f64, String),
+}
+
+/// The start of a fit of the inputs `names` (their Gram pass `pass`) from `model`.
+pub fn warm_start(
+    pass: &GramPass,
+    names: &[String],
+    model: &Model<'_>,
+    opts: &FitOptions,
+) -> Result<WarmStart> {
+    let dim = opts.dim;
+    if model.latent_dim() != dim {
+        return Err(Error::InvalidArgument(format!(
+            "--init: the model's latent dimension is {} but --dim is {dim}",
+            model.latent_dim()
+        )));
+    }
+    if model.shape() != pass.shape {
+        return Err(Error::InvalidArgument(
+            "--init: the model's table shape is not the inputs'".into(),
+        ));
+    }
+    // Matching is by name, so names must say which material is which.
+    for (j, name) in names.iter().enumerate() {
+        if names[..j].contains(name) {
+            return Err(Error::InvalidArgument(format!(
+                "--init matches materials by name, and two inputs are called {name:?}"
+            )));
+        }
+        let count = (0..model.material_count())
+            .filter(|&i| model.material_name(i) == Some(name))
+            .count();
+        if count > 1 {
+            return Err(Error::InvalidArgument(format!(
+                "--init matches materials by name, and the model has {count} called {name:?}"
+            )));
+        }
+    }
+    let in_model: Vec<Option<usize>> = names
+        .iter()
+        .map(|name| (0..model.material_count()).find(|&i| model.material_name(i) == Some(name)))
+        .collect();
+    let members: Vec<usize> = (0..names.len())
+        .filter(|&j| in_model[j].is_some())
+        .collect();
+    if members.is_empty() {
+        return Err(Error::InvalidArgument(
+            "--init: no input is a material of the model (materials are matched by name)".into(),
+        ));
+    }
+    let old = |j: usize| -> Vec<f64> {
+        let i = in_model[j].unwrap_or(0);
+        (0..dim).map(|k| model.latent(i, k)).collect()
+    };
+    let points: Vec<f64> = members.iter().flat_map(|&j| old(j)).collect();
+    let mut start = Vec::with_capacity(names.len() * dim);
+    for j in 0..names.len() {
+        if in_model[j].is_some() {
+            start.extend(old(j));
+        } else {
+            let target = Target::from_gram(pass.placement(), pass.n, &members, j);
+            let projector = Projector::new(target, &points, dim, opts.nugget)?;
+            start.extend(projector.project(EVALS).latent);
+        }
+    }
+    Ok(WarmStart { start, in_model })
+}
+
+/// How far `latent` (the refit's points, N × d in input order) moved the kept materials.
+pub fn moved(ws: &WarmStart, latent: &[f64], names: &[String], dim: usize) -> Moved {
+    let mut sum = 0.0;
+    let mut max = (0.0, String::new());
+    let mut kept = 0;
+    for (j, m) in ws.in_model.iter().enumerate() {
+        if m.is_none() {
+            continue;
+        }
+        kept += 1;
+        let d2: f64 = (0..dim)
+            .map(|k| (latent[j * dim + k] - ws.start[j * dim + k]).powi(2))
+            .sum();
+        sum += d2;
+        if d2.sqrt() > max.0 || max.1.is_empty() {
+            max = (d2.sqrt(), names[j].clone());
+        }
+    }
+    Moved {
+        kept,
+        projected: ws.in_model.len() - kept,
+        rms: (sum / kept.max(1) as f64).sqrt(),
+        max,
+    }
+}
