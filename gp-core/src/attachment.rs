@@ -197,7 +197,7 @@ impl<'a> Model<'a> {
         ))
     }
 
-    /// max_k |aᵢ[k] − ā[k]| of attachment `a` for material `i` (0 out of range).
+    /// max over k of |aᵢ − ā| of attachment `a` for material `i` (0 out of range).
     pub fn attachment_deviation_max(&self, a: usize, i: usize) -> f64 {
         let n = self.material_count();
         if a >= self.attachment_count() || i >= n {
@@ -255,7 +255,7 @@ impl<const M: usize> Material<'_, M> {
     }
 
     /// Bound on |ã − a| at any value of attachment `a` from the rows this material dropped:
-    /// Σ_dropped |wᵢ| · max_k |aᵢ[k] − ā[k]| ≤ [`dropped_mass`](Self::dropped_mass) × the
+    /// Σ_dropped |wᵢ| · max over k of |aᵢ − ā| ≤ [`dropped_mass`](Self::dropped_mass) × the
     /// largest deviation of any material (what is returned; 0 when nothing was dropped).
     pub fn attachment_error_bound(&self, a: usize) -> f64 {
         let model = self.model();

@@ -183,6 +183,24 @@ pub unsafe extern "C" fn gpb_model_material_count(model: *const GpbModel) -> u32
     })
 }
 
+/// A name the model owns (NUL-terminated bytes `name` picks) as a C string; NULL when `model`
+/// is NULL or `name` finds none.
+///
+/// # Safety
+/// `model` is NULL or a live model.
+unsafe fn name_of(
+    model: *const GpbModel,
+    name: impl Fn(&Model<'static>) -> Option<&'static [u8]>,
+) -> *const c_char {
+    ffi_boundary(std::ptr::null(), || {
+        // SAFETY: NULL or live, by this function's contract.
+        let Some(m) = (unsafe { model_ref(model) }) else {
+            return std::ptr::null();
+        };
+        name(&m.model).map_or(std::ptr::null(), |s| s.as_ptr().cast())
+    })
+}
+
 /// Name of material `index` (NUL-terminated UTF-8, owned by the model, valid while it lives), or
 /// NULL when `model` is NULL or `index` is out of range.
 ///
@@ -193,15 +211,8 @@ pub unsafe extern "C" fn gpb_model_material_name(
     model: *const GpbModel,
     index: u32,
 ) -> *const c_char {
-    ffi_boundary(std::ptr::null(), || {
-        // SAFETY: NULL or live, by the contract.
-        let Some(m) = (unsafe { model_ref(model) }) else {
-            return std::ptr::null();
-        };
-        m.model
-            .material_name_with_nul(index as usize)
-            .map_or(std::ptr::null(), |s| s.as_ptr().cast())
-    })
+    // SAFETY: NULL or live, by the contract.
+    unsafe { name_of(model, |m| m.material_name_with_nul(index as usize)) }
 }
 
 /// Number of attachments (per-material vectors such as `"albedo"`) the model carries; 0 for
@@ -227,15 +238,8 @@ pub unsafe extern "C" fn gpb_model_attachment_name(
     model: *const GpbModel,
     index: u32,
 ) -> *const c_char {
-    ffi_boundary(std::ptr::null(), || {
-        // SAFETY: NULL or live, by the contract.
-        let Some(m) = (unsafe { model_ref(model) }) else {
-            return std::ptr::null();
-        };
-        m.model
-            .attachment_name_with_nul(index as usize)
-            .map_or(std::ptr::null(), |s| s.as_ptr().cast())
-    })
+    // SAFETY: NULL or live, by the contract.
+    unsafe { name_of(model, |m| m.attachment_name_with_nul(index as usize)) }
 }
 
 /// Values per material of attachment `index` (0 when `model` is NULL or `index` is out of

@@ -75,8 +75,7 @@ fn last_error() -> String {
 }
 
 fn new_material(model: *const GpbModel, latent: &[f32], capacity: u32) -> *mut GpbMaterial {
-    // SAFETY: a plain value.
-    let mut options = unsafe { gpb_material_options_default() };
+    let mut options = gpb_material_options_default();
     options.capacity = capacity;
     options.threshold = 0.0;
     let mut m: *mut GpbMaterial = std::ptr::null_mut();
@@ -172,10 +171,8 @@ fn attachments_match_a_dense_sum_over_the_npy_rows() {
         let m = new_material(model, &latent, GPB_MAX_CAPACITY);
         let mut out = vec![0.0f32; k];
         // SAFETY: live material, k writable floats.
-        assert_eq!(
-            unsafe { gpb_material_attachment(m, 1, out.as_mut_ptr(), k) },
-            GPB_OK
-        );
+        let status = unsafe { gpb_material_attachment(m, 1, out.as_mut_ptr(), k) };
+        assert_eq!(status, GPB_OK);
         for j in 0..k {
             let want = mean[j]
                 + (0..n)

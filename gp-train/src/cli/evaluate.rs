@@ -153,19 +153,20 @@ pub fn evaluate(
     report(
         out,
         format_args!(
-            "\n{:>2} {:>23} {:>19} {:>19} {:>12}\n",
+            "\n{:>2} {:>23} {:>19} {:>19} {:>12} {:>19}\n",
             "d",
             "LOO physical mean/med.",
             "LOO log mean/med.",
             "LOO image mean/med.",
-            "limit median"
+            "limit median",
+            "albedo gap mean/max"
         ),
     )?;
     for d in &r.dims {
         report(
             out,
             format_args!(
-                "{:>2} {:>11.3e}/{:<11.3e} {:>9.3e}/{:<9.3e} {:>9.3e}/{:<9.3e} {:>12.3e}\n",
+                "{:>2} {:>11.3e}/{:<11.3e} {:>9.3e}/{:<9.3e} {:>9.3e}/{:<9.3e} {:>12.3e} {:>9.2e}/{:<9.2e}\n",
                 d.dim,
                 d.loo_physical.mean,
                 d.loo_physical.median,
@@ -173,7 +174,9 @@ pub fn evaluate(
                 d.loo_log.median,
                 d.loo_image.mean,
                 d.loo_image.median,
-                d.limit.median
+                d.limit.median,
+                d.albedo_gap.mean,
+                d.albedo_gap.max
             ),
         )?;
     }
@@ -186,7 +189,8 @@ pub fn evaluate(
              physical: negative share of cosine-weighted energy, largest albedo / brightest material with |w| >= 0.05,\n\
              share of points outside [0.9 x darker, 1.1 x brighter] endpoint albedo\n\
              LOO physical: the leave-one-out reconstruction mapped back to sr^-1, projected on that error; LOO log: RMS of ln((r+0.01)/(r*+0.01));\n\
-             LOO image: relative RMSE of sphere renders of it under a sky and studio lights; limit: the model 1e-6 away from xi\n"
+             LOO image: relative RMSE of sphere renders of it under a sky and studio lights; limit: the model 1e-6 away from xi\n\
+             albedo gap: the albedo attachment (interpolated linearly) against the albedo of the interpolated material, relative\n"
         ),
     )?;
     if let Some(path) = &outputs.json {

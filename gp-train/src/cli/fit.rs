@@ -116,7 +116,7 @@ pub fn fit_from(
             "fit {} materials ({}x{}x{}, {} valid bins, D = {}), d = {}, {:?}, placement {:?}, space {:?}\n\
              log-likelihood: {} {:.9e} -> final {:.9e} ({} evaluations)\n\
              cond(K) = {:.3e}, jitter = {:e}\n\
-             time: reading + Gram {:.2} s, optimising {:.2} s, writing {:.2} s\n\
+             time: reading (Gram, albedo) {:.2} s, optimising {:.2} s, writing {:.2} s\n\
              wrote {} ({} bytes, {:?}, {:?})\n",
             s.inputs.len(),
             shape.theta_h,

@@ -36,7 +36,7 @@ pub struct FitSummary {
     pub valid_bins: usize,
     /// The placement.
     pub placement: Placement,
-    /// Seconds reading + Gram.
+    /// Seconds reading: the Gram pass and the albedo.
     pub gram_seconds: f64,
     /// Seconds optimising.
     pub optimize_seconds: f64,
@@ -70,6 +70,9 @@ pub fn fit_to_file_from(
     let set = InputSet::open(inputs)?;
     let t0 = Instant::now();
     let pass = gram_pass(&set, opts.placement, opts.space, !opts.low_memory, progress)?;
+    // The albedo reads the inputs too, so it belongs with the reading, before anything is
+    // written.
+    let albedo = albedo_attachment(&set, &pass.valid, progress)?;
     let gram_seconds = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let start = match init {
@@ -82,7 +85,7 @@ pub fn fit_to_file_from(
         .map(|s| warm_start::moved(s, &placement.latent, &set.names, opts.dim));
     let optimize_seconds = t1.elapsed().as_secs_f64();
     let t2 = Instant::now();
-    let model_bytes = write_fitted(out, &set, &pass, &placement, opts)?;
+    let model_bytes = write_fitted(out, &set, &pass, &placement, opts, &[albedo])?;
     Ok(FitSummary {
         valid_bins: pass.valid_bins,
         inputs: set,
@@ -95,20 +98,20 @@ pub fn fit_to_file_from(
     })
 }
 
-/// Writes the model of a finished placement to `out`, with the albedo attachment
-/// ([`crate::model_file::albedo`]): rows from memory when the Gram pass kept them, else read
-/// from the inputs again. Returns the file's size.
+/// Writes the model of a finished placement to `out` with `attachments` (a fit's is its albedo,
+/// [`crate::model_file::albedo`]): rows from memory when the Gram pass kept them, else read from
+/// the inputs again. Returns the file's size.
 pub fn write_fitted(
     out: &Path,
     set: &InputSet,
     pass: &GramPass,
     placement: &Placement,
     opts: &FitOptions,
+    attachments: &[Attachment],
 ) -> Result<u64> {
-    let albedo = albedo_attachment(set, &pass.valid, &Progress::hidden())?;
     write_model(
         out,
-        &contents(set, pass, placement, std::slice::from_ref(&albedo)),
+        &contents(set, pass, placement, attachments),
         &rows(set, pass),
         opts.precision,
         opts.layout,

@@ -63,7 +63,7 @@ pub struct Attachment {
 impl Attachment {
     /// An attachment of N = `rows.len() / len` rows, its mean the rows' mean (in f64).
     pub fn new(name: impl Into<String>, len: usize, rows: Vec<f64>) -> Self {
-        let n = if len == 0 { 0 } else { rows.len() / len };
+        let n = rows.len().checked_div(len).unwrap_or(0);
         let mut mean = vec![0.0; len];
         for row in rows.chunks_exact(len.max(1)) {
             mean.iter_mut().zip(row).for_each(|(m, v)| *m += v);
@@ -77,7 +77,7 @@ impl Attachment {
         }
     }
 
-    /// max_k |aᵢ[k] − ā[k]| per material, of the values as stored (f32), so that a model
+    /// max over k of |aᵢ − ā| per material, of the values as stored (f32), so that a model
     /// written again (`convert`, `attach`) stores the same bounds.
     pub fn deviation_max(&self) -> Vec<f64> {
         let stored = |v: f64| v as f32 as f64;

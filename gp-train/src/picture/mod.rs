@@ -1,7 +1,9 @@
 //! Pictures: [`render`] draws spheres of any BRDF under point and environment light,
 //! [`latent_map`] lays a model's latent space out as a grid of spheres, [`plot`] draws charts,
-//! and [`canvas`] composes images and labels and writes PNG files.
+//! [`attached_images`] renders training materials to attach and compares an interpolated image
+//! with a direct render, and [`canvas`] composes images and labels and writes PNG files.
 
+pub mod attached_images;
 pub mod canvas;
 pub mod latent_map;
 pub mod plot;

@@ -309,7 +309,7 @@ fn an_input_failing_while_the_model_is_written_keeps_its_path_and_offset() {
     for layout in [Layout::BinMajor, Layout::RowMajor] {
         let out = dir.join("m.gpb");
         let opts = FitOptions { layout, ..opts };
-        let err = write_fitted(&out, &set, &pass, &placement, &opts).unwrap_err();
+        let err = write_fitted(&out, &set, &pass, &placement, &opts, &[]).unwrap_err();
         match &err {
             Error::Format { path, offset, .. } => {
                 assert_eq!(path, &victim, "{layout:?}: {err}");

@@ -2,6 +2,7 @@
 //! one per file (CI time is mostly compiling). Each module is one subject; run one with
 //! `cargo test -p gpbrdf-tests --test end_to_end <module>::`.
 
+mod attachments;
 mod bench_report;
 mod evaluate_report;
 mod fit_model;

@@ -153,17 +153,23 @@ mod tests {
     use gp_core::format::PlacementWeight;
     use gp_core::DataSpace;
 
+    /// `count` synthetic materials of `seed` at 8x8x16 in a fresh folder named after `tag`.
+    fn synthetic(tag: &str, count: usize, seed: u64) -> (std::path::PathBuf, InputSet) {
+        let dir = std::env::temp_dir().join(format!("{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let shape = crate::brdf::tabulate::parse_resolution("8x8x16").unwrap();
+        crate::synth::write_database(&dir, count, seed, shape, &Progress::hidden()).unwrap();
+        let inputs = InputSet::open(std::slice::from_ref(&dir)).unwrap();
+        (dir, inputs)
+    }
+
     /// On a small synthetic database in the paper's space: the N − 1 refinement never lowers
     /// the N − 1 likelihood below that of its start (the full fit's points), and the projection
     /// is a local minimum of j's error: no step of ±h along any axis or diagonal lowers it by
     /// more than a part in 10⁶.
     #[test]
     fn refinement_raises_the_likelihood_and_projections_are_local_minima() {
-        let dir = std::env::temp_dir().join(format!("gpbrdf-loo-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        let shape = crate::brdf::tabulate::parse_resolution("8x8x16").unwrap();
-        crate::synth::write_database(&dir, 8, 5, shape, &Progress::hidden()).unwrap();
-        let inputs = InputSet::open(std::slice::from_ref(&dir)).unwrap();
+        let (dir, inputs) = synthetic("gpbrdf-loo", 8, 5);
         let pass = gram_pass(
             &inputs,
             PlacementWeight::None,
@@ -244,11 +250,8 @@ mod tests {
     /// N − 1 in the refit, so there the two differ by that.)
     #[test]
     fn leave_one_out_through_project_gives_the_same_error() {
-        let dir = std::env::temp_dir().join(format!("gpbrdf-loo-project-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        let shape = crate::brdf::tabulate::parse_resolution("8x8x16").unwrap();
-        crate::synth::write_database(&dir, 10, 3, shape, &Progress::hidden()).unwrap();
-        let inputs = InputSet::open(std::slice::from_ref(&dir)).unwrap();
+        let (dir, inputs) = synthetic("gpbrdf-loo-project", 10, 3);
+        let shape = inputs.shape;
         for space in [DataSpace::Linear, DataSpace::Power { exponent: 0.5 }] {
             let pass = gram_pass(
                 &inputs,
@@ -300,7 +303,7 @@ mod tests {
                 )
                 .unwrap();
                 let path = dir.join(format!("without-{j}.gpb"));
-                crate::fit::write_fitted(&path, &set, &without, &placement, &keep).unwrap();
+                crate::fit::write_fitted(&path, &set, &without, &placement, &keep, &[]).unwrap();
                 let bytes = std::fs::read(&path).unwrap();
                 let model = gp_core::Model::from_bytes(&bytes).unwrap();
                 let held_out = InputSet::open_at_least(&inputs.paths[j..=j], 1).unwrap();

@@ -24,6 +24,7 @@
 //!   directional albedo. Albedo is linear in the table, so it is interpolated from the inputs'
 //!   albedos with the same weights (negative values included, i.e. before any clamping).
 
+mod albedo_gap;
 mod images;
 mod leave_one_out;
 mod options;
@@ -106,6 +107,10 @@ pub struct DimensionReport {
     /// Leave-one-out error in a log metric: cosine-weighted RMS of ln((ρ̂ + κ)/(ρ + κ)),
     /// κ = 0.01 sr⁻¹ (reconstructions clamped at 0).
     pub loo_log: Summary,
+    /// At the random points: the albedo attachment against the albedo of the interpolated
+    /// material, relative to the latter's largest value (rounding in the linear space; the cost
+    /// of interpolating albedo linearly in any other).
+    pub albedo_gap: Summary,
 }
 
 /// The whole report.
@@ -284,6 +289,7 @@ pub fn evaluate(
     };
     let view = images::view();
     let input_images = images::input_images(inputs, &view, progress)?;
+    let albedo = crate::model_file::albedo::albedo_attachment(inputs, &pass.valid, progress)?;
     let bar = progress.bar((n * fits.len()) as u64, "leave-one-out");
     let mut dims = Vec::new();
     let mut loo_weights: Vec<Vec<Vec<f64>>> = Vec::new();
@@ -358,7 +364,7 @@ pub fn evaluate(
             .fold(f64::NEG_INFINITY, f64::max);
         // Plausibility through gp-core, on the model this fit writes (held in memory).
         let bytes = model_bytes(
-            &crate::fit::contents(inputs, &pass, fit, &[]),
+            &crate::fit::contents(inputs, &pass, fit, std::slice::from_ref(&albedo)),
             &crate::fit::rows(inputs, &pass),
             Precision::F32,
             Layout::BinMajor,
@@ -369,6 +375,7 @@ pub fn evaluate(
             .map_err(|e| Error::core("evaluate", e))?;
         let loo_image =
             images::loo_image_errors(&model, &loo_weights[k], &input_images, &view, progress)?;
+        let albedo_gap = Summary::of(&albedo_gap::albedo_gaps(&model, &random_latents[k])?);
         dims.push(DimensionReport {
             dim,
             log_likelihood: fit.report.log_likelihood,
@@ -389,6 +396,7 @@ pub fn evaluate(
             loo_image: Summary::of(&loo_image),
             loo_physical: Summary::default(),
             loo_log: Summary::default(),
+            albedo_gap,
         });
     }
     bar.finish_and_clear();
