@@ -271,6 +271,76 @@ fn fit_init_is_deterministic_and_reports_the_move() {
         "{text}"
     );
     assert!(text.contains("moved"), "{text}");
+    // The start itself, kept as it is (`--optimizer none`): the model's materials at their old
+    // points, to the bit, and each new one where `project` puts it (the fit's cosine-weighted
+    // placement data in the linear space is the norm `project` measures in).
+    let kept = dir.join("kept.gpb");
+    ok(&[
+        "--quiet",
+        "fit",
+        s(&db),
+        s(&new),
+        "--init",
+        s(&m),
+        "--out",
+        s(&kept),
+        "--dim",
+        "2",
+        "--optimizer",
+        "none",
+        "--space",
+        "linear",
+        "--placement-weight",
+        "cosine",
+    ]);
+    let latent_of = |model: &Path| -> std::collections::BTreeMap<String, Vec<f64>> {
+        let v: serde_json::Value =
+            serde_json::from_str(&ok(&["inspect", s(model), "--json"])).unwrap();
+        v["materials"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|m| {
+                let x = m["latent"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|c| c.as_f64().unwrap())
+                    .collect();
+                (m["name"].as_str().unwrap().to_string(), x)
+            })
+            .collect()
+    };
+    let (old, start) = (latent_of(&m), latent_of(&kept));
+    for (name, x) in &old {
+        assert_eq!(&start[name], x, "{name} did not start at its old point");
+    }
+    let json = dir.join("projected.json");
+    ok(&["--quiet", "project", s(&m), s(&new), "--json", s(&json)]);
+    let projected: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let projected = projected.as_array().unwrap();
+    assert!(!projected.is_empty());
+    for p in projected {
+        let name = Path::new(p["input"].as_str().unwrap())
+            .file_stem()
+            .unwrap()
+            .to_str()
+            .unwrap();
+        let want: Vec<f64> = p["latent"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c.as_f64().unwrap())
+            .collect();
+        for (a, b) in start[name].iter().zip(&want) {
+            assert!(
+                (a - b).abs() <= 1e-3,
+                "{name}: started at {:?}, projected to {want:?}",
+                start[name]
+            );
+        }
+    }
     // Two inputs of one name cannot be matched to the model's materials.
     let twin = dir.join("twin");
     std::fs::create_dir_all(&twin).unwrap();
