@@ -204,6 +204,20 @@ GpbStatus gpb_material_attachment(const struct GpbMaterial *material,
 // `material` is NULL or live.
 double gpb_material_attachment_error_bound(const struct GpbMaterial *material, uint32_t index);
 
+// Values `gpb_material_bake_values` writes: 3 × bins (0 for NULL).
+//
+// # Safety
+// `material` is NULL or live.
+uint64_t gpb_material_baked_len(const struct GpbMaterial *material);
+
+// Tabulates the material into `out[0..len]` (`len` = `gpb_material_baked_len`): physical values
+// in the MERL file's layout (channel-planar, φd fastest), −1 at bins without data, negative
+// values clamped to 0: the table `gpb_material_bake` writes, in memory the caller owns.
+//
+// # Safety
+// `material` is NULL or live; `out` is NULL or writable for `len` floats.
+GpbStatus gpb_material_bake_values(const struct GpbMaterial *material, float *out, size_t len);
+
 // Opens and validates the model file at `path` (NUL-terminated, UTF-8) by memory-mapping it.
 // On success `*out` receives the model; free it with `gpb_model_free`. The file must not be
 // modified while the model (or a material made from it) is alive.
@@ -275,6 +289,13 @@ GpbStatus gpb_model_latent_point(const struct GpbModel *model,
                                  uint32_t index,
                                  float *out,
                                  uint32_t dim);
+
+// Writes the model's table shape, (θh, θd, φd) bins, into `out[0..3]`: the dimensions of
+// `gpb_material_bake_values`'s table.
+//
+// # Safety
+// `model` is NULL or a live model; `out` is NULL or writable for 3 `uint32_t`.
+GpbStatus gpb_model_table_shape(const struct GpbModel *model, uint32_t *out);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -578,38 +578,63 @@ pub unsafe extern "C" fn gpb_material_attachment(
     len: usize,
 ) -> GpbStatus {
     ffi_status(|| {
-        if material.is_null() || out.is_null() {
-            return fail(
-                GPB_NULL_POINTER,
-                "gpb_material_attachment: material and out must not be NULL",
-            );
-        }
-        // SAFETY: non-null and live by the contract.
-        let m = unsafe { &*material };
-        let model = m.material.model();
-        let count = model.attachment_count();
-        if index as usize >= count {
-            return fail(
-                GPB_INVALID_ARGUMENT,
-                format!(
-                    "gpb_material_attachment: index {index}, but the model has {count} attachments"
-                ),
-            );
-        }
-        let want = model.attachment_len(index as usize);
-        if len != want {
-            return fail(
-                GPB_INVALID_ARGUMENT,
-                format!("gpb_material_attachment: len {len}, but attachment {index} holds {want} values"),
-            );
-        }
-        // SAFETY: non-null and writable for `len` floats by the contract.
-        let out = unsafe { std::slice::from_raw_parts_mut(out, len) };
-        match m.material.attachment(index as usize, out) {
-            Ok(()) => GPB_OK,
-            Err(e) => fail_core("gpb_material_attachment", &e),
+        let call = "gpb_material_attachment";
+        // SAFETY: the contract above is the helper's.
+        let found = unsafe {
+            material_and_buffer(call, material, out, len, |m| {
+                let model = m.material.model();
+                let count = model.attachment_count();
+                if index as usize >= count {
+                    return Err(fail(
+                        GPB_INVALID_ARGUMENT,
+                        format!("{call}: index {index}, but the model has {count} attachments"),
+                    ));
+                }
+                Ok((
+                    model.attachment_len(index as usize),
+                    format!("attachment {index}"),
+                ))
+            })
+        };
+        match found {
+            Ok((m, out)) => match m.material.attachment(index as usize, out) {
+                Ok(()) => GPB_OK,
+                Err(e) => fail_core(call, &e),
+            },
+            Err(status) => status,
         }
     })
+}
+
+/// The live `material` and `len` floats at `out`, once `expected` (the length the call needs,
+/// and what holds it) agrees with `len`; else the failure, recorded under `call`.
+///
+/// # Safety
+/// `material` is NULL or live; `out` is NULL or writable for `len` floats.
+unsafe fn material_and_buffer<'a>(
+    call: &str,
+    material: *const GpbMaterial,
+    out: *mut f32,
+    len: usize,
+    expected: impl FnOnce(&GpbMaterial) -> Result<(usize, String), GpbStatus>,
+) -> Result<(&'a GpbMaterial, &'a mut [f32]), GpbStatus> {
+    if material.is_null() || out.is_null() {
+        return Err(fail(
+            GPB_NULL_POINTER,
+            format!("{call}: material and out must not be NULL"),
+        ));
+    }
+    // SAFETY: non-null and live by the contract.
+    let m = unsafe { &*material };
+    let (want, what) = expected(m)?;
+    if len != want {
+        return Err(fail(
+            GPB_INVALID_ARGUMENT,
+            format!("{call}: len {len}, but {what} holds {want} values"),
+        ));
+    }
+    // SAFETY: non-null and writable for `len` floats by the contract.
+    Ok((m, unsafe { std::slice::from_raw_parts_mut(out, len) }))
 }
 
 /// Bound on the error the dropped rows cause at any value of attachment `index` (0 for NULL,
@@ -626,5 +651,47 @@ pub unsafe extern "C" fn gpb_material_attachment_error_bound(
         // SAFETY: NULL or live by the contract.
         unsafe { material.as_ref() }
             .map_or(0.0, |m| m.material.attachment_error_bound(index as usize))
+    })
+}
+
+/// Values `gpb_material_bake_values` writes: 3 × bins (0 for NULL).
+///
+/// # Safety
+/// `material` is NULL or live.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_material_baked_len(material: *const GpbMaterial) -> u64 {
+    ffi_boundary(0, || {
+        // SAFETY: NULL or live by the contract.
+        unsafe { material.as_ref() }.map_or(0, |m| m.material.baked_len() as u64)
+    })
+}
+
+/// Tabulates the material into `out[0..len]` (`len` = `gpb_material_baked_len`): physical values
+/// in the MERL file's layout (channel-planar, φd fastest), −1 at bins without data, negative
+/// values clamped to 0: the table `gpb_material_bake` writes, in memory the caller owns.
+///
+/// # Safety
+/// `material` is NULL or live; `out` is NULL or writable for `len` floats.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_material_bake_values(
+    material: *const GpbMaterial,
+    out: *mut f32,
+    len: usize,
+) -> GpbStatus {
+    ffi_status(|| {
+        let call = "gpb_material_bake_values";
+        // SAFETY: the contract above is the helper's.
+        let found = unsafe {
+            material_and_buffer(call, material, out, len, |m| {
+                Ok((m.material.baked_len(), "the table".to_string()))
+            })
+        };
+        match found {
+            Ok((m, out)) => match m.material.bake(out) {
+                Ok(_) => GPB_OK,
+                Err(e) => fail_core(call, &e),
+            },
+            Err(status) => status,
+        }
     })
 }

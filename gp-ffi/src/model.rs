@@ -303,3 +303,26 @@ pub unsafe extern "C" fn gpb_model_latent_point(
         GPB_OK
     })
 }
+
+/// Writes the model's table shape, (θh, θd, φd) bins, into `out[0..3]`: the dimensions of
+/// `gpb_material_bake_values`'s table.
+///
+/// # Safety
+/// `model` is NULL or a live model; `out` is NULL or writable for 3 `uint32_t`.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_model_table_shape(model: *const GpbModel, out: *mut u32) -> GpbStatus {
+    ffi_status(|| {
+        // SAFETY: NULL or live, by the contract.
+        let Some(m) = (unsafe { model_ref(model) }) else {
+            return fail(GPB_NULL_POINTER, "gpb_model_table_shape: model is NULL");
+        };
+        if out.is_null() {
+            return fail(GPB_NULL_POINTER, "gpb_model_table_shape: out is NULL");
+        }
+        let t = m.model.shape();
+        // SAFETY: non-null and writable for 3 values by the contract.
+        let out = unsafe { std::slice::from_raw_parts_mut(out, 3) };
+        out.copy_from_slice(&[t.theta_h, t.theta_d, t.phi_d]);
+        GPB_OK
+    })
+}

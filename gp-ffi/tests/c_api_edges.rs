@@ -153,3 +153,91 @@ fn null_arrays_empty_batches_bad_paths_and_the_bake_file() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The baked table into the caller's memory: the same values the bake file holds (read back
+/// through gp-train's MERL reader), the table's shape, and the bad calls.
+#[test]
+fn bake_values_and_table_shape() {
+    let dir = scratch("c-api-bake-values");
+    let (model_path, _) = small_model(&dir, 4, 2);
+    let path = CString::new(model_path.as_os_str().as_bytes()).unwrap();
+    let mut model: *mut GpbModel = std::ptr::null_mut();
+    // SAFETY: NUL-terminated path, valid out-pointer.
+    assert_eq!(unsafe { gpb_model_open(path.as_ptr(), &mut model) }, GPB_OK);
+    let mut shape = [0u32; 3];
+    // SAFETY: live model, 3 writable values; then NULLs.
+    unsafe {
+        assert_eq!(gpb_model_table_shape(model, shape.as_mut_ptr()), GPB_OK);
+        assert_eq!(
+            gpb_model_table_shape(std::ptr::null(), shape.as_mut_ptr()),
+            GPB_NULL_POINTER
+        );
+        assert_eq!(
+            gpb_model_table_shape(model, std::ptr::null_mut()),
+            GPB_NULL_POINTER
+        );
+    }
+    assert_eq!(shape, [10, 10, 20]);
+    let latent = [0.1f32, -0.2];
+    let mut m: *mut GpbMaterial = std::ptr::null_mut();
+    // SAFETY: live model, 2 latent floats, default options, valid out-pointer.
+    let status = unsafe { gpb_material_new(model, latent.as_ptr(), 2, std::ptr::null(), &mut m) };
+    assert_eq!(status, GPB_OK);
+    // SAFETY: a live material.
+    let len = unsafe { gpb_material_baked_len(m) } as usize;
+    // SAFETY: NULL.
+    assert_eq!(unsafe { gpb_material_baked_len(std::ptr::null()) }, 0);
+    assert_eq!(len, 3 * 10 * 10 * 20);
+    let mut values = vec![0.0f32; len];
+    // SAFETY: live material, `len` writable floats; then a wrong length and NULLs.
+    unsafe {
+        assert_eq!(
+            gpb_material_bake_values(m, values.as_mut_ptr(), len),
+            GPB_OK
+        );
+        assert_eq!(
+            gpb_material_bake_values(m, values.as_mut_ptr(), len - 1),
+            GPB_INVALID_ARGUMENT
+        );
+        assert!(
+            last_error().contains("holds 6000 values"),
+            "{}",
+            last_error()
+        );
+        assert_eq!(
+            gpb_material_bake_values(std::ptr::null(), values.as_mut_ptr(), len),
+            GPB_NULL_POINTER
+        );
+        assert_eq!(
+            gpb_material_bake_values(m, std::ptr::null_mut(), len),
+            GPB_NULL_POINTER
+        );
+    }
+    let file = dir.join("baked.binary");
+    let c_file = CString::new(file.as_os_str().as_bytes()).unwrap();
+    // SAFETY: live material, NUL-terminated path.
+    assert_eq!(unsafe { gpb_material_bake(m, c_file.as_ptr()) }, GPB_OK);
+    let merl = MerlFile::read(&file).unwrap();
+    let bins = 10 * 10 * 20;
+    for (k, v) in values.iter().enumerate() {
+        let stored = merl.values[k];
+        if *v < 0.0 {
+            assert!(
+                stored < 0.0,
+                "value {k}: missing in memory, not in the file"
+            );
+        } else {
+            let physical = stored * gp_core::MERL_SCALES[k / bins];
+            assert!(
+                (physical - *v as f64).abs() <= 1e-7 * physical.abs().max(1e-6),
+                "value {k}"
+            );
+        }
+    }
+    // SAFETY: live objects, freed once.
+    unsafe {
+        gpb_material_free(m);
+        gpb_model_free(model);
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}

@@ -21,6 +21,23 @@ fn others_gram(g: &[f64], n: usize, j: usize) -> Vec<f64> {
         .to_vec()
 }
 
+/// The likelihood of the N − 1 materials other than j on the placement data.
+fn others_likelihood(
+    pass: &crate::fit::gram::GramPass,
+    j: usize,
+    dim: usize,
+    nugget: f64,
+) -> Likelihood {
+    let n = pass.n;
+    Likelihood::new(
+        &others_gram(pass.placement(), n, j),
+        n - 1,
+        pass.d(),
+        dim,
+        nugget,
+    )
+}
+
 /// PCA with `dim` components of the N − 1 materials: the squared residual of y.
 fn pca_residual(b: &DMatrix<f64>, by: &DVector<f64>, yy: f64, dim: usize) -> f64 {
     let eig = SymmetricEigen::new(b.clone());
@@ -73,13 +90,7 @@ fn fit_without(
     if options.loo_evals == 0 {
         return x;
     }
-    let lik = Likelihood::new(
-        &others_gram(pass.placement(), n, j),
-        n - 1,
-        pass.d(),
-        dim,
-        options.nugget,
-    );
+    let lik = others_likelihood(pass, j, dim, options.nugget);
     let budget = OptimizeOptions {
         max_evals: options.loo_evals,
     };
@@ -197,13 +208,7 @@ mod tests {
         };
         for j in 0..n {
             let held = leave_one_out(&pass, &pass.gram, &fit, dim, j, &options, None).unwrap();
-            let lik = Likelihood::new(
-                &others_gram(pass.placement(), n, j),
-                n - 1,
-                pass.d(),
-                dim,
-                options.nugget,
-            );
+            let lik = others_likelihood(&pass, j, dim, options.nugget);
             let start = fit_without(&pass, &fit, dim, j, &unrefined);
             let before = lik.evaluate(&start, false).unwrap().value;
             let after = lik.evaluate(&held.others, false).unwrap().value;

@@ -1,0 +1,48 @@
+//! numpy inputs as the C API takes them: n rows of `width` f32 values, C-contiguous, finite.
+//! f32 arrays that are already C-contiguous are read in place; anything else (f64, lists,
+//! strided views) is converted once.
+
+use std::borrow::Cow;
+
+use numpy::{AllowTypeChange, PyArrayLikeDyn, PyUntypedArrayMethods};
+
+use crate::error::value_error;
+
+/// The rows of `array`: `(n, width)`, or one row `(width,)` (reported as `single`).
+pub struct Rows<'a> {
+    /// The values, row-major.
+    pub values: Cow<'a, [f32]>,
+    /// Number of rows.
+    pub n: usize,
+    /// Whether the input was one row without the leading axis.
+    pub single: bool,
+}
+
+/// Checks `array`'s shape and values (`what` names it in errors).
+pub fn rows<'a>(
+    array: &'a PyArrayLikeDyn<'_, f32, AllowTypeChange>,
+    width: usize,
+    what: &str,
+) -> Result<Rows<'a>, pyo3::PyErr> {
+    let shape = array.shape();
+    let (n, single) = match shape {
+        [w] if *w == width => (1, true),
+        [n, w] if *w == width => (*n, false),
+        _ => {
+            return Err(value_error(format!(
+                "{what} must have shape (n, {width}) or ({width},), not {shape:?}"
+            )))
+        }
+    };
+    let values = match array.as_slice() {
+        Ok(s) => Cow::Borrowed(s),
+        Err(_) => Cow::Owned(array.as_array().iter().copied().collect()),
+    };
+    if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+        return Err(value_error(format!(
+            "{what} row {} holds a NaN or infinite value",
+            k / width
+        )));
+    }
+    Ok(Rows { values, n, single })
+}

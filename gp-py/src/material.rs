@@ -1,0 +1,299 @@
+//! `gpbrdf.Material`: a point of the manifold, evaluated and sampled in batches from numpy.
+//!
+//! Directions are in the local shading frame (z = normal), `wi` towards the light and `wo`
+//! towards the viewer, as in the C API; neither needs unit length. Batch calls take `(n, 3)`
+//! arrays (f32 or f64; one `(3,)` row also works) and release the GIL while libgpbrdf works.
+
+use std::ffi::CString;
+
+use gpbrdf::material::*;
+use gpbrdf::model::*;
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods};
+use pyo3::prelude::*;
+
+use crate::arrays::rows;
+use crate::error::{check, value_error};
+
+/// A libgpbrdf material pointer. Its calls are thread-safe (no locks, no allocation per lookup;
+/// the sampling table is built once behind a `OnceLock`), so it may be used from any thread.
+struct MaterialHandle(*mut GpbMaterial);
+
+// SAFETY: see the type's docs.
+unsafe impl Send for MaterialHandle {}
+// SAFETY: see the type's docs.
+unsafe impl Sync for MaterialHandle {}
+
+impl Drop for MaterialHandle {
+    fn drop(&mut self) {
+        // SAFETY: from gpb_material_new, freed once, here.
+        unsafe { gpb_material_free(self.0) };
+    }
+}
+
+/// A material at a latent point. Made by `Model.material`.
+#[pyclass(module = "gpbrdf", frozen)]
+pub struct Material {
+    handle: MaterialHandle,
+    shape: [u32; 3],
+    attachments: Vec<(String, usize)>,
+}
+
+/// The material at `latent` of the live model `m`.
+pub(crate) fn new_material(
+    m: *mut GpbModel,
+    latent: &[f32],
+    capacity: Option<u32>,
+    bake: Option<&str>,
+    interpolation: Option<&str>,
+) -> PyResult<Material> {
+    let mut options = gpb_material_options_default();
+    if let Some(c) = capacity {
+        options.capacity = c;
+    }
+    options.bake = match bake.unwrap_or("none") {
+        "none" => GPB_BAKE_NONE,
+        "full" => GPB_BAKE_FULL,
+        "lazy" => GPB_BAKE_LAZY,
+        other => {
+            return Err(value_error(format!(
+                "bake={other:?}: one of \"none\", \"full\", \"lazy\""
+            )))
+        }
+    };
+    options.interpolation = match interpolation.unwrap_or("nearest") {
+        "nearest" => GPB_INTERP_NEAREST,
+        "trilinear" => GPB_INTERP_TRILINEAR,
+        other => {
+            return Err(value_error(format!(
+                "interpolation={other:?}: one of \"nearest\", \"trilinear\""
+            )))
+        }
+    };
+    let mut raw: *mut GpbMaterial = std::ptr::null_mut();
+    // SAFETY: a live model, `latent.len()` readable floats, valid options and out-pointer.
+    check(unsafe {
+        gpb_material_new(m, latent.as_ptr(), latent.len() as u32, &options, &mut raw)
+    })?;
+    let handle = MaterialHandle(raw);
+    let mut shape = [0u32; 3];
+    // SAFETY: a live model, 3 writable values.
+    check(unsafe { gpb_model_table_shape(m, shape.as_mut_ptr()) })?;
+    // SAFETY: a live model.
+    let count = unsafe { gpb_model_attachment_count(m) };
+    let attachments = (0..count)
+        .map(|a| {
+            // SAFETY: a live model; names are NUL-terminated and owned by it.
+            let (p, len) = unsafe {
+                (
+                    gpb_model_attachment_name(m, a),
+                    gpb_model_attachment_len(m, a),
+                )
+            };
+            let name = if p.is_null() {
+                String::new()
+            } else {
+                // SAFETY: a non-null name is NUL-terminated and owned by the live model.
+                unsafe { std::ffi::CStr::from_ptr(p) }
+                    .to_string_lossy()
+                    .into_owned()
+            };
+            (name, len as usize)
+        })
+        .collect();
+    Ok(Material {
+        handle,
+        shape,
+        attachments,
+    })
+}
+
+/// What `sample` returns: (wi, pdf, weight).
+type Samples<'py> = (
+    Bound<'py, PyArrayDyn<f32>>,
+    Bound<'py, PyArrayDyn<f32>>,
+    Bound<'py, PyArrayDyn<f32>>,
+);
+
+/// `values` (n rows of `width`) as an `(n, width)` array, or `(width,)` for one row given so.
+fn shaped<'py>(
+    py: Python<'py>,
+    values: Vec<f32>,
+    n: usize,
+    width: usize,
+    single: bool,
+) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+    let dims: Vec<usize> = match (single, width) {
+        (true, 1) => vec![],
+        (true, _) => vec![width],
+        (false, 1) => vec![n],
+        (false, _) => vec![n, width],
+    };
+    values
+        .into_pyarray(py)
+        .reshape(dims)
+        .map_err(|e| value_error(e.to_string()))
+}
+
+#[pymethods]
+impl Material {
+    /// RGB BRDF values (sr⁻¹), f32, for `wi`, `wo` of shape (n, 3): `gpb_material_eval_batch`.
+    fn eval<'py>(
+        &self,
+        py: Python<'py>,
+        wi: PyArrayLikeDyn<'py, f32, AllowTypeChange>,
+        wo: PyArrayLikeDyn<'py, f32, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let (wi, wo) = (rows(&wi, 3, "wi")?, rows(&wo, 3, "wo")?);
+        if wi.n != wo.n {
+            return Err(value_error(format!("wi has {} rows but wo {}", wi.n, wo.n)));
+        }
+        let n = wi.n;
+        let (a, b) = (&wi.values[..], &wo.values[..]);
+        let handle = &self.handle;
+        let out = py.allow_threads(|| {
+            let mut rgb = vec![0.0f32; 3 * n];
+            // SAFETY: a live material; each array holds n × 3 floats, rgb writable.
+            let status = unsafe {
+                gpb_material_eval_batch(handle.0, n, a.as_ptr(), b.as_ptr(), rgb.as_mut_ptr())
+            };
+            (status, rgb)
+        });
+        check(out.0)?;
+        shaped(py, out.1, n, 3, wi.single && wo.single)
+    }
+
+    /// Importance-samples ωi for each `wo` (n, 3) from `u` (n, 2) in [0, 1): returns
+    /// `(wi (n, 3), pdf (n,), weight (n, 3))`, weight = f·cos θi / pdf; pdf 0 means no sample.
+    fn sample<'py>(
+        &self,
+        py: Python<'py>,
+        wo: PyArrayLikeDyn<'py, f32, AllowTypeChange>,
+        u: PyArrayLikeDyn<'py, f32, AllowTypeChange>,
+    ) -> PyResult<Samples<'py>> {
+        let (wo, u) = (rows(&wo, 3, "wo")?, rows(&u, 2, "u")?);
+        if wo.n != u.n {
+            return Err(value_error(format!("wo has {} rows but u {}", wo.n, u.n)));
+        }
+        let n = wo.n;
+        let (a, b) = (&wo.values[..], &u.values[..]);
+        let handle = &self.handle;
+        let (status, wi, pdf, weight) = py.allow_threads(|| {
+            let (mut wi, mut pdf, mut weight) =
+                (vec![0.0f32; 3 * n], vec![0.0f32; n], vec![0.0f32; 3 * n]);
+            for k in 0..n {
+                // SAFETY: a live material; wo and wi hold 3 floats at 3k, u 2 at 2k, pdf 1 at k,
+                // weight 3 at 3k, the outputs writable.
+                let status = unsafe {
+                    gpb_material_sample(
+                        handle.0,
+                        a.as_ptr().add(3 * k),
+                        b.as_ptr().add(2 * k),
+                        wi.as_mut_ptr().add(3 * k),
+                        pdf.as_mut_ptr().add(k),
+                        weight.as_mut_ptr().add(3 * k),
+                    )
+                };
+                if status != gpbrdf::error::GPB_OK {
+                    return (status, wi, pdf, weight);
+                }
+            }
+            (gpbrdf::error::GPB_OK, wi, pdf, weight)
+        });
+        check(status)?;
+        let single = wo.single && u.single;
+        Ok((
+            shaped(py, wi, n, 3, single)?,
+            shaped(py, pdf, n, 1, single)?,
+            shaped(py, weight, n, 3, single)?,
+        ))
+    }
+
+    /// The density over solid angle with which `sample` draws `wi` for `wo`, (n,) f32.
+    fn pdf<'py>(
+        &self,
+        py: Python<'py>,
+        wo: PyArrayLikeDyn<'py, f32, AllowTypeChange>,
+        wi: PyArrayLikeDyn<'py, f32, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let (wo, wi) = (rows(&wo, 3, "wo")?, rows(&wi, 3, "wi")?);
+        if wo.n != wi.n {
+            return Err(value_error(format!("wo has {} rows but wi {}", wo.n, wi.n)));
+        }
+        let n = wo.n;
+        let (a, b) = (&wo.values[..], &wi.values[..]);
+        let handle = &self.handle;
+        let pdf = py.allow_threads(|| {
+            (0..n)
+                // SAFETY: a live material; wo and wi hold 3 floats at 3k.
+                .map(|k| unsafe {
+                    gpb_material_pdf(handle.0, a.as_ptr().add(3 * k), b.as_ptr().add(3 * k))
+                })
+                .collect::<Vec<f32>>()
+        });
+        shaped(py, pdf, n, 1, wo.single && wi.single)
+    }
+
+    /// The material tabulated: physical values, float32, shape (3, θh, θd, φd) as in a MERL
+    /// file (−1 where the model has no data; negative values clamped to 0).
+    fn bake<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let handle = &self.handle;
+        // SAFETY: a live material.
+        let len = unsafe { gpb_material_baked_len(handle.0) } as usize;
+        let (status, values) = py.allow_threads(|| {
+            let mut values = vec![0.0f32; len];
+            // SAFETY: a live material, `len` writable floats.
+            let status = unsafe { gpb_material_bake_values(handle.0, values.as_mut_ptr(), len) };
+            (status, values)
+        });
+        check(status)?;
+        let [h, d, p] = self.shape.map(|v| v as usize);
+        values
+            .into_pyarray(py)
+            .reshape(vec![3, h, d, p])
+            .map_err(|e| value_error(e.to_string()))
+    }
+
+    /// Attachment `name` at this material's point, (K,) float32: the material's own weights.
+    fn attachment<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let (index, len) = self
+            .attachments
+            .iter()
+            .enumerate()
+            .find(|(_, (n, _))| n == name)
+            .map(|(i, (_, len))| (i, *len))
+            .ok_or_else(|| {
+                let names: Vec<&str> = self.attachments.iter().map(|(n, _)| n.as_str()).collect();
+                value_error(format!(
+                    "no attachment named {name:?} (the model has {names:?})"
+                ))
+            })?;
+        let mut values = vec![0.0f32; len];
+        // SAFETY: a live material, `len` writable floats.
+        check(unsafe {
+            gpb_material_attachment(self.handle.0, index as u32, values.as_mut_ptr(), len)
+        })?;
+        Ok(values.into_pyarray(py))
+    }
+
+    /// Rows of the model the material kept.
+    #[getter]
+    fn row_count(&self) -> u32 {
+        // SAFETY: a live material.
+        unsafe { gpb_material_row_count(self.handle.0) }
+    }
+
+    /// Bound on the error the dropped rows cause at any bin, sr⁻¹.
+    #[getter]
+    fn error_bound(&self) -> f64 {
+        // SAFETY: a live material.
+        unsafe { gpb_material_error_bound(self.handle.0) }
+    }
+
+    /// Writes the baked table as a MERL `.binary` file (atomically).
+    fn write_merl(&self, path: std::path::PathBuf) -> PyResult<()> {
+        let c = CString::new(path.as_os_str().as_encoded_bytes())
+            .map_err(|_| value_error("the path holds a NUL byte"))?;
+        // SAFETY: a live material and a NUL-terminated path.
+        check(unsafe { gpb_material_bake(self.handle.0, c.as_ptr()) })
+    }
+}

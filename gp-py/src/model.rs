@@ -1,0 +1,204 @@
+//! `gpbrdf.Model`: an opened, validated model file (memory-mapped by libgpbrdf).
+
+use std::ffi::{CStr, CString};
+use std::path::PathBuf;
+use std::sync::Mutex;
+
+use gpbrdf::model::*;
+use numpy::{IntoPyArray, PyArray2, PyArrayMethods};
+use pyo3::prelude::*;
+
+use crate::error::{check, value_error};
+use crate::material::{new_material, Material};
+
+/// A libgpbrdf model pointer. libgpbrdf's models are reference-counted and immutable, and every
+/// call on them is thread-safe, so the pointer may move between threads.
+pub(crate) struct ModelHandle(pub(crate) *mut GpbModel);
+
+// SAFETY: see the type's docs: the C API allows any thread to use (and the last owner to free)
+// a model.
+unsafe impl Send for ModelHandle {}
+
+impl Drop for ModelHandle {
+    fn drop(&mut self) {
+        // SAFETY: the pointer came from gpb_model_open and is freed once, here; materials made
+        // from it hold their own references.
+        unsafe { gpb_model_free(self.0) };
+    }
+}
+
+/// A model file, memory-mapped: `Model(path)`. Its materials keep what they need, so they
+/// stay usable after `close()` or after the model is garbage-collected.
+#[pyclass(module = "gpbrdf", frozen)]
+pub struct Model {
+    handle: Mutex<Option<ModelHandle>>,
+    path: PathBuf,
+}
+
+impl Model {
+    /// Runs `f` on the open model, or raises `ValueError` once it is closed.
+    fn with<T>(&self, f: impl FnOnce(*mut GpbModel) -> PyResult<T>) -> PyResult<T> {
+        let guard = self
+            .handle
+            .lock()
+            .map_err(|_| value_error("model lock poisoned"))?;
+        match guard.as_ref() {
+            Some(h) => f(h.0),
+            None => Err(value_error(format!(
+                "{}: the model is closed",
+                self.path.display()
+            ))),
+        }
+    }
+}
+
+#[pymethods]
+impl Model {
+    /// Opens and validates the model file at `path`.
+    #[new]
+    fn new(path: PathBuf) -> PyResult<Self> {
+        let c = CString::new(path.as_os_str().as_encoded_bytes())
+            .map_err(|_| value_error("the path holds a NUL byte"))?;
+        let mut raw: *mut GpbModel = std::ptr::null_mut();
+        // SAFETY: a NUL-terminated path and a writable out-pointer.
+        check(unsafe { gpb_model_open(c.as_ptr(), &mut raw) })?;
+        Ok(Model {
+            handle: Mutex::new(Some(ModelHandle(raw))),
+            path,
+        })
+    }
+
+    /// Latent dimension d.
+    #[getter]
+    fn latent_dim(&self) -> PyResult<u32> {
+        // SAFETY: a live model.
+        self.with(|m| Ok(unsafe { gpb_model_latent_dim(m) }))
+    }
+
+    /// The training materials' names, in the model's order.
+    #[getter]
+    fn names(&self) -> PyResult<Vec<String>> {
+        self.with(names_of)
+    }
+
+    /// The training materials' latent points, (N, d) float64 (stored f64, as the C API gives
+    /// them: f32).
+    #[getter]
+    fn latent<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (n, d, values) = self.with(latent_points)?;
+        values
+            .into_pyarray(py)
+            .reshape([n, d])
+            .map_err(|e| value_error(e.to_string()))
+    }
+
+    /// The attachments' names (per-material vectors such as "albedo"), in the model's order.
+    #[getter]
+    fn attachment_names(&self) -> PyResult<Vec<String>> {
+        self.with(|m| {
+            // SAFETY: a live model.
+            let n = unsafe { gpb_model_attachment_count(m) };
+            Ok((0..n)
+                .filter_map(|a| {
+                    // SAFETY: a live model; the name is NUL-terminated and owned by it.
+                    let p = unsafe { gpb_model_attachment_name(m, a) };
+                    // SAFETY: non-null names are NUL-terminated.
+                    (!p.is_null())
+                        .then(|| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
+                })
+                .collect())
+        })
+    }
+
+    /// The table shape (θh, θd, φd) of every material.
+    #[getter]
+    fn table_shape(&self) -> PyResult<(u32, u32, u32)> {
+        self.with(|m| {
+            let mut out = [0u32; 3];
+            // SAFETY: a live model and 3 writable values.
+            check(unsafe { gpb_model_table_shape(m, out.as_mut_ptr()) })?;
+            Ok((out[0], out[1], out[2]))
+        })
+    }
+
+    /// The material at `latent` (a sequence of d floats) or at the training material called
+    /// `name`. `capacity`: most model rows to keep (default: all, up to 256); `bake`: "none"
+    /// (default), "full" or "lazy"; `interpolation`: "nearest" (default) or "trilinear".
+    #[pyo3(signature = (latent=None, name=None, capacity=None, bake=None, interpolation=None))]
+    fn material(
+        &self,
+        latent: Option<Vec<f64>>,
+        name: Option<&str>,
+        capacity: Option<u32>,
+        bake: Option<&str>,
+        interpolation: Option<&str>,
+    ) -> PyResult<Material> {
+        self.with(|m| {
+            let point: Vec<f32> = match (latent, name) {
+                (Some(x), None) => x.iter().map(|v| *v as f32).collect(),
+                (None, Some(name)) => {
+                    let names = names_of(m)?;
+                    let i = names.iter().position(|n| n == name).ok_or_else(|| {
+                        value_error(format!(
+                            "{}: no material named {name:?}",
+                            self.path.display()
+                        ))
+                    })?;
+                    let (_, d, values) = latent_points(m)?;
+                    values[i * d..(i + 1) * d]
+                        .iter()
+                        .map(|v| *v as f32)
+                        .collect()
+                }
+                _ => return Err(value_error("give exactly one of latent= and name=")),
+            };
+            new_material(m, &point, capacity, bake, interpolation)
+        })
+    }
+
+    /// Releases the model. Materials made from it keep working; the model's own methods raise
+    /// `ValueError` afterwards.
+    fn close(&self) -> PyResult<()> {
+        let mut guard = self
+            .handle
+            .lock()
+            .map_err(|_| value_error("model lock poisoned"))?;
+        guard.take();
+        Ok(())
+    }
+
+    fn __repr__(&self) -> String {
+        format!("gpbrdf.Model({:?})", self.path.display().to_string())
+    }
+}
+
+/// (N, d, the N × d latent coordinates).
+fn latent_points(m: *mut GpbModel) -> PyResult<(usize, usize, Vec<f64>)> {
+    // SAFETY: a live model.
+    let (n, d) = unsafe { (gpb_model_material_count(m), gpb_model_latent_dim(m)) };
+    let mut values = Vec::with_capacity(n as usize * d as usize);
+    let mut point = vec![0.0f32; d as usize];
+    for i in 0..n {
+        // SAFETY: a live model and d writable floats.
+        check(unsafe { gpb_model_latent_point(m, i, point.as_mut_ptr(), d) })?;
+        values.extend(point.iter().map(|v| *v as f64));
+    }
+    Ok((n as usize, d as usize, values))
+}
+
+/// The material names of the live model `m`.
+fn names_of(m: *mut GpbModel) -> PyResult<Vec<String>> {
+    // SAFETY: a live model.
+    let n = unsafe { gpb_model_material_count(m) };
+    (0..n)
+        .map(|i| {
+            // SAFETY: a live model; the name is NUL-terminated and owned by it.
+            let p = unsafe { gpb_model_material_name(m, i) };
+            if p.is_null() {
+                return Err(value_error("material name missing"));
+            }
+            // SAFETY: non-null and NUL-terminated (above).
+            Ok(unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
+        })
+        .collect()
+}

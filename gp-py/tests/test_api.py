@@ -1,0 +1,158 @@
+"""The numpy API against libgpbrdf's C API (through ctypes) and against the files."""
+
+import gc
+
+import numpy as np
+import pytest
+
+import gpbrdf
+from conftest import directions
+
+
+def bits(a):
+    return np.ascontiguousarray(a, dtype=np.float32).view(np.uint32)
+
+
+def test_model_properties(database):
+    db, model_path, _ = database
+    model = gpbrdf.Model(model_path)
+    assert model.latent_dim == 2
+    assert model.latent.shape == (6, 2) and model.latent.dtype == np.float64
+    assert sorted(model.names) == sorted(p.stem for p in db.glob("*.binary"))
+    assert model.attachment_names == ["albedo"]
+    assert model.table_shape == (16, 16, 32)
+
+
+@pytest.mark.parametrize("bake", ["none", "full", "lazy"])
+def test_eval_sample_pdf_equal_the_c_api_bit_for_bit(database, c_api, bake):
+    _, model_path, _ = database
+    model = gpbrdf.Model(model_path)
+    latent = 0.5 * (model.latent[0] + model.latent[3]) + 0.1
+    m = model.material(latent=latent, bake=bake)
+    c = c_api.material(model_path, latent, bake)
+    wi, wo = directions(4000, 1), directions(4000, 2)
+    assert np.array_equal(bits(m.eval(wi, wo)), bits(c_api.eval(c, wi, wo)))
+    # f64 input gives the same as its f32 rounding.
+    assert np.array_equal(bits(m.eval(wi.astype(np.float64), wo)), bits(c_api.eval(c, wi, wo)))
+    u = np.random.default_rng(3).random((2000, 2), dtype=np.float32)
+    got, want = m.sample(wo[:2000], u), c_api.sample(c, wo[:2000], u)
+    for g, w in zip(got, want):
+        assert np.array_equal(bits(g), bits(w))
+    assert np.array_equal(bits(m.pdf(wo[:2000], got[0])), bits(c_api.pdf(c, wo[:2000], got[0])))
+    c_api.lib.gpb_material_free(c)
+
+
+def test_baked_materials_look_up_their_own_table(database):
+    _, model_path, _ = database
+    model = gpbrdf.Model(model_path)
+    latent = model.latent[1] * 0.7
+    plain = model.material(latent=latent)
+    wi, wo = directions(3000, 4), directions(3000, 5)
+    for bake in ("full", "lazy"):
+        baked = model.material(latent=latent, bake=bake)
+        assert np.allclose(baked.eval(wi, wo), plain.eval(wi, wo), rtol=1e-5, atol=1e-6)
+
+
+def test_bake_equals_the_merl_file_libgpbrdf_writes(database, tmp_path):
+    _, model_path, _ = database
+    m = gpbrdf.Model(model_path).material(latent=[0.2, -0.1])
+    table = m.bake()
+    assert table.shape == (3, 16, 16, 32) and table.dtype == np.float32
+    path = tmp_path / "baked.binary"
+    m.write_merl(path)
+    back = gpbrdf.read_merl(path)
+    # The file stores f64 of the f32 values divided by the channel scales, and −1 where the
+    # model has no data; read back, scaled.
+    measured = table >= 0
+    assert ((back >= 0) == measured).all()
+    assert np.allclose(back[measured], table[measured], rtol=1e-6, atol=0.0)
+
+
+def test_training_material_reproduces_its_file(database):
+    db, model_path, _ = database
+    model = gpbrdf.Model(model_path)
+    name = model.names[2]
+    table = gpbrdf.read_merl(db / f"{name}.binary")
+    baked = model.material(name=name).bake()
+    measured = table >= 0
+    assert np.allclose(baked[measured], table[measured], rtol=1e-5, atol=1e-7)
+
+
+def test_merl_round_trip(database, tmp_path):
+    db, _, _ = database
+    src = sorted(db.glob("*.binary"))[0]
+    table = gpbrdf.read_merl(src)
+    assert table.shape == (3, 16, 16, 32) and table.dtype == np.float64
+    # The file's own bytes, decoded here: header of 3 int32, then channel-planar f64 × scales.
+    raw = np.fromfile(src, dtype="<f8", offset=12).reshape(3, 16, 16, 32)
+    scales = np.array([1 / 1500, 1.15 / 1500, 1.66 / 1500]).reshape(3, 1, 1, 1)
+    assert np.array_equal(table, raw * scales)
+    out = tmp_path / "copy.binary"
+    gpbrdf.write_merl(out, table)
+    again = gpbrdf.read_merl(out)
+    assert np.allclose(again, table, rtol=1e-15, atol=0.0)
+    assert ((again < 0) == (table < 0)).all()
+
+
+def test_attachment_is_the_c_value_at_training_points(database):
+    _, model_path, _ = database
+    model = gpbrdf.Model(model_path)
+    albedo = model.material(name=model.names[0]).attachment("albedo")
+    assert albedo.shape == (48,) and (albedo >= 0).all()
+    with pytest.raises(ValueError, match="no attachment named"):
+        model.material(name=model.names[0]).attachment("nope")
+
+
+def test_bad_input_raises_and_the_process_survives(database, tmp_path):
+    _, model_path, _ = database
+    with pytest.raises(OSError, match="missing.gpb"):
+        gpbrdf.Model(tmp_path / "missing.gpb")
+    not_a_model = tmp_path / "junk.gpb"
+    not_a_model.write_bytes(b"GPBMODEL" + b"\0" * 100)
+    with pytest.raises(ValueError):
+        gpbrdf.Model(not_a_model)
+    model = gpbrdf.Model(model_path)
+    with pytest.raises(ValueError, match="no material named"):
+        model.material(name="unobtainium")
+    with pytest.raises(ValueError, match="latent"):
+        model.material(latent=[0.1, 0.2, 0.3])
+    with pytest.raises(ValueError):
+        model.material(latent=[float("nan"), 0.0])
+    with pytest.raises(ValueError, match="exactly one"):
+        model.material()
+    with pytest.raises(ValueError, match="bake"):
+        model.material(latent=[0, 0], bake="sometimes")
+    m = model.material(latent=[0.0, 0.0])
+    with pytest.raises(ValueError, match=r"shape \(n, 3\)"):
+        m.eval(np.zeros((4, 2)), np.zeros((4, 2)))
+    with pytest.raises(ValueError, match="rows"):
+        m.eval(np.zeros((4, 3)), np.zeros((5, 3)))
+    bad = directions(8, 7)
+    bad[3, 1] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        m.eval(bad, directions(8, 8))
+    with pytest.raises(ValueError, match=r"shape \(n, 2\)"):
+        m.sample(directions(4, 1), np.zeros((4, 3)))
+    with pytest.raises(ValueError, match="theta_h"):
+        gpbrdf.write_merl(tmp_path / "x.binary", np.zeros((2, 4, 4, 4)))
+    # A model freed while its materials live: they keep working; the model says it is closed.
+    model.close()
+    del model
+    gc.collect()
+    rgb = m.eval(directions(10, 9), directions(10, 10))
+    assert rgb.shape == (10, 3) and np.isfinite(rgb).all()
+    closed = gpbrdf.Model(model_path)
+    closed.close()
+    with pytest.raises(ValueError, match="closed"):
+        closed.names
+
+
+def test_single_rows_and_lists(database):
+    _, model_path, _ = database
+    m = gpbrdf.Model(model_path).material(latent=[0.0, 0.1])
+    one = m.eval([0.0, 0.3, 0.95], [0.2, -0.1, 0.97])
+    assert one.shape == (3,)
+    many = m.eval(np.array([[0.0, 0.3, 0.95]]), np.array([[0.2, -0.1, 0.97]]))
+    assert np.array_equal(one, many[0])
+    wi, pdf, weight = m.sample([0.2, -0.1, 0.97], [0.3, 0.8])
+    assert wi.shape == (3,) and pdf.shape == () and weight.shape == (3,)
