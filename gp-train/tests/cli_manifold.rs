@@ -170,7 +170,10 @@ fn attach_refuses_bad_npy_files_by_name() {
     // A duplicate name: fit's own albedo, then one added twice.
     let good = npy("good.npy", &[6, 2], &[0.25; 12]);
     let err = run(attach("albedo", &good, &out));
-    assert!(err.contains("albedo") && err.contains("unique"), "{err}");
+    assert!(
+        err.contains("albedo") && err.contains("unique") && err.contains(s(&good)),
+        "{err}"
+    );
     let f32_file = dir.join("good32.npy");
     std::fs::write(&f32_file, encode_npy_f32(&[6, 2], &[0.25; 12])).unwrap();
     ok(&attach("coefficients", &f32_file, &out)

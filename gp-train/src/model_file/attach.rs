@@ -51,7 +51,8 @@ pub fn read_attachment(model: &Model<'_>, name: &str, values: &Path) -> Result<A
     }
     if model.attachment_index(name).is_some() {
         return Err(Error::InvalidArgument(format!(
-            "--name {name:?}: the model already has an attachment of that name; names must be unique"
+            "{}: --name {name:?}: the model already has an attachment of that name; names must be unique",
+            values.display()
         )));
     }
     Ok(Attachment::new(name, len, array.data))
