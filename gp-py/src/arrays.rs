@@ -1,6 +1,6 @@
 //! numpy inputs as the C API takes them: n rows of `width` f32 values, C-contiguous, finite.
 //! f32 arrays that are already C-contiguous are read in place; anything else (f64, lists,
-//! strided views) is converted once.
+//! strided, broadcast or Fortran-ordered views) is converted once, in row order.
 
 use std::borrow::Cow;
 
@@ -34,9 +34,11 @@ pub fn rows<'a>(
             )))
         }
     };
+    // `as_slice` also accepts Fortran order, whose memory is column by column: only a
+    // C-contiguous array's memory is its rows.
     let values = match array.as_slice() {
-        Ok(s) => Cow::Borrowed(s),
-        Err(_) => Cow::Owned(array.as_array().iter().copied().collect()),
+        Ok(s) if array.is_c_contiguous() => Cow::Borrowed(s),
+        _ => Cow::Owned(array.as_array().iter().copied().collect()),
     };
     if let Some(k) = values.iter().position(|v| !v.is_finite()) {
         return Err(value_error(format!(

@@ -147,6 +147,20 @@ def test_bad_input_raises_and_the_process_survives(database, tmp_path):
         closed.names
 
 
+def test_any_memory_layout_gives_the_same_values(database):
+    """Fortran order, broadcasts, strided views and f64 copies of them: the same rows."""
+    _, model_path, _ = database
+    m = gpbrdf.Model(model_path).material(latent=[0.0, 0.1])
+    wi, wo = directions(500, 13), directions(500, 14)
+    want = m.eval(wi, wo)
+    for layout in (np.asfortranarray, lambda a: a.astype(np.float64, order="F"),
+                   lambda a: np.repeat(a, 2, axis=0)[::2], lambda a: a.astype(np.float64)):
+        assert np.array_equal(m.eval(layout(wi), layout(wo)), want)
+    one = np.broadcast_to(wo[0], (500, 3))
+    assert np.array_equal(m.eval(wi, one), m.eval(wi, np.ascontiguousarray(one)))
+    assert np.array_equal(m.eval(wi, one.astype(np.float64)), m.eval(wi, np.ascontiguousarray(one)))
+
+
 def test_single_rows_and_lists(database):
     _, model_path, _ = database
     m = gpbrdf.Model(model_path).material(latent=[0.0, 0.1])
