@@ -1,6 +1,6 @@
 //! The Python package's tests, run from `cargo test --workspace` like every other test: a
-//! virtual environment in `target/gp-py-venv` (made once, with maturin, numpy, pytest and
-//! Mitsuba 3.9 from PyPI), `pip install ./gp-py` into it (every run, so it tests this tree),
+//! virtual environment in `target/gp-py-venv` (made once, or beforehand by `.ci/run`, with
+//! `gp-py/tests/requirements.txt` from PyPI), `pip install ./gp-py` into it (every run, so it tests this tree),
 //! gp-train and libgpbrdf built for the fixtures, then pytest on `gp-py/tests`.
 
 use std::path::{Path, PathBuf};
@@ -39,17 +39,10 @@ fn python_package_tests_pass_in_a_fresh_virtual_environment() {
             "python3 -m venv",
         );
         run(
-            Command::new(&python).args([
-                "-m",
-                "pip",
-                "install",
-                "-q",
-                "maturin>=1.5,<2",
-                "numpy",
-                "pytest",
-                "mitsuba==3.9.*",
-            ]),
-            "pip install maturin numpy pytest mitsuba",
+            Command::new(&python)
+                .args(["-m", "pip", "install", "-q", "-r"])
+                .arg(root.join("gp-py/tests/requirements.txt")),
+            "pip install -r gp-py/tests/requirements.txt",
         );
     }
     run(
