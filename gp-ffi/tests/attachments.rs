@@ -67,30 +67,11 @@ fn dense_weights(model: &Model<'_>, q: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-fn last_error() -> String {
-    // SAFETY: the message is a live, NUL-terminated thread-local string.
-    unsafe { CStr::from_ptr(gpb_last_error_message()) }
-        .to_string_lossy()
-        .into_owned()
-}
-
 fn new_material(model: *const GpbModel, latent: &[f32], capacity: u32) -> *mut GpbMaterial {
     let mut options = gpb_material_options_default();
     options.capacity = capacity;
     options.threshold = 0.0;
-    let mut m: *mut GpbMaterial = std::ptr::null_mut();
-    // SAFETY: live model, `latent.len()` floats, valid options and out-pointer.
-    let status = unsafe {
-        gpb_material_new(
-            model,
-            latent.as_ptr(),
-            latent.len() as u32,
-            &options,
-            &mut m,
-        )
-    };
-    assert_eq!(status, GPB_OK, "{}", last_error());
-    m
+    material_with(model, latent, &options).unwrap_or_else(|_| panic!("{}", last_error()))
 }
 
 #[test]

@@ -5,7 +5,7 @@
 
 mod common;
 
-use std::ffi::{CStr, CString};
+use std::ffi::CString;
 use std::os::unix::ffi::OsStrExt;
 
 use gp_core::{Interpolation, MerlTable};
@@ -15,13 +15,6 @@ use gpbrdf::material::*;
 use gpbrdf::model::*;
 
 use common::*;
-
-fn last_error() -> String {
-    // SAFETY: the message is a live, NUL-terminated thread-local string.
-    unsafe { CStr::from_ptr(gpb_last_error_message()) }
-        .to_string_lossy()
-        .into_owned()
-}
 
 #[test]
 fn null_arrays_empty_batches_bad_paths_and_the_bake_file() {

@@ -295,20 +295,9 @@ fn through_the_c_api(bytes: &[u8], points: &[Vec<f64>], what: &str) {
             let sampled = p == 1 && bake == GPB_BAKE_LAZY;
             let mut options = gpb_material_options_default();
             options.bake = bake;
-            let mut m: *mut GpbMaterial = std::ptr::null_mut();
-            // SAFETY: live model, `latent` holds `len` floats, valid option and out-pointers.
-            let status = unsafe {
-                gpb_material_new(
-                    model,
-                    latent.as_ptr(),
-                    latent.len() as u32,
-                    &options,
-                    &mut m,
-                )
-            };
-            if status != GPB_OK {
+            let Ok(m) = material_with(model, &latent, &options) else {
                 continue;
-            }
+            };
             let (wi, wo, u) = ([0.2f32, 0.1, 0.97], [-0.3f32, 0.2, 0.93], [0.4f32, 0.6]);
             let (mut rgb, mut dir, mut pdf, mut weight) = ([0.0f32; 3], [0.0f32; 3], 0.0, [0.0; 3]);
             // SAFETY: live material; every array has the length the API documents.

@@ -142,3 +142,36 @@ pub fn bin_pair(shape: TableShape, bin: BinIndex) -> Option<([f32; 3], [f32; 3])
         (back.map(|h| shape.bin_of(&h)) == Ok(bin)).then_some((wi, wo))
     })
 }
+
+/// The thread's last libgpbrdf error message.
+pub fn last_error() -> String {
+    // SAFETY: the message is a live, NUL-terminated thread-local string.
+    unsafe { std::ffi::CStr::from_ptr(gpbrdf::error::gpb_last_error_message()) }
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// A material made through the C API with `options`: the pointer, or the failing status.
+pub fn material_with(
+    model: *const gpbrdf::model::GpbModel,
+    latent: &[f32],
+    options: &gpbrdf::material::GpbMaterialOptions,
+) -> Result<*mut gpbrdf::material::GpbMaterial, gpbrdf::error::GpbStatus> {
+    let mut m: *mut gpbrdf::material::GpbMaterial = std::ptr::null_mut();
+    // SAFETY: `model` is live (the callers' contract), `latent` holds `len` floats, and the
+    // options and out-pointer are valid.
+    let status = unsafe {
+        gpbrdf::material::gpb_material_new(
+            model,
+            latent.as_ptr(),
+            latent.len() as u32,
+            options,
+            &mut m,
+        )
+    };
+    if status == gpbrdf::error::GPB_OK {
+        Ok(m)
+    } else {
+        Err(status)
+    }
+}
