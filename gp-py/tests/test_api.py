@@ -170,3 +170,42 @@ def test_single_rows_and_lists(database):
     assert np.array_equal(one, many[0])
     wi, pdf, weight = m.sample([0.2, -0.1, 0.97], [0.3, 0.8])
     assert wi.shape == (3,) and pdf.shape == () and weight.shape == (3,)
+
+
+@pytest.mark.parametrize("bake", ["none", "lazy"])
+def test_many_python_threads_share_one_material(database, bake):
+    """The batch calls release the GIL, so threads really run at once; a LAZY material fills its
+    table from all of them. The threads start together on the same pairs, so they meet in blocks
+    another thread is filling. Every thread gets what one thread alone gets, value for value."""
+    import threading
+
+    _, model_path, _ = database
+    model = gpbrdf.Model(model_path)
+    latent = 0.4 * model.latent[2] - 0.3 * model.latent[5]
+    alone = model.material(latent=latent, bake=bake)
+    wi, wo = directions(20000, 100), directions(20000, 101)
+    u = np.random.default_rng(102).random((20000, 2), dtype=np.float32)
+    want_rgb, want_sample = alone.eval(wi, wo), alone.sample(wo, u)
+    for round in range(20):
+        shared = model.material(latent=latent, bake=bake)
+        start, got, errors = threading.Barrier(4), [None] * 4, []
+
+        def run(t):
+            try:
+                start.wait()
+                got[t] = shared.eval(wi, wo) if t % 2 == 0 else shared.sample(wo, u)
+            except Exception as e:  # noqa: BLE001 - reported below, with the thread's number
+                errors.append((t, e))
+
+        threads = [threading.Thread(target=run, args=(t,)) for t in range(4)]
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+        assert not errors, errors
+        for t, g in enumerate(got):
+            if t % 2 == 0:
+                assert np.array_equal(bits(g), bits(want_rgb)), f"round {round}, thread {t}: eval"
+            else:
+                for a, b in zip(g, want_sample):
+                    assert np.array_equal(bits(a), bits(b)), f"round {round}, thread {t}: sample"
