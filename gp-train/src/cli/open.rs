@@ -1,7 +1,13 @@
-//! Opening a model file: the one place that reads a `.gpb`, validates it once and lends the
+//! Opening a model file: the one place that maps a `.gpb`, validates it once and lends the
 //! [`gp_core::Model`] (which borrows the bytes) to a command, and that makes the material at a
 //! latent point for commands that need one.
+//!
+//! The file is memory-mapped, as the C API and the Python package do it, so a command reads only
+//! the pages it touches: `inspect` the header, `eval` one bin's block, a truncated material its
+//! rows. Where the file cannot be mapped (a pipe, a special file) it is read whole.
 
+use std::fs::File;
+use std::io::Read;
 use std::path::Path;
 
 use gp_core::material::EXACT_CAPACITY;
@@ -10,15 +16,52 @@ use gp_core::{Material, MaterialOptions, Model};
 use crate::cli::args::parse_latent;
 use crate::error::{Error, Result};
 
-/// Reads the model at `path` whole, validates it (`verify`: also the payload checksum) and runs
-/// `use_it` on it.
+/// The bytes of a model file: mapped, or read where mapping is refused.
+enum ModelBytes {
+    Mapped(memmap2::Mmap),
+    Read(Vec<u8>),
+}
+
+impl ModelBytes {
+    fn open(path: &Path) -> Result<Self> {
+        let file = File::open(path).map_err(|e| Error::read(path, e))?;
+        // SAFETY: the map is read-only and private and lives only for one command, inside
+        // `with_model`. Every file gp-train writes is written to a temporary and renamed into
+        // place, which leaves an existing map on the old file intact, so gp-train never changes a
+        // mapped file; as for the C API's `gpb_model_open`, another process rewriting the file in
+        // place meanwhile is outside the contract (documented in the README).
+        #[allow(unsafe_code)]
+        let mapped = unsafe { memmap2::Mmap::map(&file) };
+        match mapped {
+            Ok(map) => Ok(Self::Mapped(map)),
+            Err(_) => {
+                let mut bytes = Vec::new();
+                (&file)
+                    .read_to_end(&mut bytes)
+                    .map_err(|e| Error::read(path, e))?;
+                Ok(Self::Read(bytes))
+            }
+        }
+    }
+
+    fn bytes(&self) -> &[u8] {
+        match self {
+            Self::Mapped(map) => map,
+            Self::Read(bytes) => bytes,
+        }
+    }
+}
+
+/// Maps the model at `path`, validates it (`verify`: also the payload checksum, which reads the
+/// whole file) and runs `use_it` on it.
 pub fn with_model<T>(
     path: &Path,
     verify: bool,
     use_it: impl FnOnce(&Model<'_>) -> Result<T>,
 ) -> Result<T> {
-    let bytes = std::fs::read(path).map_err(|e| Error::read(path, e))?;
-    let model = Model::from_bytes(&bytes).map_err(|e| Error::core(path.display(), e))?;
+    let storage = ModelBytes::open(path)?;
+    let bytes = storage.bytes();
+    let model = Model::from_bytes(bytes).map_err(|e| Error::core(path.display(), e))?;
     if verify {
         model
             .verify_payload()
@@ -27,7 +70,7 @@ pub fn with_model<T>(
     use_it(&model)
 }
 
-/// Reads the model at `path`, makes the material at `latent` (comma-separated) and runs
+/// Maps the model at `path`, makes the material at `latent` (comma-separated) and runs
 /// `use_it` on it.
 pub fn with_material<T>(
     path: &Path,
