@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 fn temporaries(dir: &Path) -> Vec<PathBuf> {
     std::fs::read_dir(dir)
@@ -70,40 +70,62 @@ fn fit_killed_while_writing_keeps_the_old_model_and_its_litter_is_removed() {
             .args(["--dim", "2", "--max-evals", evals]);
         c
     };
-    let start = Instant::now();
     assert!(fit("50").status().unwrap().success());
-    let full = start.elapsed();
     let old = std::fs::read(&target).unwrap();
-    // Kill later and later into a run that would write a different model (more evaluations),
-    // until a kill lands while the temporary exists.
+    // Runs that would write a different model (more evaluations), each killed once its
+    // temporary exists: at once, or a little later into the write. Watching for the temporary
+    // (rather than killing at a guessed time) lands the kill in the write however loaded the
+    // machine is.
     let mut left = 0;
-    for k in 0..40 {
+    for k in 0..12 {
         let mut child = fit("60").spawn().unwrap();
-        let at = full.mul_f64(0.2 + 0.75 * (k % 20) as f64 / 20.0);
-        std::thread::sleep(at);
+        // This run's temporary (`.m.gpb.<pid>.<n>.tmp`), not one an earlier kill left.
+        let own = format!(".m.gpb.{}.", child.id());
+        let own_temporary = || {
+            temporaries(&dir)
+                .iter()
+                .any(|p| p.file_name().unwrap().to_string_lossy().starts_with(&own))
+        };
+        let landed = loop {
+            if own_temporary() {
+                std::thread::sleep(Duration::from_millis([0, 3, 10][k % 3]));
+                break true;
+            }
+            if child.try_wait().unwrap().is_some() {
+                break false;
+            }
+            std::thread::sleep(Duration::from_micros(500));
+        };
         // SIGKILL: no destructor, no cleanup.
         let _ = child.kill();
-        let _ = child.wait();
+        if child.wait().unwrap().success() {
+            // The run finished before the kill (a fast machine): its model is whole and new.
+            // Put the old one back for the next run.
+            assert!(
+                temporaries(&dir).is_empty(),
+                "a finished run left a temporary"
+            );
+            assert_ne!(
+                std::fs::read(&target).unwrap(),
+                old,
+                "run {k} wrote nothing"
+            );
+            std::fs::write(&target, &old).unwrap();
+            continue;
+        }
         assert_eq!(
             std::fs::read(&target).unwrap(),
             old,
-            "kill {k} at {at:?} changed the model"
+            "kill {k} changed the model"
         );
-        let tmp = temporaries(&dir);
-        if !tmp.is_empty() {
+        if landed && own_temporary() {
             left += 1;
             if left >= 2 {
                 break;
             }
         }
-        if k >= 20 && left > 0 {
-            break;
-        }
     }
-    assert!(
-        left > 0,
-        "no kill landed during a write (a run takes {full:?})"
-    );
+    assert!(left > 0, "no kill landed during a write in 12 runs");
     // The next write of the same target removes what the killed processes left.
     assert!(fit("50").status().unwrap().success());
     assert!(temporaries(&dir).is_empty(), "{:?}", temporaries(&dir));
