@@ -122,8 +122,11 @@ impl<'a> Model<'a> {
             };
             let tail = blob.get(start..).ok_or(invalid)?;
             let nul = tail.iter().position(|&b| b == 0).ok_or(invalid)?;
-            let name = core::str::from_utf8(&tail[..nul]).map_err(|_| invalid)?;
-            if name.is_empty() || (0..k).any(|j| self.attachment_name(j) == Some(name)) {
+            let name = &tail[..nul];
+            core::str::from_utf8(name).map_err(|_| invalid)?;
+            // The names before this one, each ended by its NUL: one scan of them per name.
+            let mut earlier = blob[..start].split(|&b| b == 0);
+            if name.is_empty() || earlier.any(|e| e == name) {
                 return Err(invalid);
             }
             start += nul + 1;

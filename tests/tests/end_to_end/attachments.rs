@@ -172,3 +172,47 @@ fn interpolated_images_are_the_direct_renders() {
     assert!(worst <= 1e-4, "relative RMSE {worst}");
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+/// Attachment names are unique on open, and uniqueness is of whole names: a file whose payload
+/// (not checked at open) renames an attachment to an earlier one's name is refused, naming the
+/// attachment; names where one is a prefix of another ("alb", "albedo") open.
+#[test]
+fn duplicate_attachment_names_are_refused_on_open() {
+    let opts = FitOptions {
+        dim: 2,
+        max_evals: 50,
+        ..FitOptions::paper()
+    };
+    let (dir, _, bytes) = fitted("attach-names", 4, "8x8x16", opts);
+    let model = Model::from_bytes(&bytes).unwrap();
+    let n = model.material_count();
+    let path = dir.join("named.gpb");
+    write_attached(&path, &model, Attachment::new("alb", 1, vec![0.5; n])).unwrap();
+    let once = std::fs::read(&path).unwrap();
+    let model = Model::from_bytes(&once).unwrap();
+    write_attached(&path, &model, Attachment::new("xyz", 1, vec![0.25; n])).unwrap();
+    let three = std::fs::read(&path).unwrap();
+    let model = Model::from_bytes(&three).expect("\"albedo\", \"alb\" and \"xyz\" are distinct");
+    assert_eq!(
+        (0..3).map(|a| model.attachment_name(a)).collect::<Vec<_>>(),
+        [Some("albedo"), Some("alb"), Some("xyz")]
+    );
+    // "xyz" becomes "alb" in the payload: the name blob is "albedo\0alb\0xyz\0".
+    let at = three
+        .windows(4)
+        .rposition(|w| w == b"xyz\0")
+        .expect("the name blob");
+    let mut renamed = three.clone();
+    renamed[at..at + 3].copy_from_slice(b"alb");
+    match Model::from_bytes(&renamed) {
+        Err(gp_core::Error::InvalidValue {
+            array: "attachment_names",
+            index: 2,
+        }) => {}
+        other => panic!(
+            "a duplicate name opened or failed otherwise: {:?}",
+            other.map(|_| "opened")
+        ),
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}
