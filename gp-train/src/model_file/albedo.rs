@@ -47,18 +47,28 @@ pub fn albedo_attachment(
         .paths
         .par_iter()
         .map(|p| {
-            let mut m = MerlFile::read(p)?;
-            let bins = m.shape.bins();
-            for (k, v) in m.values.iter_mut().enumerate() {
-                if !valid[k % bins] {
-                    *v = 0.0;
-                }
-            }
-            let row = albedo_row(&TableBrdf::new(m.table(), Interpolation::Nearest));
+            let row = attachment_row(MerlFile::read(p)?, valid);
             bar.inc(1);
             Ok(row)
         })
         .collect::<Result<_>>()?;
     bar.finish_and_clear();
-    Ok(Attachment::new(ALBEDO, 3 * ALBEDO_ANGLES, rows.concat()))
+    Ok(attachment_of(rows))
+}
+
+/// One input's row of the albedo attachment: its table as the model sees it, zero outside
+/// `valid` (per bin), looked up nearest.
+pub fn attachment_row(mut table: MerlFile, valid: &[bool]) -> Vec<f64> {
+    let bins = table.shape.bins();
+    for (k, v) in table.values.iter_mut().enumerate() {
+        if !valid[k % bins] {
+            *v = 0.0;
+        }
+    }
+    albedo_row(&TableBrdf::new(table.table(), Interpolation::Nearest))
+}
+
+/// The albedo attachment of `rows` ([`attachment_row`]), one per material in model order.
+pub fn attachment_of(rows: Vec<Vec<f64>>) -> Attachment {
+    Attachment::new(ALBEDO, 3 * ALBEDO_ANGLES, rows.concat())
 }

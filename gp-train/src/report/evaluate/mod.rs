@@ -17,8 +17,8 @@
 //!   other points and refined with `loo_evals` L-BFGS evaluations; a fit from scratch per j would
 //!   cost N times the whole fit), then the latent point that best reproduces j: the projection
 //!   `gp-train project` makes ([`crate::fit::projection`]; outside the linear space each of its
-//!   ends is then refined on the physical error, `projection`), and its error. PCA with d components on the same N − 1 materials, in the same weighted norm, is the
-//!   comparison.
+//!   ends is then refined on the physical error, `projection`), and its error. PCA with d
+//!   components on the same N − 1 materials, in the same weighted norm, is the comparison.
 //! - **Plausibility**: at random latent points between materials (as `gp-train bench` picks
 //!   them), the fraction of negative values over all valid bins and channels, and the largest
 //!   directional albedo. Albedo is linear in the table, so it is interpolated from the inputs'
@@ -190,7 +190,7 @@ pub fn evaluate(
     }
 
     let start = Instant::now();
-    let albedos = input_albedos(inputs, progress)?;
+    let (albedos, albedo) = input_albedos(inputs, &pass.valid, progress)?;
     let input_max_albedo = albedos
         .iter()
         .flatten()
@@ -289,7 +289,6 @@ pub fn evaluate(
     };
     let view = images::view();
     let input_images = images::input_images(inputs, &view, progress)?;
-    let albedo = crate::model_file::albedo::albedo_attachment(inputs, &pass.valid, progress)?;
     let bar = progress.bar((n * fits.len()) as u64, "leave-one-out");
     let mut dims = Vec::new();
     let mut loo_weights: Vec<Vec<Vec<f64>>> = Vec::new();

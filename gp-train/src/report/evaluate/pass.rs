@@ -8,7 +8,8 @@ use crate::error::Result;
 use crate::fit::gram::{cosine_weight, GramPass};
 use crate::io::inputs::InputSet;
 use crate::io::merl::MerlFile;
-use crate::model_file::contents::scale_at;
+use crate::model_file::albedo;
+use crate::model_file::contents::{scale_at, Attachment};
 use crate::progress::Progress;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
@@ -154,8 +155,14 @@ pub(super) fn evaluation_pass(
     Ok(total)
 }
 
-/// Directional albedo of every input at [`check_angles`]: `[material][angle][channel]`.
-pub(super) fn input_albedos(inputs: &InputSet, progress: &Progress) -> Result<Vec<Vec<[f64; 3]>>> {
+/// Directional albedo of every input at [`check_angles`] (`[material][angle][channel]`, of the
+/// trilinear table), and the inputs' albedo attachment (of the table as a model of `valid`
+/// sees it, [`crate::model_file::albedo`]), both from one read of each input.
+pub(super) fn input_albedos(
+    inputs: &InputSet,
+    valid: &[bool],
+    progress: &Progress,
+) -> Result<(Vec<Vec<[f64; 3]>>, Attachment)> {
     let bar = progress.bar(inputs.len() as u64, "albedo");
     let angles = check_angles();
     let out = inputs
@@ -168,12 +175,14 @@ pub(super) fn input_albedos(inputs: &InputSet, progress: &Progress) -> Result<Ve
                 .iter()
                 .map(|&theta| directional_albedo(&t, theta, Quadrature::STANDARD))
                 .collect();
+            let row = albedo::attachment_row(m, valid);
             bar.inc(1);
-            Ok(a)
+            Ok((a, row))
         })
         .collect::<Result<Vec<_>>>();
     bar.finish_and_clear();
-    out
+    let (albedos, rows) = out?.into_iter().unzip();
+    Ok((albedos, albedo::attachment_of(rows)))
 }
 
 /// The κ of the log metric: errors of ln((ρ̂ + κ) / (ρ + κ)), κ in sr⁻¹.
