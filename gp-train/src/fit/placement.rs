@@ -46,13 +46,21 @@ pub fn place_from(
     let raw = Likelihood::new(&pass.gram, n, pass.d(), dim, opts.nugget);
     let placement = Likelihood::new(pass.placement(), n, pass.d(), dim, opts.nugget);
     let x0 = match start {
-        Some(x) if x.len() != n * dim || x.iter().any(|v| !v.is_finite()) => {
+        Some(x) if x.len() != n * dim => {
             return Err(Error::InvalidArgument(format!(
-                "a start needs {n} × {dim} finite coordinates, got {}",
+                "a start needs {n} × {dim} coordinates, got {}",
                 x.len()
             )))
         }
-        Some(x) => x.to_vec(),
+        Some(x) => match x.iter().position(|v| !v.is_finite()) {
+            Some(k) => {
+                return Err(Error::InvalidArgument(format!(
+                    "a start needs finite coordinates, and coordinate {k} is {}",
+                    x[k]
+                )))
+            }
+            None => x.to_vec(),
+        },
         None => pca_init(pass.placement(), n, dim, opts.seed),
     };
     let initial = raw.evaluate(&x0, false)?.value;

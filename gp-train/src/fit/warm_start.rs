@@ -53,25 +53,24 @@ pub fn warm_start(
         ));
     }
     // Matching is by name, so names must say which material is which.
+    let mut in_model: Vec<Option<usize>> = Vec::with_capacity(names.len());
     for (j, name) in names.iter().enumerate() {
         if names[..j].contains(name) {
             return Err(Error::InvalidArgument(format!(
                 "--init matches materials by name, and two inputs are called {name:?}"
             )));
         }
-        let count = (0..model.material_count())
-            .filter(|&i| model.material_name(i) == Some(name))
-            .count();
+        let mut matches =
+            (0..model.material_count()).filter(|&i| model.material_name(i) == Some(name));
+        let first = matches.next();
+        let count = first.map_or(0, |_| 1 + matches.count());
         if count > 1 {
             return Err(Error::InvalidArgument(format!(
                 "--init matches materials by name, and the model has {count} called {name:?}"
             )));
         }
+        in_model.push(first);
     }
-    let in_model: Vec<Option<usize>> = names
-        .iter()
-        .map(|name| (0..model.material_count()).find(|&i| model.material_name(i) == Some(name)))
-        .collect();
     let members: Vec<usize> = (0..names.len())
         .filter(|&j| in_model[j].is_some())
         .collect();
@@ -80,19 +79,18 @@ pub fn warm_start(
             "--init: no input is a material of the model (materials are matched by name)".into(),
         ));
     }
-    let old = |j: usize| -> Vec<f64> {
-        let i = in_model[j].unwrap_or(0);
-        (0..dim).map(|k| model.latent(i, k)).collect()
-    };
-    let points: Vec<f64> = members.iter().flat_map(|&j| old(j)).collect();
+    let old = |i: usize| (0..dim).map(move |k| model.latent(i, k));
+    // The members' old points, in input order (the order of `members`).
+    let points: Vec<f64> = in_model.iter().flatten().flat_map(|&i| old(i)).collect();
     let mut start = Vec::with_capacity(names.len() * dim);
-    for j in 0..names.len() {
-        if in_model[j].is_some() {
-            start.extend(old(j));
-        } else {
-            let target = Target::from_gram(pass.placement(), pass.n, &members, j);
-            let projector = Projector::new(target, &points, dim, opts.nugget)?;
-            start.extend(projector.project(EVALS).latent);
+    for (j, known) in in_model.iter().enumerate() {
+        match *known {
+            Some(i) => start.extend(old(i)),
+            None => {
+                let target = Target::from_gram(pass.placement(), pass.n, &members, j);
+                let projector = Projector::new(target, &points, dim, opts.nugget)?;
+                start.extend(projector.project(EVALS).latent);
+            }
         }
     }
     Ok(WarmStart { start, in_model })
