@@ -48,3 +48,18 @@ pub fn rows<'a>(
     }
     Ok(Rows { values, n, single })
 }
+
+/// Two inputs of one batch, `(array, width, what)` each: their rows, which must be as many.
+pub fn row_pairs<'a>(
+    a: (&'a PyArrayLikeDyn<'_, f32, AllowTypeChange>, usize, &str),
+    b: (&'a PyArrayLikeDyn<'_, f32, AllowTypeChange>, usize, &str),
+) -> Result<(Rows<'a>, Rows<'a>), pyo3::PyErr> {
+    let (ra, rb) = (rows(a.0, a.1, a.2)?, rows(b.0, b.1, b.2)?);
+    if ra.n != rb.n {
+        return Err(value_error(format!(
+            "{} has {} rows but {} {}",
+            a.2, ra.n, b.2, rb.n
+        )));
+    }
+    Ok((ra, rb))
+}

@@ -11,8 +11,9 @@ use gpbrdf::model::*;
 use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods};
 use pyo3::prelude::*;
 
-use crate::arrays::rows;
+use crate::arrays::row_pairs;
 use crate::error::{check, value_error};
+use crate::model::attachments_of;
 
 /// A libgpbrdf material pointer. Its calls are thread-safe (no locks, no allocation per lookup;
 /// the sampling table is built once behind a `OnceLock`), so it may be used from any thread.
@@ -78,28 +79,7 @@ pub(crate) fn new_material(
     let mut shape = [0u32; 3];
     // SAFETY: a live model, 3 writable values.
     check(unsafe { gpb_model_table_shape(m, shape.as_mut_ptr()) })?;
-    // SAFETY: a live model.
-    let count = unsafe { gpb_model_attachment_count(m) };
-    let attachments = (0..count)
-        .map(|a| {
-            // SAFETY: a live model; names are NUL-terminated and owned by it.
-            let (p, len) = unsafe {
-                (
-                    gpb_model_attachment_name(m, a),
-                    gpb_model_attachment_len(m, a),
-                )
-            };
-            let name = if p.is_null() {
-                String::new()
-            } else {
-                // SAFETY: a non-null name is NUL-terminated and owned by the live model.
-                unsafe { std::ffi::CStr::from_ptr(p) }
-                    .to_string_lossy()
-                    .into_owned()
-            };
-            (name, len as usize)
-        })
-        .collect();
+    let attachments = attachments_of(m);
     Ok(Material {
         handle,
         shape,
@@ -143,10 +123,7 @@ impl Material {
         wi: PyArrayLikeDyn<'py, f32, AllowTypeChange>,
         wo: PyArrayLikeDyn<'py, f32, AllowTypeChange>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
-        let (wi, wo) = (rows(&wi, 3, "wi")?, rows(&wo, 3, "wo")?);
-        if wi.n != wo.n {
-            return Err(value_error(format!("wi has {} rows but wo {}", wi.n, wo.n)));
-        }
+        let (wi, wo) = row_pairs((&wi, 3, "wi"), (&wo, 3, "wo"))?;
         let n = wi.n;
         let (a, b) = (&wi.values[..], &wo.values[..]);
         let handle = &self.handle;
@@ -170,10 +147,7 @@ impl Material {
         wo: PyArrayLikeDyn<'py, f32, AllowTypeChange>,
         u: PyArrayLikeDyn<'py, f32, AllowTypeChange>,
     ) -> PyResult<Samples<'py>> {
-        let (wo, u) = (rows(&wo, 3, "wo")?, rows(&u, 2, "u")?);
-        if wo.n != u.n {
-            return Err(value_error(format!("wo has {} rows but u {}", wo.n, u.n)));
-        }
+        let (wo, u) = row_pairs((&wo, 3, "wo"), (&u, 2, "u"))?;
         let n = wo.n;
         let (a, b) = (&wo.values[..], &u.values[..]);
         let handle = &self.handle;
@@ -215,10 +189,7 @@ impl Material {
         wo: PyArrayLikeDyn<'py, f32, AllowTypeChange>,
         wi: PyArrayLikeDyn<'py, f32, AllowTypeChange>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
-        let (wo, wi) = (rows(&wo, 3, "wo")?, rows(&wi, 3, "wi")?);
-        if wo.n != wi.n {
-            return Err(value_error(format!("wo has {} rows but wi {}", wo.n, wi.n)));
-        }
+        let (wo, wi) = row_pairs((&wo, 3, "wo"), (&wi, 3, "wi"))?;
         let n = wo.n;
         let (a, b) = (&wo.values[..], &wi.values[..]);
         let handle = &self.handle;

@@ -96,16 +96,9 @@ impl Model {
     #[getter]
     fn attachment_names(&self) -> PyResult<Vec<String>> {
         self.with(|m| {
-            // SAFETY: a live model.
-            let n = unsafe { gpb_model_attachment_count(m) };
-            Ok((0..n)
-                .filter_map(|a| {
-                    // SAFETY: a live model; the name is NUL-terminated and owned by it.
-                    let p = unsafe { gpb_model_attachment_name(m, a) };
-                    // SAFETY: non-null names are NUL-terminated.
-                    (!p.is_null())
-                        .then(|| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
-                })
+            Ok(attachments_of(m)
+                .into_iter()
+                .map(|(name, _)| name)
                 .collect())
         })
     }
@@ -199,6 +192,31 @@ fn names_of(m: *mut GpbModel) -> PyResult<Vec<String>> {
             }
             // SAFETY: non-null and NUL-terminated (above).
             Ok(unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
+        })
+        .collect()
+}
+
+/// The attachments of the live model `m` as (name, length), in the model's order (so a
+/// position is the C API's index).
+pub(crate) fn attachments_of(m: *mut GpbModel) -> Vec<(String, usize)> {
+    // SAFETY: a live model.
+    let count = unsafe { gpb_model_attachment_count(m) };
+    (0..count)
+        .map(|a| {
+            // SAFETY: a live model and an index below its count.
+            let (p, len) = unsafe {
+                (
+                    gpb_model_attachment_name(m, a),
+                    gpb_model_attachment_len(m, a),
+                )
+            };
+            let name = if p.is_null() {
+                String::new()
+            } else {
+                // SAFETY: a non-null name is NUL-terminated and owned by the live model.
+                unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+            };
+            (name, len as usize)
         })
         .collect()
 }
