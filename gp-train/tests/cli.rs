@@ -1,23 +1,14 @@
 //! The `gp-train` binary as a user runs it: outputs, exit codes, and error messages.
 
+mod common;
+
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
 use gp_core::{TableShape, MERL_SCALES};
 use gp_train::io::merl::MerlFile;
 
-fn gp_train(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gp-train"))
-        .args(args)
-        .output()
-        .expect("gp-train runs")
-}
-
-fn tempdir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gpbrdf-cli-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use common::{gp_train, ok, tempdir};
 
 #[test]
 fn eval_prints_the_scaled_bin_value() {
@@ -581,15 +572,6 @@ baked-softplus.binary 78d6e1c3fbb9a3d3
 fn report_and_picture_commands_through_the_binary() {
     let dir = tempdir("reports");
     let p = |name: &str| dir.join(name).to_str().unwrap().to_string();
-    let ok = |args: &[&str]| -> String {
-        let out = gp_train(args);
-        assert!(
-            out.status.success(),
-            "{args:?}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        String::from_utf8(out.stdout).unwrap()
-    };
     let fails = |args: &[&str], names: &str| {
         let out = gp_train(args);
         assert_eq!(out.status.code(), Some(1), "{args:?}");

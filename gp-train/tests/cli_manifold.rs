@@ -2,39 +2,19 @@
 //! bad `.npy` it must refuse by name), `fit --init` (deterministic, its start and its report)
 //! and `render`'s image stack and attachment comparison.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
 use gp_train::io::npy::{encode_npy_f32, encode_npy_f64};
 
-fn gp_train(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gp-train"))
-        .args(args)
-        .output()
-        .expect("gp-train runs")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = gp_train(args);
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
+use common::{gp_train, ok, tempdir};
 
 fn fails(args: &[&str]) -> String {
     let out = gp_train(args);
     assert_eq!(out.status.code(), Some(1), "{args:?} should fail");
     String::from_utf8(out.stderr).unwrap()
-}
-
-fn tempdir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gpbrdf-cli-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 fn s(p: &Path) -> &str {

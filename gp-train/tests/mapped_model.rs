@@ -5,21 +5,12 @@
 
 #![allow(unsafe_code)]
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 use std::process::{Command, Stdio};
 
-fn gp_train(args: &[&str]) {
-    let out = Command::new(env!("CARGO_BIN_EXE_gp-train"))
-        .arg("--quiet")
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "gp-train {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
+use common::{ok, tempdir};
 
 /// Runs gp-train with `args` and returns its peak resident memory in bytes.
 // The child is reaped by `wait4`, which clippy cannot see.
@@ -55,11 +46,11 @@ fn path_str(p: &Path) -> &str {
 
 #[test]
 fn eval_and_inspect_read_only_what_they_touch() {
-    let dir: PathBuf = std::env::temp_dir().join(format!("gpbrdf-mapped-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = tempdir("mapped");
     let db = dir.join("db");
     let model = dir.join("m.gpb");
-    gp_train(&[
+    ok(&[
+        "--quiet",
         "synth",
         "--out",
         path_str(&db),
@@ -68,7 +59,8 @@ fn eval_and_inspect_read_only_what_they_touch() {
         "--resolution",
         "full",
     ]);
-    gp_train(&[
+    ok(&[
+        "--quiet",
         "fit",
         path_str(&db),
         "--out",
