@@ -194,7 +194,9 @@ pub fn render(
                 let images = training_images(&view, model, options)?;
                 Ok((model.material_count(), images))
             })?;
-            let npy = outputs.npy.unwrap_or(Path::new(""));
+            let npy = outputs.npy.ok_or_else(|| {
+                Error::InvalidArgument("--all-materials writes the images to --npy".into())
+            })?;
             let values: Vec<f32> = images.iter().map(|v| *v as f32).collect();
             write_bytes_atomically(npy, &encode_npy_f32(&[n, 3 * size * size], &values))?;
             return report(
