@@ -32,12 +32,17 @@ def _is_jit(mi):
     return not mi.variant().startswith("scalar")
 
 
-def _rows(mi, v, width):
+def _rows(v, width):
     """A Mitsuba vector (scalar or wavefront) as an (n, width) float32 array."""
     a = np.asarray(v, dtype=np.float32)
     if a.ndim == 1:
         return a.reshape(1, width)
     return np.ascontiguousarray(a.reshape(width, -1).T)
+
+
+def _cosine_pdf(light):
+    """The density of cosine-weighted hemisphere sampling at the (n, 3) directions ``light``."""
+    return np.maximum(light[:, 2], 0.0) / np.pi
 
 
 def register():
@@ -64,18 +69,13 @@ def register():
             )
             if ("material" in props) == ("latent" in props):
                 raise ValueError('gpbrdf BSDF: give exactly one of "material" and "latent"')
-            if ("material" in props):
-                self._material = self._model.material(
-                    name=str(props["material"]),
-                    capacity=capacity,
-                    bake=bake,
-                    interpolation=interpolation,
-                )
+            if "material" in props:
+                point = {"name": str(props["material"])}
             else:
-                latent = [float(x) for x in str(props["latent"]).split(",")]
-                self._material = self._model.material(
-                    latent=latent, capacity=capacity, bake=bake, interpolation=interpolation
-                )
+                point = {"latent": [float(x) for x in str(props["latent"]).split(",")]}
+            self._material = self._model.material(
+                **point, capacity=capacity, bake=bake, interpolation=interpolation
+            )
             self._sampling = str(props["sampling"]) if ("sampling" in props) else "gpbrdf"
             if self._sampling not in ("gpbrdf", "cosine"):
                 raise ValueError('gpbrdf BSDF: "sampling" is "gpbrdf" or "cosine"')
@@ -93,24 +93,24 @@ def register():
 
         def _f_cos(self, si_wi, wo):
             """f(ωi = wo, ωo = si.wi) · cos θ(wo): Mitsuba's eval."""
-            view, light = _rows(mi, si_wi, 3), _rows(mi, wo, 3)
+            view, light = _rows(si_wi, 3), _rows(wo, 3)
             rgb = self._material.eval(light, view)
             cos = np.maximum(light[:, 2], 0.0) * (view[:, 2] > 0)
             return rgb * cos[:, None]
 
         def _pdf(self, si_wi, wo):
-            view, light = _rows(mi, si_wi, 3), _rows(mi, wo, 3)
+            view, light = _rows(si_wi, 3), _rows(wo, 3)
             if self._sampling == "cosine":
-                return (np.maximum(light[:, 2], 0.0) / np.pi * (view[:, 2] > 0)).astype(np.float32)
+                return (_cosine_pdf(light) * (view[:, 2] > 0)).astype(np.float32)
             return self._material.pdf(view, light)
 
         def sample(self, ctx, si, sample1, sample2, active=True):
-            view = _rows(mi, si.wi, 3)
-            u = _rows(mi, sample2, 2)
+            view = _rows(si.wi, 3)
+            u = _rows(sample2, 2)
             if self._sampling == "cosine":
                 d = mi.warp.square_to_cosine_hemisphere(sample2)
-                light = _rows(mi, d, 3)
-                pdf = np.maximum(light[:, 2], 0.0) / np.pi
+                light = _rows(d, 3)
+                pdf = _cosine_pdf(light)
                 f_cos = self._f_cos(si.wi, d)
                 with np.errstate(divide="ignore", invalid="ignore"):
                     weight = np.where(pdf[:, None] > 0, f_cos / pdf[:, None], 0.0)
