@@ -5,11 +5,17 @@ sampling converges to the cosine-sampled image within the Monte Carlo error the 
 estimates from independent seeds (it is unbiased in a real renderer)."""
 
 import math
+import os
 
 import numpy as np
 import pytest
 
-mi = pytest.importorskip("mitsuba")
+# Mitsuba comes with gp-py/tests/requirements.txt; without it these tests skip, except under
+# CI=true, where a missing renderer is a failure, as missing data is.
+if os.environ.get("CI") == "true":
+    import mitsuba as mi
+else:
+    mi = pytest.importorskip("mitsuba")
 import drjit as dr  # noqa: E402
 
 import gpbrdf  # noqa: E402
