@@ -5,7 +5,7 @@
 //!
 //! The `pareto` group measures every setting `gp-train bench` reports (f32 and f16 payloads,
 //! M = 4 … N, nearest and trilinear, baked) on the same direction pairs and latent point it uses
-//! (`gp_train::report::sampling::direction_pairs`, `latent_points`).
+//! (`gp_train::report::probes::direction_pairs`, `latent_points`).
 //!
 //! The data (100 synthetic materials, models in both layouts, ~6 GB) is made once under
 //! `target/gpbrdf-bench/` and reused. `GPBRDF_BENCH_COUNT` changes the material count.
@@ -299,7 +299,7 @@ fn pareto(c: &mut Criterion) {
         )
         .unwrap();
     }
-    let pairs = gp_train::report::sampling::direction_pairs(4096, 1);
+    let pairs = gp_train::report::probes::direction_pairs(4096, 1);
     let mut group = c.benchmark_group("pareto");
     group.throughput(Throughput::Elements(pairs.len() as u64));
     group.measurement_time(Duration::from_secs(2));
@@ -307,7 +307,7 @@ fn pareto(c: &mut Criterion) {
     for (precision, path) in [("f32", f32_path), ("f16", &f16_path)] {
         let bytes = std::fs::read(path).unwrap();
         let model = Model::from_bytes(&bytes).unwrap();
-        let q = gp_train::report::sampling::latent_points(&model, 1, 1).remove(0);
+        let q = gp_train::report::probes::latent_points(&model, 1, 1).remove(0);
         for interp in [Interpolation::Nearest, Interpolation::Trilinear] {
             let opts = |capacity: usize| MaterialOptions {
                 capacity,

@@ -3,11 +3,11 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::cli::open::with_model;
 use crate::cli::output::report;
 use crate::error::Result;
 use crate::model_file::attach::read_attachment;
 use crate::model_file::convert::write_attached;
+use crate::model_file::open::with_model;
 
 /// `gp-train attach`.
 #[derive(clap::Args)]

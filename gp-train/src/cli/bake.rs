@@ -6,10 +6,11 @@ use std::path::{Path, PathBuf};
 use gp_core::material::EXACT_CAPACITY;
 use gp_core::MaterialOptions;
 
-use crate::cli::open::with_material;
+use crate::cli::args::parse_latent;
 use crate::cli::output::report;
 use crate::error::{Error, Result};
 use crate::io::merl::MerlFile;
+use crate::model_file::open::with_material;
 
 /// `gp-train bake`.
 #[derive(clap::Args)]
@@ -50,7 +51,7 @@ pub fn bake(
         capacity,
         ..Default::default()
     };
-    with_material(path, latent, options, |m| {
+    with_material(path, &parse_latent(latent)?, options, |m| {
         let mut values = vec![0.0f32; m.baked_len()];
         m.bake(&mut values)
             .map_err(|e| Error::core(path.display(), e))?;

@@ -6,10 +6,10 @@ use std::path::{Path, PathBuf};
 use gp_core::format::Precision;
 use gp_core::Interpolation;
 
-use crate::cli::open::with_model;
 use crate::cli::output::{report, write_json, ReportOutputs};
 use crate::error::{Error, Result};
 use crate::model_file::convert::converted_bytes;
+use crate::model_file::open::with_model;
 use crate::picture::plot::{Chart, Series, PALETTE};
 use crate::progress::Progress;
 use crate::report::bench::{measure, pareto_front, BenchOptions, ParetoReport, SettingResult};

@@ -6,10 +6,10 @@ use std::path::{Path, PathBuf};
 use gp_core::format::{Layout, Precision};
 
 use crate::cli::args::{LayoutArg, PrecisionArg};
-use crate::cli::open::with_model;
 use crate::cli::output::report;
 use crate::error::Result;
 use crate::model_file::convert::write_converted;
+use crate::model_file::open::with_model;
 
 /// `gp-train convert`.
 #[derive(clap::Args)]

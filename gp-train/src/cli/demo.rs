@@ -11,12 +11,12 @@ use crate::cli::bake::bake;
 use crate::cli::eval::describe_merl;
 use crate::cli::fit::fit;
 use crate::cli::map::map;
-use crate::cli::open::with_model;
 use crate::cli::output::report;
 use crate::cli::path::path;
 use crate::cli::synth::synth;
 use crate::error::{Error, Result};
 use crate::io::merl::MerlFile;
+use crate::model_file::open::with_model;
 use crate::picture::latent_map::MapOptions;
 use crate::progress::Progress;
 

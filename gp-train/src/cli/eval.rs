@@ -5,11 +5,12 @@ use std::path::{Path, PathBuf};
 
 use gp_core::{Brdf, Interpolation, MaterialOptions, TableBrdf, Vec3};
 
+use crate::cli::args::parse_latent;
 use crate::cli::args::{vec3_arg, InterpArg};
-use crate::cli::open::with_material;
 use crate::cli::output::report;
 use crate::error::Result;
 use crate::io::merl::MerlFile;
+use crate::model_file::open::with_material;
 
 /// `gp-train eval`.
 #[derive(clap::Args)]
@@ -103,7 +104,7 @@ pub fn eval_model(
         interpolation: interp,
         ..Default::default()
     };
-    let rgb = with_material(path, latent, options, |m| {
+    let rgb = with_material(path, &parse_latent(latent)?, options, |m| {
         Ok(m.eval(wi.map(|v| v as f32), wo.map(|v| v as f32)))
     })?;
     report(

@@ -4,10 +4,10 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::cli::args::{LayoutArg, OptimizerArg, PlacementArg, PrecisionArg, SpaceArgs};
-use crate::cli::open::with_model;
 use crate::cli::output::report;
 use crate::error::Result;
 use crate::fit::{fit_to_file_from, FitOptions, FitSummary};
+use crate::model_file::open::with_model;
 use crate::progress::Progress;
 
 /// `gp-train fit`.

@@ -3,9 +3,9 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::cli::open::with_model;
 use crate::cli::output::report;
 use crate::error::{Error, Result};
+use crate::model_file::open::with_model;
 
 /// `gp-train inspect`.
 #[derive(clap::Args)]

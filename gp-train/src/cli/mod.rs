@@ -26,7 +26,6 @@ pub mod gram;
 pub mod import_nbrdf;
 pub mod inspect;
 pub mod map;
-pub mod open;
 pub mod output;
 pub mod path;
 pub mod project;

@@ -4,9 +4,9 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::cli::open::with_model;
 use crate::cli::output::report;
 use crate::error::{Error, Result};
+use crate::model_file::open::with_model;
 use crate::picture::canvas::Canvas;
 use crate::picture::render::{render_latent, tone_map, View};
 

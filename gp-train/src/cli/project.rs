@@ -3,9 +3,9 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::cli::open::with_model;
 use crate::cli::output::{report, write_json};
 use crate::error::Result;
+use crate::model_file::open::with_model;
 use crate::progress::Progress;
 use crate::project::{open_inputs, project as project_inputs, ProjectedInput, EVALS};
 

@@ -10,12 +10,12 @@ use gp_core::{Interpolation, MaterialOptions, TableBrdf};
 
 use crate::cli::args::parse_latent;
 use crate::cli::args::{InterpArg, SamplingArg};
-use crate::cli::open::{with_material, with_model};
 use crate::cli::output::report;
 use crate::error::{Error, Result};
 use crate::io::atomic::write_bytes_atomically;
 use crate::io::merl::MerlFile;
 use crate::io::npy::encode_npy_f32;
+use crate::model_file::open::{with_material, with_model};
 use crate::picture::attached_images::{compare_attachment, comparison_strip, training_images};
 use crate::picture::render::{
     render_with, tone_map, write_png, Environment, EnvironmentSampling, View,
@@ -226,7 +226,7 @@ pub fn render(
                 )?;
                 c.direct
             } else {
-                with_material(path, latent, options, |m| {
+                with_material(path, &parse_latent(latent)?, options, |m| {
                     Ok(render_with(&view, m, sampling))
                 })?
             }

@@ -7,11 +7,11 @@
 //! [`crate::model_file`].
 
 pub mod gram;
+pub mod latent_search;
 pub mod likelihood;
 pub mod optimize;
 pub mod options;
 pub mod placement;
-pub mod projection;
 pub mod warm_start;
 
 pub use options::FitOptions;

@@ -1,6 +1,6 @@
 //! A fit warm-started from an existing model (`fit --init`): inputs the model already has (by
 //! name) start at their latent points; new ones start at their projections into the GP of those
-//! points ([`crate::fit::projection`], on the fit's own placement Gram matrix, so in the norm the
+//! points ([`crate::fit::latent_search`], on the fit's own placement Gram matrix, so in the norm the
 //! fit optimises); then the optimiser refines from that one start. Everything is deterministic,
 //! so the same inputs, model and seed give the same file.
 
@@ -8,8 +8,8 @@ use gp_core::Model;
 
 use crate::error::{Error, Result};
 use crate::fit::gram::GramPass;
+use crate::fit::latent_search::{Projector, Target, EVALS};
 use crate::fit::options::FitOptions;
-use crate::fit::projection::{Projector, Target, EVALS};
 
 /// The start, and which inputs the model had.
 #[derive(Clone, Debug, PartialEq)]

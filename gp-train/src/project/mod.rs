@@ -6,7 +6,7 @@
 //! mean's norm from cancelling), in the model's data space (the model's own scales),
 //! cosine-weighted (`cos θi cos θo` at each bin's sample angles) over the model's valid bins.
 //! Bins an input did not measure are left out of that input's norm. Then
-//! [`crate::fit::projection`] searches each input's point, the same search `evaluate`'s
+//! [`crate::fit::latent_search`] searches each input's point, the same search `evaluate`'s
 //! leave-one-out makes. Errors are relative: `‖m(x) − z‖_W / ‖z‖_W`, the RMSE `evaluate`
 //! reports, in the model's data space. The Gram matrix is built from the rows as stored, so a
 //! training material's own file comes back at its latent point with its storage rounding as the
@@ -20,11 +20,11 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::fit::gram::{cosine_weight, outer_gram};
-use crate::fit::projection::{Projector, Target};
+use crate::fit::latent_search::{Projector, Target};
 use crate::io::inputs::{bin_chunks, InputSet};
 use crate::progress::Progress;
 
-pub use crate::fit::projection::EVALS;
+pub use crate::fit::latent_search::EVALS;
 
 /// A training material near a projection, in latent space.
 #[derive(Clone, Debug, PartialEq, Serialize)]

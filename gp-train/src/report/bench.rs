@@ -23,7 +23,7 @@ use gp_core::table::trilinear_blend;
 use gp_core::{Brdf, HalfDiff, Interpolation, Material, MaterialOptions, Model, TableBrdf};
 use serde::Serialize;
 
-use crate::report::sampling::{direction_pairs, latent_points, DirectionPair};
+use crate::report::probes::{direction_pairs, latent_points, DirectionPair};
 use crate::report::statistics::{cosine_weighted_error, median};
 
 /// How much to measure.
@@ -134,7 +134,7 @@ pub struct ParetoReport {
     pub settings: Vec<SettingResult>,
     /// Sampling, pdf, full and lazy bakes and the memory bandwidth (the material at the first
     /// latent point, every row).
-    pub renderer: crate::report::renderer::RendererCosts,
+    pub renderer: crate::report::render_cost::RendererCosts,
 }
 
 fn half_diff(wi: [f32; 3], wo: [f32; 3]) -> Option<HalfDiff> {
@@ -419,7 +419,7 @@ pub fn measure(
         gp_core::MerlTable::new(shape, [1.0; 3], &baked[0][0])?,
         Interpolation::Nearest,
     );
-    let renderer = crate::report::renderer::measure(
+    let renderer = crate::report::render_cost::measure(
         base,
         &latents[0],
         &first_bake,

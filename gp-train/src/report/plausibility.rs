@@ -16,7 +16,7 @@ use serde::Serialize;
 
 use crate::brdf::albedo::{check_angles, directional_albedo, Quadrature};
 use crate::fit::gram::cosine_weight;
-use crate::report::sampling::point_between;
+use crate::report::probes::point_between;
 use crate::report::statistics::Summary;
 
 /// |wᵢ| from which a training material counts as contributing at a point.

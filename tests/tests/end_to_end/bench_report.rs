@@ -12,7 +12,7 @@ use gp_train::fit::{fit_to_file, FitOptions};
 use gp_train::io::merl::MerlFile;
 use gp_train::progress::Progress;
 use gp_train::report::bench::{reference, BenchOptions};
-use gp_train::report::sampling::direction_pairs;
+use gp_train::report::probes::direction_pairs;
 use gp_train::report::statistics::cosine_weighted_error;
 use gpbrdf_tests::{fitted, latent_of};
 

@@ -3,13 +3,13 @@
 //! PCA with as many components as the comparison.
 
 use crate::error::Result;
+use crate::fit::latent_search::{Projector, Target};
 use crate::fit::likelihood::Likelihood;
 use crate::fit::optimize::{lbfgs, OptimizeOptions};
-use crate::fit::projection::{Projector, Target};
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 
 use super::options::EvaluateOptions;
-use super::projection::{refine, BinSample};
+use super::physical_refinement::{refine, BinSample};
 
 /// The Gram matrix of the N − 1 materials other than j, centred on their own mean (row-major).
 fn others_gram(g: &[f64], n: usize, j: usize) -> Vec<f64> {
@@ -98,7 +98,7 @@ fn fit_without(
 }
 
 /// Leave-one-out of material j: the N − 1 fit, j's projection on Gram quantities, and with a
-/// bin sample its refinement on the physical error ([`super::projection`]).
+/// bin sample its refinement on the physical error ([`super::physical_refinement`]).
 pub(super) fn leave_one_out(
     pass: &crate::fit::gram::GramPass,
     gw: &[f64],

@@ -16,8 +16,8 @@
 //! - **Leave-one-out**: for each material j, the fit without j (warm-started from the full fit's
 //!   other points and refined with `loo_evals` L-BFGS evaluations; a fit from scratch per j would
 //!   cost N times the whole fit), then the latent point that best reproduces j: the projection
-//!   `gp-train project` makes ([`crate::fit::projection`]; outside the linear space each of its
-//!   ends is then refined on the physical error, `projection`), and its error. PCA with d
+//!   `gp-train project` makes ([`crate::fit::latent_search`]; outside the linear space each of its
+//!   ends is then refined on the physical error, `physical_refinement`), and its error. PCA with d
 //!   components on the same N − 1 materials, in the same weighted norm, is the comparison.
 //! - **Plausibility**: at random latent points between materials (as `gp-train bench` picks
 //!   them), the fraction of negative values over all valid bins and channels, and the largest
@@ -29,10 +29,10 @@ mod images;
 mod leave_one_out;
 mod options;
 mod pass;
-mod projection;
+mod physical_refinement;
 
 pub use images::{environment, view, IMAGE_SIZE};
-pub use projection::SAMPLED_BINS;
+pub use physical_refinement::SAMPLED_BINS;
 
 pub use options::EvaluateOptions;
 
@@ -51,7 +51,7 @@ use crate::io::inputs::InputSet;
 use crate::model_file::model_bytes;
 use crate::progress::Progress;
 use crate::report::plausibility::{self, Plausibility};
-use crate::report::sampling::pairs_between;
+use crate::report::probes::pairs_between;
 pub use crate::report::statistics::Summary;
 
 use leave_one_out::{leave_one_out, HeldOut};
@@ -252,7 +252,7 @@ pub fn evaluate(
             }
         }
         limits.push(limit);
-        let points = crate::report::sampling::points_between(
+        let points = crate::report::probes::points_between(
             &fit.latent,
             n,
             dim,
@@ -285,7 +285,7 @@ pub fn evaluate(
     // The physical refinement of the projections, for spaces other than linear.
     let sample = match options.space {
         gp_core::DataSpace::Linear => None,
-        _ => Some(projection::sample_bins(inputs, &pass, progress)?),
+        _ => Some(physical_refinement::sample_bins(inputs, &pass, progress)?),
     };
     let view = images::view();
     let input_images = images::input_images(inputs, &view, progress)?;

@@ -1,6 +1,6 @@
 //! Opening a model file: the one place that maps a `.gpb`, validates it once and lends the
-//! [`gp_core::Model`] (which borrows the bytes) to a command, and that makes the material at a
-//! latent point for commands that need one.
+//! [`gp_core::Model`] (which borrows the bytes) to its caller (a command), and that makes the
+//! material at a latent point for callers that need one.
 //!
 //! The file is memory-mapped, as the C API and the Python package do it, so a command reads only
 //! the pages it touches: `inspect` the header, `eval` one bin's block, a truncated material its
@@ -13,7 +13,6 @@ use std::path::Path;
 use gp_core::material::EXACT_CAPACITY;
 use gp_core::{Material, MaterialOptions, Model};
 
-use crate::cli::args::parse_latent;
 use crate::error::{Error, Result};
 
 /// The bytes of a model file: mapped, or read where mapping is refused.
@@ -70,18 +69,16 @@ pub fn with_model<T>(
     use_it(&model)
 }
 
-/// Maps the model at `path`, makes the material at `latent` (comma-separated) and runs
-/// `use_it` on it.
+/// Maps the model at `path`, makes the material at `latent` and runs `use_it` on it.
 pub fn with_material<T>(
     path: &Path,
-    latent: &str,
+    latent: &[f64],
     options: MaterialOptions,
     use_it: impl FnOnce(&Material<'_, EXACT_CAPACITY>) -> Result<T>,
 ) -> Result<T> {
-    let latent = parse_latent(latent)?;
     with_model(path, false, |model| {
         let mut scratch = vec![0.0; model.material_count()];
-        let m = Material::new_with_scratch(model, &latent, options, &mut scratch)
+        let m = Material::new_with_scratch(model, latent, options, &mut scratch)
             .map_err(|e| Error::core(path.display(), e))?;
         use_it(&m)
     })

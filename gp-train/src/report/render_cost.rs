@@ -17,7 +17,7 @@ use gp_core::{Brdf, Material, MaterialOptions, Model, Sampler, SamplerOptions, T
 use serde::Serialize;
 
 use crate::picture::render::{render, View};
-use crate::report::sampling::DirectionPair;
+use crate::report::probes::DirectionPair;
 use crate::report::statistics::median;
 
 /// The costs, in the units their names give.
