@@ -16,9 +16,9 @@ use std::time::Duration;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use gp_core::format::{Layout, Optimizer};
 use gp_core::{Brdf, HalfDiff, Interpolation, Material, MaterialOptions, Model, MERL_SHAPE};
+use gp_train::cli::progress::terminal;
 use gp_train::fit::{fit_to_file, FitOptions};
 use gp_train::io::merl::MerlFile;
-use gp_train::progress::Progress;
 
 fn data_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/gpbrdf-bench")
@@ -36,8 +36,7 @@ fn ensure_data() -> (PathBuf, Vec<(Layout, PathBuf)>) {
     let dir = data_dir().join(format!("n{}", count()));
     let db = dir.join("db");
     if !db.join("materials.json").is_file() {
-        gp_train::synth::write_database(&db, count(), 1, MERL_SHAPE, &Progress::new(false))
-            .unwrap();
+        gp_train::synth::write_database(&db, count(), 1, MERL_SHAPE, &terminal(false)).unwrap();
     }
     let models = [Layout::RowMajor, Layout::BinMajor]
         .into_iter()
@@ -50,13 +49,7 @@ fn ensure_data() -> (PathBuf, Vec<(Layout, PathBuf)>) {
                     layout,
                     ..FitOptions::paper()
                 };
-                fit_to_file(
-                    std::slice::from_ref(&db),
-                    &path,
-                    &opts,
-                    &Progress::new(false),
-                )
-                .unwrap();
+                fit_to_file(std::slice::from_ref(&db), &path, &opts, &terminal(false)).unwrap();
             }
             (layout, path)
         })

@@ -11,7 +11,6 @@ use std::io::Write;
 use clap::{Parser, Subcommand};
 
 use crate::error::Result;
-use crate::progress::Progress;
 
 pub mod args;
 pub mod attach;
@@ -28,6 +27,7 @@ pub mod inspect;
 pub mod map;
 pub mod output;
 pub mod path;
+pub mod progress;
 pub mod project;
 pub mod render;
 pub mod synth;
@@ -94,7 +94,7 @@ pub enum Command {
 
 /// Runs a parsed command line, writing its report to `out`.
 pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
-    let progress = Progress::new(cli.quiet);
+    let progress = progress::terminal(cli.quiet);
     match cli.command {
         Command::Synth(a) => synth::run(a, &progress, out),
         Command::ImportNbrdf(a) => import_nbrdf::run(a, &progress, out),
