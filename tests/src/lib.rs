@@ -6,6 +6,8 @@ use gp_core::{HalfDiff, Model};
 use gp_train::fit::{fit_to_file, FitOptions};
 use gp_train::progress::Progress;
 
+pub mod layout;
+
 /// A fresh scratch folder for one test (removed and recreated), unique per process and tag.
 pub fn scratch_dir(tag: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("gpbrdf-{tag}-{}", std::process::id()));

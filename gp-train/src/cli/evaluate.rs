@@ -2,7 +2,7 @@
 //! a table, JSON and a chart.
 
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use crate::cli::args::{PlacementArg, SpaceArgs};
 use crate::cli::output::{report, write_json, ReportOutputs};
@@ -86,6 +86,25 @@ pub fn evaluate(
 ) -> Result<EvaluationReport> {
     let set = InputSet::open(inputs)?;
     let r = evaluate_set(&set, options, progress)?;
+    print_summary(&r, set.len(), options, out)?;
+    print_dimensions(&r, out)?;
+    print_legend(out)?;
+    if let Some(path) = &outputs.json {
+        write_json(path, &r, out)?;
+    }
+    if let Some(path) = &outputs.png {
+        write_chart(&r, set.len(), path, out)?;
+    }
+    Ok(r)
+}
+
+/// The inputs, the settings and the time spent, then the first table's heading.
+fn print_summary(
+    r: &EvaluationReport,
+    materials: usize,
+    options: &EvaluateOptions,
+    out: &mut dyn Write,
+) -> Result<()> {
     report(
         out,
         format_args!(
@@ -93,7 +112,7 @@ pub fn evaluate(
              placement on the {} data, space {:?}; errors: cosine-weighted relative RMSE; leave-one-out refits with {} L-BFGS evaluations\n\
              time: Gram {:.1} s, albedo {:.1} s, fits {:.1} s, evaluation pass {:.1} s, leave-one-out {:.1} s\n\n\
              {:>2} {:>12} {:>9} {:>9} {:>9} {:>19} {:>19} {:>15} {:>7} {:>17} {:>13} {:>7}\n",
-            set.len(),
+            materials,
             r.table[0],
             r.table[1],
             r.table[2],
@@ -126,6 +145,11 @@ pub fn evaluate(
             "outside"
         ),
     )?;
+    Ok(())
+}
+
+/// Both tables' rows (the second with its heading): one line per dimension.
+fn print_dimensions(r: &EvaluationReport, out: &mut dyn Write) -> Result<()> {
     for d in &r.dims {
         report(
             out,
@@ -180,6 +204,11 @@ pub fn evaluate(
             ),
         )?;
     }
+    Ok(())
+}
+
+/// What each column means.
+fn print_legend(out: &mut dyn Write) -> Result<()> {
     report(
         out,
         format_args!(
@@ -193,40 +222,42 @@ pub fn evaluate(
              albedo gap: the albedo attachment (interpolated linearly) against the albedo of the interpolated material, relative\n"
         ),
     )?;
-    if let Some(path) = &outputs.json {
-        write_json(path, &r, out)?;
-    }
-    if let Some(path) = &outputs.png {
-        let line = |name: &str, k: usize, f: &dyn Fn(&DimensionReport) -> f64| Series {
-            name: name.into(),
-            colour: PALETTE[k],
-            points: r
-                .dims
-                .iter()
-                .map(|d| (d.dim as f64, f(d).max(1e-9)))
-                .collect(),
-            labels: Vec::new(),
-            line: true,
-        };
-        let chart = Chart {
-            title: format!(
-                "leave-one-out error vs latent dimension: {} materials",
-                set.len()
-            ),
-            x_label: "latent dimension d".into(),
-            y_label: "cosine-weighted relative RMSE".into(),
-            x_log: false,
-            y_log: true,
-            series: vec![
-                line("GP mean", 0, &|d| d.loo_summary.mean),
-                line("GP median", 6, &|d| d.loo_summary.median),
-                line("PCA mean", 1, &|d| d.pca_summary.mean),
-                line("PCA median", 4, &|d| d.pca_summary.median),
-                line("limit next to xi (mean)", 3, &|d| d.limit.mean),
-            ],
-        };
-        chart.draw(640, 420).write_png(path)?;
-        report(out, format_args!("wrote {}\n", path.display()))?;
-    }
-    Ok(r)
+    Ok(())
+}
+
+/// Error against dimension, as a PNG chart at `path`.
+fn write_chart(
+    r: &EvaluationReport,
+    materials: usize,
+    path: &Path,
+    out: &mut dyn Write,
+) -> Result<()> {
+    let line = |name: &str, k: usize, f: &dyn Fn(&DimensionReport) -> f64| Series {
+        name: name.into(),
+        colour: PALETTE[k],
+        points: r
+            .dims
+            .iter()
+            .map(|d| (d.dim as f64, f(d).max(1e-9)))
+            .collect(),
+        labels: Vec::new(),
+        line: true,
+    };
+    let chart = Chart {
+        title: format!("leave-one-out error vs latent dimension: {materials} materials"),
+        x_label: "latent dimension d".into(),
+        y_label: "cosine-weighted relative RMSE".into(),
+        x_log: false,
+        y_log: true,
+        series: vec![
+            line("GP mean", 0, &|d| d.loo_summary.mean),
+            line("GP median", 6, &|d| d.loo_summary.median),
+            line("PCA mean", 1, &|d| d.pca_summary.mean),
+            line("PCA median", 4, &|d| d.pca_summary.median),
+            line("limit next to xi (mean)", 3, &|d| d.limit.mean),
+        ],
+    };
+    chart.draw(640, 420).write_png(path)?;
+    report(out, format_args!("wrote {}\n", path.display()))?;
+    Ok(())
 }

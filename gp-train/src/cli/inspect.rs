@@ -37,6 +37,16 @@ fn print(
     verify: bool,
     out: &mut dyn Write,
 ) -> Result<()> {
+    if json {
+        let text = serde_json::to_string_pretty(&as_json(model, verify))
+            .map_err(|e| Error::Internal(format!("inspect: {e}")))?;
+        return report(out, format_args!("{text}\n"));
+    }
+    print_text(path, model, verify, out)
+}
+
+/// The header and materials as `inspect --json` prints them.
+fn as_json(model: &gp_core::Model<'_>, verify: bool) -> serde_json::Value {
     let bytes = model.bytes();
     let h = model.header();
     let materials: Vec<serde_json::Value> = (0..model.material_count())
@@ -47,7 +57,7 @@ fn print(
             })
         })
         .collect();
-    let value = serde_json::json!({
+    serde_json::json!({
         "format_version": gp_core::format::FORMAT_VERSION,
         "latent_dim": h.latent_dim,
         "material_count": h.materials,
@@ -80,12 +90,18 @@ fn print(
                 "len": model.attachment_len(a),
             }))
             .collect::<Vec<_>>(),
-    });
-    if json {
-        let text = serde_json::to_string_pretty(&value)
-            .map_err(|e| Error::Internal(format!("inspect: {e}")))?;
-        return report(out, format_args!("{text}\n"));
-    }
+    })
+}
+
+/// The header and materials as text.
+fn print_text(
+    path: &Path,
+    model: &gp_core::Model<'_>,
+    verify: bool,
+    out: &mut dyn Write,
+) -> Result<()> {
+    let bytes = model.bytes();
+    let h = model.header();
     report(
         out,
         format_args!(

@@ -41,6 +41,35 @@ struct Hashing<W: Write> {
     written: u64,
 }
 
+/// A value the payload stores as its little-endian bytes.
+trait LittleEndian: Copy {
+    /// Its bytes.
+    type Bytes: AsRef<[u8]>;
+    /// Its little-endian bytes.
+    fn le(self) -> Self::Bytes;
+}
+
+impl LittleEndian for f64 {
+    type Bytes = [u8; 8];
+    fn le(self) -> [u8; 8] {
+        self.to_le_bytes()
+    }
+}
+
+impl LittleEndian for f32 {
+    type Bytes = [u8; 4];
+    fn le(self) -> [u8; 4] {
+        self.to_le_bytes()
+    }
+}
+
+impl LittleEndian for u32 {
+    type Bytes = [u8; 4];
+    fn le(self) -> [u8; 4] {
+        self.to_le_bytes()
+    }
+}
+
 impl<W: Write> Hashing<W> {
     fn put(&mut self, bytes: &[u8]) -> io::Result<()> {
         self.hash.update(bytes);
@@ -55,6 +84,21 @@ impl<W: Write> Hashing<W> {
             self.put(&zeros[..k])?;
         }
         Ok(())
+    }
+
+    /// Pads to `array`'s offset and writes `values` there, one value at a time.
+    fn put_array<T: LittleEndian>(&mut self, array: &ArrayRef, values: &[T]) -> io::Result<()> {
+        self.pad_to(array.offset)?;
+        for v in values {
+            self.put(v.le().as_ref())?;
+        }
+        Ok(())
+    }
+
+    /// Pads to `array`'s offset and writes `bytes` there.
+    fn put_bytes(&mut self, array: &ArrayRef, bytes: &[u8]) -> io::Result<()> {
+        self.pad_to(array.offset)?;
+        self.put(bytes)
     }
 }
 
@@ -158,82 +202,9 @@ fn encode_model<W: Write + Seek>(
     layout: Layout,
 ) -> Result<u64> {
     contents.check()?;
-    let shape = contents.shape;
-    let (n, bins) = (contents.names.len(), shape.bins());
-    let dim = contents.latent_dim;
-    let mut names = Vec::new();
-    let mut name_offsets = Vec::new();
-    for name in contents.names {
-        if name.as_bytes().contains(&0) {
-            return Err(Error::InvalidArgument(format!(
-                "material name {name:?} contains NUL"
-            )));
-        }
-        name_offsets.push(names.len() as u32);
-        names.extend_from_slice(name.as_bytes());
-        names.push(0);
-    }
-    let empty = ArrayRef {
-        offset: 0,
-        len: 0,
-        dtype: DType::U8,
-    };
-    let mut header = Header {
-        latent_dim: dim as u32,
-        materials: n as u32,
-        table: shape,
-        scales: MERL_SCALES,
-        kernel: Kernel::SquaredExponential,
-        nugget: 0.0,
-        precision,
-        layout,
-        valid_bins: contents.valid.iter().filter(|v| **v).count() as u64,
-        fit: contents.report,
-        names: empty,
-        name_offsets: empty,
-        latent: empty,
-        factor: empty,
-        valid: empty,
-        mean: empty,
-        rows: empty,
-        deviation_norms: empty,
-        deviation_max: empty,
-        row_scales: empty,
-        space: contents.space,
-        space_scales: empty,
-        attachments: 0,
-        attachment_names: empty,
-        attachment_lens: empty,
-        attachment_values: empty,
-        attachment_deviation_max: empty,
-    };
-    header.nugget = contents.nugget;
-    // Offsets depend on the header length, which depends (postcard varints) on the offsets:
-    // iterate until the encoded length is stable.
-    let mut start = align_up(PREAMBLE_BYTES as u64);
-    let encoded = loop {
-        layout_arrays(&mut header, start, names.len() as u64, contents, precision);
-        let bytes = postcard::to_stdvec(&header)
-            .map_err(|e| Error::Internal(format!("model header: {e}")))?;
-        let needed = align_up((PREAMBLE_BYTES + bytes.len()) as u64);
-        if needed == start {
-            break bytes;
-        }
-        start = needed;
-    };
-    if encoded.len() > MAX_HEADER_BYTES {
-        return Err(Error::Internal(format!(
-            "model header of {} bytes exceeds its bound of {MAX_HEADER_BYTES}",
-            encoded.len()
-        )));
-    }
-
-    let mut valid_mask = vec![0u8; bins.div_ceil(8)];
-    for (b, v) in contents.valid.iter().enumerate() {
-        if *v {
-            valid_mask[b / 8] |= 1 << (b % 8);
-        }
-    }
+    let (names, name_offsets) = name_table(contents.names)?;
+    let mut header = empty_header(contents, precision, layout);
+    let (start, encoded) = encode_header(&mut header, names.len() as u64, contents, precision)?;
     let io_error = |e: io::Error| Error::from_io(e, |e| Error::write("<model>", e));
     let total = (|| -> io::Result<u64> {
         let mut preamble = Vec::with_capacity(PREAMBLE_BYTES);
@@ -256,56 +227,8 @@ fn encode_model<W: Write + Seek>(
             at += 1;
         }
         w.put(&names)?;
-        w.pad_to(header.name_offsets.offset)?;
-        for o in &name_offsets {
-            w.put(&o.to_le_bytes())?;
-        }
-        w.pad_to(header.latent.offset)?;
-        for v in contents.latent {
-            w.put(&v.to_le_bytes())?;
-        }
-        w.pad_to(header.factor.offset)?;
-        for v in contents.factor {
-            w.put(&v.to_le_bytes())?;
-        }
-        w.pad_to(header.valid.offset)?;
-        w.put(&valid_mask)?;
-        let scales: Vec<f64> = contents
-            .value_max
-            .iter()
-            .map(|m| row_scale(*m, precision))
-            .collect();
-        w.pad_to(header.mean.offset)?;
-        let mut buf = Vec::new();
-        let mean = |c: usize, b: usize| (contents.mean[c * bins + b] / scales[n]) as f32;
-        // The mean is channel-interleaved per bin in both layouts.
-        encode_values(
-            (0..3 * bins).map(|bc| mean(bc % 3, bc / 3)),
-            precision,
-            &mut buf,
-        )?;
-        w.put(&buf)?;
-        w.pad_to(header.rows.offset)?;
-        write_rows(&mut w, contents, rows, &scales, precision, layout)?;
-        w.pad_to(header.deviation_norms.offset)?;
-        for v in contents.deviation_norms {
-            w.put(&v.to_le_bytes())?;
-        }
-        w.pad_to(header.deviation_max.offset)?;
-        for v in contents.deviation_max {
-            w.put(&v.to_le_bytes())?;
-        }
-        w.pad_to(header.row_scales.offset)?;
-        for v in &scales {
-            w.put(&v.to_le_bytes())?;
-        }
-        if !contents.space_scales.is_empty() {
-            w.pad_to(header.space_scales.offset)?;
-            for v in contents.space_scales {
-                w.put(&v.to_le_bytes())?;
-            }
-        }
-        write_attachments(&mut w, &header, contents.attachments)?;
+        w.put_array(&header.name_offsets, &name_offsets)?;
+        write_arrays(&mut w, &header, contents, rows, precision, layout)?;
         let total = w.written;
         let payload_hash = w.hash.finish();
         preamble[24..32].copy_from_slice(&payload_hash.to_le_bytes());
@@ -322,6 +245,134 @@ fn encode_model<W: Write + Seek>(
     Ok(total)
 }
 
+/// The names array (each name NUL-terminated) and each name's offset in it.
+fn name_table(names: &[String]) -> Result<(Vec<u8>, Vec<u32>)> {
+    let mut bytes = Vec::new();
+    let mut offsets = Vec::new();
+    for name in names {
+        if name.as_bytes().contains(&0) {
+            return Err(Error::InvalidArgument(format!(
+                "material name {name:?} contains NUL"
+            )));
+        }
+        offsets.push(bytes.len() as u32);
+        bytes.extend_from_slice(name.as_bytes());
+        bytes.push(0);
+    }
+    Ok((bytes, offsets))
+}
+
+/// The header of `contents`, every array still empty ([`layout_arrays`] places them).
+fn empty_header(contents: &ModelContents, precision: Precision, layout: Layout) -> Header {
+    let empty = ArrayRef {
+        offset: 0,
+        len: 0,
+        dtype: DType::U8,
+    };
+    Header {
+        latent_dim: contents.latent_dim as u32,
+        materials: contents.names.len() as u32,
+        table: contents.shape,
+        scales: MERL_SCALES,
+        kernel: Kernel::SquaredExponential,
+        nugget: contents.nugget,
+        precision,
+        layout,
+        valid_bins: contents.valid.iter().filter(|v| **v).count() as u64,
+        fit: contents.report,
+        names: empty,
+        name_offsets: empty,
+        latent: empty,
+        factor: empty,
+        valid: empty,
+        mean: empty,
+        rows: empty,
+        deviation_norms: empty,
+        deviation_max: empty,
+        row_scales: empty,
+        space: contents.space,
+        space_scales: empty,
+        attachments: 0,
+        attachment_names: empty,
+        attachment_lens: empty,
+        attachment_values: empty,
+        attachment_deviation_max: empty,
+    }
+}
+
+/// Places the arrays after the header and encodes it; returns the payload's start and the
+/// encoded header. Offsets depend on the header length, which depends (postcard varints) on the
+/// offsets: iterates until the encoded length is stable.
+fn encode_header(
+    header: &mut Header,
+    names_len: u64,
+    contents: &ModelContents,
+    precision: Precision,
+) -> Result<(u64, Vec<u8>)> {
+    let mut start = align_up(PREAMBLE_BYTES as u64);
+    let encoded = loop {
+        layout_arrays(header, start, names_len, contents, precision);
+        let bytes = postcard::to_stdvec(&*header)
+            .map_err(|e| Error::Internal(format!("model header: {e}")))?;
+        let needed = align_up((PREAMBLE_BYTES + bytes.len()) as u64);
+        if needed == start {
+            break bytes;
+        }
+        start = needed;
+    };
+    if encoded.len() > MAX_HEADER_BYTES {
+        return Err(Error::Internal(format!(
+            "model header of {} bytes exceeds its bound of {MAX_HEADER_BYTES}",
+            encoded.len()
+        )));
+    }
+    Ok((start, encoded))
+}
+
+/// The arrays after the name offsets, each at its offset in `header`.
+fn write_arrays<W: Write>(
+    w: &mut Hashing<W>,
+    header: &Header,
+    contents: &ModelContents,
+    rows: &RowSource<'_>,
+    precision: Precision,
+    layout: Layout,
+) -> io::Result<()> {
+    let (n, bins) = (contents.names.len(), contents.shape.bins());
+    w.put_array(&header.latent, contents.latent)?;
+    w.put_array(&header.factor, contents.factor)?;
+    let mut valid_mask = vec![0u8; bins.div_ceil(8)];
+    for (b, v) in contents.valid.iter().enumerate() {
+        if *v {
+            valid_mask[b / 8] |= 1 << (b % 8);
+        }
+    }
+    w.put_bytes(&header.valid, &valid_mask)?;
+    let scales: Vec<f64> = contents
+        .value_max
+        .iter()
+        .map(|m| row_scale(*m, precision))
+        .collect();
+    let mut buf = Vec::new();
+    let mean = |c: usize, b: usize| (contents.mean[c * bins + b] / scales[n]) as f32;
+    // The mean is channel-interleaved per bin in both layouts.
+    encode_values(
+        (0..3 * bins).map(|bc| mean(bc % 3, bc / 3)),
+        precision,
+        &mut buf,
+    )?;
+    w.put_bytes(&header.mean, &buf)?;
+    w.pad_to(header.rows.offset)?;
+    write_rows(w, contents, rows, &scales, precision, layout)?;
+    w.put_array(&header.deviation_norms, contents.deviation_norms)?;
+    w.put_array(&header.deviation_max, contents.deviation_max)?;
+    w.put_array(&header.row_scales, &scales)?;
+    if !contents.space_scales.is_empty() {
+        w.put_array(&header.space_scales, contents.space_scales)?;
+    }
+    write_attachments(w, header, contents.attachments)
+}
+
 /// The attachment arrays, when there are any.
 fn write_attachments<W: Write>(
     w: &mut Hashing<W>,
@@ -336,10 +387,8 @@ fn write_attachments<W: Write>(
         w.put(a.name.as_bytes())?;
         w.put(&[0])?;
     }
-    w.pad_to(header.attachment_lens.offset)?;
-    for a in attachments {
-        w.put(&(a.len as u32).to_le_bytes())?;
-    }
+    let lens: Vec<u32> = attachments.iter().map(|a| a.len as u32).collect();
+    w.put_array(&header.attachment_lens, &lens)?;
     w.pad_to(header.attachment_values.offset)?;
     let mut buf = Vec::new();
     for a in attachments {

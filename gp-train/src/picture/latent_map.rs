@@ -137,6 +137,84 @@ const RING: [u8; 3] = [255, 200, 40];
 const TEXT: [u8; 3] = [230, 230, 230];
 const MARGIN: usize = 24;
 
+/// Where the map sits on the canvas: its latent window and its grid of cells.
+struct Frame {
+    /// The window's u range and v range, in plane coordinates.
+    ux: (f64, f64),
+    vx: (f64, f64),
+    /// Cells per row, rows, and a cell's size in pixels.
+    grid: usize,
+    rows: usize,
+    cell: usize,
+    /// The map's top edge, in pixels (its left edge is at `MARGIN`).
+    top: usize,
+}
+
+impl Frame {
+    /// The window around `coordinates`: their bounding box, padded by half a cell on each side so
+    /// the outermost spheres are whole. A flat axis (d = 1, or all points on a line) gets width 1.
+    fn around(coordinates: &[[f64; 2]], plane: &MapPlane, options: MapOptions) -> Frame {
+        let extent = |k: usize| {
+            let lo = coordinates
+                .iter()
+                .map(|c| c[k])
+                .fold(f64::INFINITY, f64::min);
+            let hi = coordinates
+                .iter()
+                .map(|c| c[k])
+                .fold(f64::NEG_INFINITY, f64::max);
+            if hi - lo > 1e-9 {
+                (lo, hi)
+            } else {
+                (lo - 0.5, lo + 0.5)
+            }
+        };
+        let (grid, cell) = (options.grid.max(1), options.cell.max(8));
+        let rows = if plane.axes[1].iter().all(|a| *a == 0.0) {
+            1
+        } else {
+            grid
+        };
+        let (ux, vx) = (extent(0), extent(1));
+        let pad = |(lo, hi): (f64, f64), cells: usize| {
+            let half = 0.5 * (hi - lo) / (cells.max(2) - 1) as f64;
+            (lo - half, hi + half)
+        };
+        Frame {
+            ux: pad(ux, grid),
+            vx: pad(vx, rows),
+            grid,
+            rows,
+            cell,
+            top: MARGIN + LINE_HEIGHT * 2,
+        }
+    }
+
+    fn map_w(&self) -> usize {
+        self.grid * self.cell
+    }
+
+    fn map_h(&self) -> usize {
+        self.rows * self.cell
+    }
+
+    /// The pixel of plane coordinates `c`.
+    fn to_pixel(&self, c: [f64; 2]) -> [f64; 2] {
+        let (ux, vx) = (self.ux, self.vx);
+        [
+            MARGIN as f64 + (c[0] - ux.0) / (ux.1 - ux.0) * self.map_w() as f64,
+            self.top as f64 + (vx.1 - c[1]) / (vx.1 - vx.0) * self.map_h() as f64,
+        ]
+    }
+}
+
+fn view(size: usize) -> View {
+    View {
+        size,
+        ..Default::default()
+    }
+}
+
 /// Draws the latent map of `model`.
 pub fn draw(model: &Model<'_>, options: MapOptions) -> Result<LatentMap, gp_core::Error> {
     let n = model.material_count();
@@ -145,38 +223,8 @@ pub fn draw(model: &Model<'_>, options: MapOptions) -> Result<LatentMap, gp_core
         .collect();
     let plane = MapPlane::fit(&points);
     let coordinates: Vec<[f64; 2]> = points.iter().map(|p| plane.coordinates(p)).collect();
-    // The extent: the training points' bounding box, padded by half a cell on each side so the
-    // outermost spheres are whole. A flat axis (d = 1, or all points on a line) gets width 1.
-    let extent = |k: usize| {
-        let lo = coordinates
-            .iter()
-            .map(|c| c[k])
-            .fold(f64::INFINITY, f64::min);
-        let hi = coordinates
-            .iter()
-            .map(|c| c[k])
-            .fold(f64::NEG_INFINITY, f64::max);
-        if hi - lo > 1e-9 {
-            (lo, hi)
-        } else {
-            (lo - 0.5, lo + 0.5)
-        }
-    };
-    let (grid, cell) = (options.grid.max(1), options.cell.max(8));
-    let rows = if plane.axes[1].iter().all(|a| *a == 0.0) {
-        1
-    } else {
-        grid
-    };
-    let (ux, vx) = (extent(0), extent(1));
-    let pad = |(lo, hi): (f64, f64), cells: usize| {
-        let half = 0.5 * (hi - lo) / (cells.max(2) - 1) as f64;
-        (lo - half, hi + half)
-    };
-    let (ux, vx) = (pad(ux, grid), pad(vx, rows));
-    let map_w = grid * cell;
-    let map_h = rows * cell;
-    let top = MARGIN + LINE_HEIGHT * 2;
+    let frame = Frame::around(&coordinates, &plane, options);
+    let (map_w, map_h) = (frame.map_w(), frame.map_h());
     // Legend: "index name" lines in as many columns as the map height needs.
     let names: Vec<String> = (0..n)
         .map(|i| {
@@ -189,39 +237,14 @@ pub fn draw(model: &Model<'_>, options: MapOptions) -> Result<LatentMap, gp_core
     let columns = n.div_ceil(per_column).max(1);
     let column_w = (names.iter().map(String::len).max().unwrap_or(4) + 2) * CHAR_WIDTH;
     let width = MARGIN + map_w + MARGIN + columns * column_w + MARGIN;
-    let height = top + map_h + MARGIN + LINE_HEIGHT;
+    let height = frame.top + map_h + MARGIN + LINE_HEIGHT;
     let mut canvas = Canvas::new(width, height, BACKGROUND);
-    let to_pixel = |c: [f64; 2]| {
-        [
-            MARGIN as f64 + (c[0] - ux.0) / (ux.1 - ux.0) * map_w as f64,
-            top as f64 + (vx.1 - c[1]) / (vx.1 - vx.0) * map_h as f64,
-        ]
-    };
 
-    let view = |size: usize| View {
-        size,
-        ..Default::default()
-    };
     let mut scratch = vec![0.0; n];
-    let mut grid_latents = Vec::with_capacity(grid * rows);
-    for r in 0..rows {
-        for g in 0..grid {
-            let u = ux.0 + (g as f64 + 0.5) / grid as f64 * (ux.1 - ux.0);
-            let v = vx.1 - (r as f64 + 0.5) / rows as f64 * (vx.1 - vx.0);
-            let latent = plane.latent_at(u, v);
-            let rgb = tone_map(&render_latent(&view(cell), model, &latent, &mut scratch)?);
-            canvas.blit_disc(
-                (MARGIN + g * cell) as i64,
-                (top + r * cell) as i64,
-                cell,
-                &rgb,
-            );
-            grid_latents.push(latent);
-        }
-    }
+    let grid_latents = draw_grid(&mut canvas, model, &plane, &frame, &mut scratch)?;
     // Training spheres on top, a little smaller than a cell, ringed and numbered.
-    let sphere = (cell * 3 / 4).max(8);
-    let centres: Vec<[f64; 2]> = coordinates.iter().map(|c| to_pixel(*c)).collect();
+    let sphere = (frame.cell * 3 / 4).max(8);
+    let centres: Vec<[f64; 2]> = coordinates.iter().map(|c| frame.to_pixel(*c)).collect();
     for (i, (p, c)) in points.iter().zip(&centres).enumerate() {
         let rgb = tone_map(&render_latent(&view(sphere), model, p, &mut scratch)?);
         let corner = |x: f64| (x - sphere as f64 / 2.0).round() as i64;
@@ -236,37 +259,12 @@ pub fn draw(model: &Model<'_>, options: MapOptions) -> Result<LatentMap, gp_core
             RING,
         );
     }
-    let axes = if plane.principal {
-        "principal axes 1, 2 of the latent points"
-    } else {
-        "latent axes 1, 2"
-    };
-    canvas.text(
-        MARGIN as i64,
-        MARGIN as i64 / 2,
-        &format!(
-            "latent map: {n} materials, d = {}, {axes}",
-            model.latent_dim()
-        ),
-        1,
-        TEXT,
-    );
-    let scale = format!(
-        "u {:+.2} to {:+.2}, v {:+.2} to {:+.2}",
-        ux.0, ux.1, vx.0, vx.1
-    );
-    canvas.text(
-        MARGIN as i64,
-        (top + map_h + MARGIN / 2) as i64,
-        &scale,
-        1,
-        TEXT,
-    );
+    draw_captions(&mut canvas, model, &plane, &frame);
     for (i, name) in names.iter().enumerate() {
         let (col, line) = (i / per_column, i % per_column);
         canvas.text(
             (MARGIN + map_w + MARGIN + col * column_w) as i64,
-            (top + line * LINE_HEIGHT) as i64,
+            (frame.top + line * LINE_HEIGHT) as i64,
             name,
             1,
             TEXT,
@@ -280,6 +278,73 @@ pub fn draw(model: &Model<'_>, options: MapOptions) -> Result<LatentMap, gp_core
         sphere,
         grid_latents,
     })
+}
+
+/// The grid of interpolated spheres, row by row from the top; returns their latent points.
+fn draw_grid(
+    canvas: &mut Canvas,
+    model: &Model<'_>,
+    plane: &MapPlane,
+    frame: &Frame,
+    scratch: &mut [f64],
+) -> Result<Vec<Vec<f64>>, gp_core::Error> {
+    let Frame {
+        ux,
+        vx,
+        grid,
+        rows,
+        cell,
+        top,
+    } = *frame;
+    let mut grid_latents = Vec::with_capacity(grid * rows);
+    for r in 0..rows {
+        for g in 0..grid {
+            let u = ux.0 + (g as f64 + 0.5) / grid as f64 * (ux.1 - ux.0);
+            let v = vx.1 - (r as f64 + 0.5) / rows as f64 * (vx.1 - vx.0);
+            let latent = plane.latent_at(u, v);
+            let rgb = tone_map(&render_latent(&view(cell), model, &latent, scratch)?);
+            canvas.blit_disc(
+                (MARGIN + g * cell) as i64,
+                (top + r * cell) as i64,
+                cell,
+                &rgb,
+            );
+            grid_latents.push(latent);
+        }
+    }
+    Ok(grid_latents)
+}
+
+/// The title above the map and the window's ranges below it.
+fn draw_captions(canvas: &mut Canvas, model: &Model<'_>, plane: &MapPlane, frame: &Frame) {
+    let (ux, vx) = (frame.ux, frame.vx);
+    let axes = if plane.principal {
+        "principal axes 1, 2 of the latent points"
+    } else {
+        "latent axes 1, 2"
+    };
+    canvas.text(
+        MARGIN as i64,
+        MARGIN as i64 / 2,
+        &format!(
+            "latent map: {} materials, d = {}, {axes}",
+            model.material_count(),
+            model.latent_dim()
+        ),
+        1,
+        TEXT,
+    );
+    let scale = format!(
+        "u {:+.2} to {:+.2}, v {:+.2} to {:+.2}",
+        ux.0, ux.1, vx.0, vx.1
+    );
+    canvas.text(
+        MARGIN as i64,
+        (frame.top + frame.map_h() + MARGIN / 2) as i64,
+        &scale,
+        1,
+        TEXT,
+    );
 }
 
 #[cfg(test)]

@@ -78,12 +78,31 @@ pub fn measure(
     let mut scratch = vec![0.0; model.material_count()];
     let material: Material<'_, ALL_ROWS> =
         Material::new_with_scratch(model, latent, options, &mut scratch)?;
+    let rounds = rounds.max(1);
+    let mut c = RendererCosts::default();
+    sampling_costs(&material, baked, merl, pairs, rounds, &mut c)?;
+    let bake = bake_costs(model, &material, &mut c)?;
+    // Bandwidth: summing the row bytes, the least a bake reads.
+    // The rows are nearly all of the file.
+    c.bandwidth_gb_s = bandwidth_gb_s(model.bytes(), rounds);
+    c.bake_over_bandwidth = bake / (model.bytes().len() as f64 / (c.bandwidth_gb_s * 1e9));
+    Ok(c)
+}
+
+/// Sampling: building the table (unbaked and baked), `sample` and `pdf` against `eval`, and
+/// the baked material's lookups against `merl`'s, over `rounds` rounds, into `c`.
+fn sampling_costs(
+    material: &Material<'_, ALL_ROWS>,
+    baked: &TableBrdf<'_, f32>,
+    merl: &TableBrdf<'_, f64>,
+    pairs: &[DirectionPair],
+    rounds: usize,
+    c: &mut RendererCosts,
+) -> Result<(), gp_core::Error> {
     let so = SamplerOptions::default();
     let mut storage = vec![0.0f32; so.storage_len()];
     let mut storage_baked = vec![0.0f32; so.storage_len()];
     let us: Vec<[f32; 2]> = pairs.iter().map(|p| [p.0[0].abs(), p.1[1].abs()]).collect();
-    let rounds = rounds.max(1);
-    let mut c = RendererCosts::default();
     let (mut build, mut build_baked) = (Vec::new(), Vec::new());
     let (mut sample, mut sample_baked, mut pdf) = (Vec::new(), Vec::new(), Vec::new());
     let (mut over, mut over_baked) = (Vec::new(), Vec::new());
@@ -98,7 +117,7 @@ pub fn measure(
         .0
     };
     for _ in 0..rounds {
-        let (t, s) = time(|| Sampler::build(&material, so, &mut storage));
+        let (t, s) = time(|| Sampler::build(material, so, &mut storage));
         s?;
         build.push(t * 1e3);
         let (t, s) = time(|| Sampler::build(baked, so, &mut storage_baked));
@@ -108,7 +127,7 @@ pub fn measure(
         let sampler_baked = Sampler::from_table(so, &storage_baked)?;
         let mut evals = [0.0; 2];
         for ((brdf, sampler, times, ratios), te) in [
-            (&material as &dyn Brdf, &sampler, &mut sample, &mut over),
+            (material as &dyn Brdf, &sampler, &mut sample, &mut over),
             (
                 baked as &dyn Brdf,
                 &sampler_baked,
@@ -145,7 +164,16 @@ pub fn measure(
     c.pdf_ns = median(pdf);
     c.baked_over_merl = median(baked_ratio);
 
-    // Full bake + image against a lazy image from empty (one round each: they are long).
+    Ok(())
+}
+
+/// A full bake and a sphere image of it against a lazy image from empty (one round each: they
+/// are long), into `c`; returns the full bake's seconds.
+fn bake_costs(
+    model: &Model<'_>,
+    material: &Material<'_, ALL_ROWS>,
+    c: &mut RendererCosts,
+) -> Result<f64, gp_core::Error> {
     let view = View {
         size: 256,
         samples: 1,
@@ -160,16 +188,18 @@ pub fn measure(
     let (lazy, filled) = time(|| -> Result<usize, gp_core::Error> {
         let v: Vec<AtomicU32> = (0..values_len(bins)).map(|_| AtomicU32::new(0)).collect();
         let b: Vec<AtomicU8> = (0..blocks_len(bins)).map(|_| AtomicU8::new(0)).collect();
-        let lazy = LazyBake::new(&material, &v, &b)?;
+        let lazy = LazyBake::new(material, &v, &b)?;
         black_box(render(&view, &lazy));
         Ok(lazy.ready_blocks())
     });
     c.lazy_image_ms = lazy * 1e3;
     c.lazy_blocks_filled = [filled?, blocks_len(bins)];
 
-    // Bandwidth: summing the row bytes, the least a bake reads.
-    // The rows are nearly all of the file.
-    let bytes = model.bytes();
+    Ok(bake)
+}
+
+/// GB/s of summing `bytes` as u64 words, the median of up to 3 of `rounds`.
+fn bandwidth_gb_s(bytes: &[u8], rounds: usize) -> f64 {
     let mut rates = Vec::new();
     for _ in 0..rounds.min(3) {
         let (t, s) = time(|| {
@@ -184,7 +214,5 @@ pub fn measure(
         black_box(s);
         rates.push(bytes.len() as f64 / t / 1e9);
     }
-    c.bandwidth_gb_s = median(rates);
-    c.bake_over_bandwidth = bake / (bytes.len() as f64 / (c.bandwidth_gb_s * 1e9));
-    Ok(c)
+    median(rates)
 }

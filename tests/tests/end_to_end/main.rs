@@ -8,6 +8,7 @@ mod evaluate_report;
 mod fit_model;
 mod hostile_input;
 mod material;
+mod material_dense;
 mod merl_files;
 mod nbrdf_import;
 mod numerical_stress;

@@ -15,16 +15,22 @@
 //! points; the report gives the median over rounds of ns per lookup and of the per-round ratio,
 //! so drift on a shared machine cancels in the ratio.
 
+mod settings;
+
+pub use settings::{Setting, CAPACITIES};
+
 use std::hint::black_box;
 use std::time::Instant;
 
 use gp_core::format::Precision;
 use gp_core::table::trilinear_blend;
-use gp_core::{Brdf, HalfDiff, Interpolation, Material, MaterialOptions, Model, TableBrdf};
+use gp_core::{HalfDiff, Interpolation, Material, MaterialOptions, Model, TableBrdf};
 use serde::Serialize;
 
 use crate::report::probes::{direction_pairs, latent_points, DirectionPair};
 use crate::report::statistics::{cosine_weighted_error, median};
+
+use settings::{bake_all, lookup_settings, run, Lookups, INTERPOLATIONS};
 
 /// How much to measure.
 #[derive(Clone, Copy, Debug)]
@@ -46,42 +52,6 @@ impl Default for BenchOptions {
             latents: 8,
             rounds: 9,
             seed: 1,
-        }
-    }
-}
-
-/// The capacities measured; 0 stands for "all N rows".
-pub const CAPACITIES: [usize; 6] = [4, 8, 16, 32, 64, 0];
-
-/// Largest N measured as "all rows" (the stack scratch of [`gp_core::Material::new`]).
-const ALL_ROWS: usize = gp_core::material::STACK_SCRATCH;
-
-/// One lookup setting.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Setting {
-    /// Payload precision of the model used.
-    pub precision: Precision,
-    /// Rows kept (None: a baked table).
-    pub capacity: Option<usize>,
-    /// Lookup mode.
-    pub interpolation: Interpolation,
-}
-
-impl Setting {
-    /// A short label: "f32 M=8 nearest", "f16 baked trilinear".
-    pub fn label(&self, n: usize) -> String {
-        let p = match self.precision {
-            Precision::F32 => "f32",
-            Precision::F16 => "f16",
-        };
-        let i = match self.interpolation {
-            Interpolation::Nearest => "nearest",
-            Interpolation::Trilinear => "trilinear",
-        };
-        match self.capacity {
-            None => format!("{p} baked {i}"),
-            Some(m) if m >= n => format!("{p} M=N({n}) {i}"),
-            Some(m) => format!("{p} M={m} {i}"),
         }
     }
 }
@@ -186,78 +156,6 @@ pub fn reference(
         .collect())
 }
 
-/// Runs every pair through the BRDF at latent point `l` into `out`; returns the seconds.
-type EvalAll<'a> = Box<dyn Fn(usize, &[DirectionPair], &mut [[f32; 3]]) -> f64 + 'a>;
-
-/// The lookups of one setting at every latent point, behind one interface: `eval_all(l, …)`
-/// runs every pair through the BRDF at latent point `l` and returns the seconds it took. The
-/// loop inside is monomorphised for each BRDF type, so the indirection costs one call per
-/// 4,096 lookups, not one per lookup.
-struct Lookups<'a> {
-    eval_all: EvalAll<'a>,
-    rows: Vec<usize>,
-}
-
-impl<'a> Lookups<'a> {
-    fn new<B: Brdf + 'a>(brdfs: Vec<B>, rows: Vec<usize>) -> Self {
-        Lookups {
-            eval_all: Box::new(move |l, pairs, out| run(&brdfs[l], pairs, out)),
-            rows,
-        }
-    }
-
-    fn eval_all(&self, l: usize, pairs: &[([f32; 3], [f32; 3])], out: &mut [[f32; 3]]) -> f64 {
-        (self.eval_all)(l, pairs, out)
-    }
-}
-
-/// Materials with capacity M (and `options`) at every latent point.
-fn materials<'a, const M: usize>(
-    model: &Model<'a>,
-    latents: &[Vec<f64>],
-    options: MaterialOptions,
-    scratch: &mut [f64],
-) -> Result<Lookups<'a>, gp_core::Error> {
-    let m: Vec<Material<'a, M>> = latents
-        .iter()
-        .map(|x| Material::new_with_scratch(model, x, options, scratch))
-        .collect::<Result<_, _>>()?;
-    let rows = m.iter().map(|m| m.rows().len()).collect();
-    Ok(Lookups::new(m, rows))
-}
-
-/// Runs every lookup of one BRDF over the pairs into `out`; returns the elapsed seconds.
-fn run(brdf: &impl Brdf, pairs: &[([f32; 3], [f32; 3])], out: &mut [[f32; 3]]) -> f64 {
-    let start = Instant::now();
-    for (o, &(wi, wo)) in out.iter_mut().zip(pairs) {
-        *o = brdf.eval(black_box(wi), black_box(wo));
-    }
-    black_box(&out);
-    start.elapsed().as_secs_f64()
-}
-
-/// Baked tables of one model at every latent point (f32 values, one Vec per point).
-fn bake_all(
-    model: &Model<'_>,
-    latents: &[Vec<f64>],
-    scratch: &mut [f64],
-) -> Result<Vec<Vec<f32>>, gp_core::Error> {
-    let options = MaterialOptions {
-        capacity: ALL_ROWS,
-        threshold: 0.0,
-        ..Default::default()
-    };
-    latents
-        .iter()
-        .map(|x| {
-            let m: Material<'_, ALL_ROWS> = Material::new_with_scratch(model, x, options, scratch)?;
-            let mut values = vec![0.0f32; m.baked_len()];
-            m.bake(&mut values)?;
-            Ok(values)
-        })
-        .collect()
-}
-
 /// Measures every setting on `models` (the f32 model first when there is one; the reference is
 /// made from `models[0]`). `progress` is told each setting's label as it starts.
 pub fn measure(
@@ -271,9 +169,8 @@ pub fn measure(
     let pairs = direction_pairs(options.pairs.max(1), options.seed);
     let latents = latent_points(base, options.latents.max(1), options.seed);
     let mut scratch = vec![0.0; n];
-    let interps = [Interpolation::Nearest, Interpolation::Trilinear];
     progress("reference (f64, all rows)");
-    let references: Vec<Vec<Vec<[f64; 3]>>> = interps
+    let references: Vec<Vec<Vec<[f64; 3]>>> = INTERPOLATIONS
         .iter()
         .map(|&i| {
             latents
@@ -298,121 +195,11 @@ pub fn measure(
         Interpolation::Nearest,
     );
 
-    let mut settings: Vec<(Setting, Lookups<'_>)> = Vec::new();
-    for (model, tables) in models.iter().zip(&baked) {
-        let precision = model.precision();
-        for &interpolation in &interps {
-            // Capacities at or above N all keep every row: measure them once, as "N".
-            let capacities = CAPACITIES.iter().filter(|&&m| m == 0 || m < n);
-            for &capacity in capacities {
-                // Threshold 0: the capacity alone decides which rows are kept.
-                let options = MaterialOptions {
-                    capacity: if capacity == 0 { ALL_ROWS } else { capacity },
-                    interpolation,
-                    threshold: 0.0,
-                    ..Default::default()
-                };
-                let s = &mut scratch;
-                let lookups = match capacity {
-                    4 => materials::<4>(model, &latents, options, s)?,
-                    8 => materials::<8>(model, &latents, options, s)?,
-                    16 => materials::<16>(model, &latents, options, s)?,
-                    32 => materials::<32>(model, &latents, options, s)?,
-                    64 => materials::<64>(model, &latents, options, s)?,
-                    _ => materials::<ALL_ROWS>(model, &latents, options, s)?,
-                };
-                let capacity = if capacity == 0 {
-                    n.min(ALL_ROWS)
-                } else {
-                    capacity
-                };
-                settings.push((
-                    Setting {
-                        precision,
-                        capacity: Some(capacity),
-                        interpolation,
-                    },
-                    lookups,
-                ));
-            }
-            let tables = tables
-                .iter()
-                .map(|t| {
-                    Ok(TableBrdf::new(
-                        gp_core::MerlTable::new(shape, [1.0; 3], t)?,
-                        interpolation,
-                    ))
-                })
-                .collect::<Result<Vec<_>, gp_core::Error>>()?;
-            let rows = vec![n; tables.len()];
-            settings.push((
-                Setting {
-                    precision,
-                    capacity: None,
-                    interpolation,
-                },
-                Lookups::new(tables, rows),
-            ));
-        }
-    }
-
-    // Errors (untimed).
-    let mut out = vec![[0.0f32; 3]; pairs.len()];
-    let mut errors = Vec::new();
-    for (setting, lookups) in &settings {
-        progress(&setting.label(n));
-        let k = interps
-            .iter()
-            .position(|i| *i == setting.interpolation)
-            .unwrap_or(0);
-        let e: Vec<f64> = (0..latents.len())
-            .map(|l| {
-                lookups.eval_all(l, &pairs, &mut out);
-                cosine_weighted_error(&pairs, &out, &references[k][l])
-            })
-            .collect();
-        let rows = lookups.rows.iter().sum::<usize>() as f64 / latents.len() as f64;
-        errors.push((e, rows));
-    }
-
-    // Timing rounds: the baseline, then every setting, each over all latent points and pairs.
+    let settings = lookup_settings(models, &baked, &latents, &mut scratch)?;
+    let errors = setting_errors(&settings, &pairs, &latents, &references, n, progress);
     progress("timing");
-    let lookups = (pairs.len() * latents.len()) as f64;
-    let mut baseline = Vec::new();
-    let mut times = vec![Vec::new(); settings.len()];
-    let mut ratios = vec![Vec::new(); settings.len()];
-    for _ in 0..options.rounds.max(1) {
-        let mut t0 = 0.0;
-        for _ in &latents {
-            t0 += run(&merl, &pairs, &mut out);
-        }
-        baseline.push(t0 / lookups * 1e9);
-        for (k, (_, setting)) in settings.iter().enumerate() {
-            let t: f64 = (0..latents.len())
-                .map(|l| setting.eval_all(l, &pairs, &mut out))
-                .sum();
-            times[k].push(t / lookups * 1e9);
-            ratios[k].push(t / t0);
-        }
-    }
-
-    // Material creation and model open.
-    let mut creation = Vec::new();
-    let mut opening = Vec::new();
-    for _ in 0..options.rounds.max(1) {
-        let start = Instant::now();
-        let m: Material<'_, 32> = Material::new_with_scratch(
-            base,
-            &latents[0],
-            MaterialOptions::default(),
-            &mut scratch,
-        )?;
-        black_box(&m);
-        creation.push(start.elapsed().as_secs_f64() * 1e6);
-        let start = Instant::now();
-        black_box(Model::from_bytes(base.bytes())?);
-        opening.push(start.elapsed().as_secs_f64() * 1e3);
-    }
+    let rounds = time_rounds(&merl, &settings, &pairs, latents.len(), options.rounds);
+    let (creation, opening) = creation_and_open(base, &latents[0], options.rounds, &mut scratch)?;
 
     progress("sampling and lazy bakes");
     let first_bake = TableBrdf::new(
@@ -430,7 +217,7 @@ pub fn measure(
     let results = settings
         .iter()
         .zip(errors)
-        .zip(times.into_iter().zip(ratios))
+        .zip(rounds.times.into_iter().zip(rounds.ratios))
         .map(|(((setting, _), (e, rows)), (t, r))| SettingResult {
             setting: *setting,
             label: setting.label(n),
@@ -449,13 +236,111 @@ pub fn measure(
         pairs: pairs.len(),
         latents,
         rounds: options.rounds.max(1),
-        baseline_ns: median(baseline),
+        baseline_ns: median(rounds.baseline),
         material_new_us: median(creation),
         bake_ms: bake_times[0] * 1e3,
         open_ms: median(opening),
         settings: results,
         renderer,
     })
+}
+
+/// Each setting's error at every latent point against the reference of its interpolation
+/// (`references[interpolation][latent]`), and the rows it kept on average (untimed); `progress`
+/// is told each setting's label.
+fn setting_errors(
+    settings: &[(Setting, Lookups<'_>)],
+    pairs: &[DirectionPair],
+    latents: &[Vec<f64>],
+    references: &[Vec<Vec<[f64; 3]>>],
+    n: usize,
+    progress: &mut dyn FnMut(&str),
+) -> Vec<(Vec<f64>, f64)> {
+    let mut out = vec![[0.0f32; 3]; pairs.len()];
+    let mut errors = Vec::new();
+    for (setting, lookups) in settings {
+        progress(&setting.label(n));
+        let k = INTERPOLATIONS
+            .iter()
+            .position(|i| *i == setting.interpolation)
+            .unwrap_or(0);
+        let e: Vec<f64> = (0..latents.len())
+            .map(|l| {
+                lookups.eval_all(l, pairs, &mut out);
+                cosine_weighted_error(pairs, &out, &references[k][l])
+            })
+            .collect();
+        let rows = lookups.rows.iter().sum::<usize>() as f64 / latents.len() as f64;
+        errors.push((e, rows));
+    }
+    errors
+}
+
+/// What the timing rounds measured: ns per lookup, per round.
+struct Rounds {
+    /// The baseline's.
+    baseline: Vec<f64>,
+    /// Each setting's.
+    times: Vec<Vec<f64>>,
+    /// Each setting's over the baseline's of the same round.
+    ratios: Vec<Vec<f64>>,
+}
+
+/// The timing rounds: the baseline (`merl`), then every setting, each over all `latents` points
+/// and pairs.
+fn time_rounds(
+    merl: &TableBrdf<'_>,
+    settings: &[(Setting, Lookups<'_>)],
+    pairs: &[DirectionPair],
+    latents: usize,
+    rounds: usize,
+) -> Rounds {
+    let mut out = vec![[0.0f32; 3]; pairs.len()];
+    let lookups = (pairs.len() * latents) as f64;
+    let mut baseline = Vec::new();
+    let mut times = vec![Vec::new(); settings.len()];
+    let mut ratios = vec![Vec::new(); settings.len()];
+    for _ in 0..rounds.max(1) {
+        let mut t0 = 0.0;
+        for _ in 0..latents {
+            t0 += run(merl, pairs, &mut out);
+        }
+        baseline.push(t0 / lookups * 1e9);
+        for (k, (_, setting)) in settings.iter().enumerate() {
+            let t: f64 = (0..latents)
+                .map(|l| setting.eval_all(l, pairs, &mut out))
+                .sum();
+            times[k].push(t / lookups * 1e9);
+            ratios[k].push(t / t0);
+        }
+    }
+    Rounds {
+        baseline,
+        times,
+        ratios,
+    }
+}
+
+/// Per round: µs to make the material at `latent` (M = 32), ms to open (validate) the model.
+fn creation_and_open(
+    model: &Model<'_>,
+    latent: &[f64],
+    rounds: usize,
+    scratch: &mut [f64],
+) -> Result<(Vec<f64>, Vec<f64>), gp_core::Error> {
+    let mut creation = Vec::new();
+    let mut opening = Vec::new();
+    for _ in 0..rounds.max(1) {
+        let start = Instant::now();
+        let m: Material<'_, 32> =
+            Material::new_with_scratch(model, latent, MaterialOptions::default(), scratch)?;
+        black_box(&m);
+        creation.push(start.elapsed().as_secs_f64() * 1e6);
+        let start = Instant::now();
+        black_box(Model::from_bytes(model.bytes())?);
+        opening.push(start.elapsed().as_secs_f64() * 1e3);
+    }
+    Ok((creation, opening))
 }
 
 /// The settings that no other setting among `results` beats in both time and error (sorted by
