@@ -1,4 +1,4 @@
-//! The workspace's layout rules, read from the sources as text (`tests/layout.rs` applies
+//! The workspace's layout rules, read from the sources as text (`tests/tests/layout.rs` applies
 //! them): no source file longer than [`MAX_LINES`], and no two modules of one crate that use
 //! each other.
 //!

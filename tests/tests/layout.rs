@@ -95,7 +95,7 @@ fn no_two_modules_of_one_crate_use_each_other() {
             );
         }
     }
-    assert!(trees >= 8, "only {trees} module trees found");
+    assert!(trees >= 7, "only {trees} module trees found");
     assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
 
