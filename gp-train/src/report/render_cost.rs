@@ -163,7 +163,6 @@ fn sampling_costs(
     c.sample_baked_over_eval = median(over_baked);
     c.pdf_ns = median(pdf);
     c.baked_over_merl = median(baked_ratio);
-
     Ok(())
 }
 
@@ -194,7 +193,6 @@ fn bake_costs(
     });
     c.lazy_image_ms = lazy * 1e3;
     c.lazy_blocks_filled = [filled?, blocks_len(bins)];
-
     Ok(bake)
 }
 
