@@ -7,8 +7,8 @@
 #include <stdint.h>
 #include <stdbool.h>
 
-// Most rows a material can keep (gp-core's `EXACT_CAPACITY`: every row of a model of up to 256
-// materials).
+// Most rows a material can keep: every row of a model of up to 256 materials (an exact
+// material).
 #define GPB_MAX_CAPACITY 256
 
 // Nearest-bin lookup (the MERL reference).
@@ -20,7 +20,7 @@
 // No bake: every lookup blends the kept model rows (the default; no extra memory).
 #define GPB_BAKE_NONE 0
 
-// Bake the whole table when the material is made, on every core (3 × bins f32; MERL-table
+// Bake the whole table when the material is made, on every core (3 floats per bin; MERL-table
 // lookup speed).
 #define GPB_BAKE_FULL 1
 
@@ -31,15 +31,31 @@
 // A material (opaque to C). Holds a reference to its model.
 typedef struct GpbMaterial GpbMaterial;
 
-// An opened model (opaque to C). Handed out as `Arc<GpbModel>` raw pointers; materials hold
-// further references, so the bytes stay valid while anything uses them.
+// An opened model (opaque to C). Reference-counted: the caller holds one reference and every
+// material made from it another, so its bytes stay valid while anything uses them.
 typedef struct GpbModel GpbModel;
 
-// How a material is made and evaluated. Start from `gpb_material_options_default()`.
+// Result of a libgpbrdf call: `GPB_OK` or one of the error codes below.
+typedef uint32_t GpbStatus;
+
+// How a material is made and evaluated. Start from `gpb_material_options_default()` (or
+// `gpb_material_options_init`), then change fields.
+//
+// ABI-extensible: `struct_size` is the `sizeof(GpbMaterialOptions)` the caller was compiled
+// with. The library reads each field that lies wholly within `struct_size` bytes and uses the
+// default for every field past it, so a program built against an older, shorter version of
+// this struct keeps working. A `struct_size` smaller than `offsetof(capacity) +
+// sizeof(capacity)` (the first field after `struct_size`), or above 4096, is
+// GPB_INVALID_ARGUMENT; so is a struct larger than this library's whose bytes past this
+// library's size are not all zero (fields this library does not know). Fields are only ever
+// appended, each starting at or past the previous version's size, and a later field's zero
+// means its default.
 typedef struct GpbMaterialOptions {
-  // Most model rows to keep, 1..=GPB_MAX_CAPACITY.
-  uint32_t capacity;
-  // Rows whose |weight| is at or below this are dropped (≥ 0).
+  // sizeof(GpbMaterialOptions) as the caller compiled it (set by the two functions above).
+  size_t struct_size;
+  // Most model rows to keep, 1 to GPB_MAX_CAPACITY.
+  size_t capacity;
+  // Rows whose weight's magnitude is at or below this are dropped (finite, 0 or more).
   double threshold;
   // GPB_INTERP_NEAREST or GPB_INTERP_TRILINEAR.
   uint32_t interpolation;
@@ -48,9 +64,6 @@ typedef struct GpbMaterialOptions {
   // GPB_BAKE_NONE, GPB_BAKE_FULL or GPB_BAKE_LAZY. A baked table always clamps at 0.
   uint32_t bake;
 } GpbMaterialOptions;
-
-// Result of a libgpbrdf call: `GPB_OK` or one of the error codes below.
-typedef uint32_t GpbStatus;
 
 // Success.
 #define GPB_OK 0
@@ -93,21 +106,19 @@ const char *gpb_version(void);
 // library, valid until the next failing call on the same thread.
 const char *gpb_last_error_message(void);
 
-// The default options: capacity GPB_MAX_CAPACITY (every row, so exact, for models of up to 256
-// materials), threshold 1e-6, nearest, clamping on. Lower the capacity for speed where the
-// error is acceptable (README, Performance), or bake.
-struct GpbMaterialOptions gpb_material_options_default(void);
-
-// Makes the material at `latent[0..dim]` (`dim` = the model's latent dimension; finite values).
-// `opts` NULL means the defaults. On success `*out` receives it; free it with
-// `gpb_material_free`. The model may be freed before the material.
+// Makes the material at the latent point `latent[0]` to `latent[dim - 1]` (`dim` = the
+// model's latent dimension; finite values). `opts` NULL means the defaults. On success `*out`
+// receives it; free it with `gpb_material_free`. The model may be freed before the material.
+//
+// Precision: the latent point and the kriging weights it gives are double; the weights blend
+// the model's float rows, and every lookup (eval, sample, pdf, bake) returns float.
 //
 // # Safety
-// `model` is NULL or live; `latent` is NULL or readable for `dim` floats; `opts` is NULL or
-// readable; `out` is NULL or writable.
+// `model` is NULL or live; `latent` is NULL or readable for `dim` doubles; `opts` is NULL or
+// readable for `opts->struct_size` bytes; `out` is NULL or writable.
 GpbStatus gpb_material_new(const struct GpbModel *model,
-                           const float *latent,
-                           uint32_t dim,
+                           const double *latent,
+                           size_t dim,
                            const struct GpbMaterialOptions *opts,
                            struct GpbMaterial **out);
 
@@ -116,6 +127,70 @@ GpbStatus gpb_material_new(const struct GpbModel *model,
 // # Safety
 // `material` is NULL or from `gpb_material_new`, freed only once.
 void gpb_material_free(struct GpbMaterial *material);
+
+// Rows of the model the material kept (0 for NULL).
+//
+// # Safety
+// `material` is NULL or live.
+size_t gpb_material_row_count(const struct GpbMaterial *material);
+
+// Bound on the error the dropped rows cause at any bin, in sr⁻¹ (0 for NULL, or for a
+// material that kept every row it needs).
+//
+// # Safety
+// `material` is NULL or live.
+double gpb_material_error_bound_max(const struct GpbMaterial *material);
+
+// Bound on the root-mean-square error the dropped rows cause over all bins with data, in
+// sr⁻¹ (0 for NULL, or for a material that kept every row it needs); at most
+// `gpb_material_error_bound_max`.
+//
+// # Safety
+// `material` is NULL or live.
+double gpb_material_error_bound_rms(const struct GpbMaterial *material);
+
+// Writes attachment `index` at the material's point into `out[0]` to `out[len - 1]`; `len`
+// must equal `gpb_model_attachment_len`. The material's kept rows and weights apply, as for
+// its BRDF, so a training material's own attachment comes back (to float rounding) and a
+// truncated material's stays consistent with its lookups;
+// `gpb_material_attachment_error_bound` bounds the truncation's effect.
+//
+// # Safety
+// `material` is NULL or live; `out` is NULL or writable for `len` floats.
+GpbStatus gpb_material_attachment(const struct GpbMaterial *material,
+                                  size_t index,
+                                  float *out,
+                                  size_t len);
+
+// Bound on the error the dropped rows cause at any value of attachment `index` (0 for NULL,
+// an index out of range, or a material that kept every row).
+//
+// # Safety
+// `material` is NULL or live.
+double gpb_material_attachment_error_bound(const struct GpbMaterial *material, size_t index);
+
+// Floats `gpb_material_bake` writes: 3 × the bins of the model's table (0 for NULL).
+//
+// # Safety
+// `material` is NULL or live.
+size_t gpb_material_baked_len(const struct GpbMaterial *material);
+
+// Tabulates the material into `out[0]` to `out[len - 1]` (`len` = `gpb_material_baked_len`):
+// physical values in the MERL file's layout (channel-planar, φd fastest), −1 at bins without
+// data, negative values clamped to 0: the table `gpb_material_write_merl` writes, in memory
+// the caller owns.
+//
+// # Safety
+// `material` is NULL or live; `out` is NULL or writable for `len` floats.
+GpbStatus gpb_material_bake(const struct GpbMaterial *material, float *out, size_t len);
+
+// Writes the material's table (what `gpb_material_bake` gives) as a MERL `.binary` file at
+// `merl_path` (NUL-terminated, UTF-8), atomically: a temporary file in the same folder, then
+// renamed. Bins without data are written as missing (-1).
+//
+// # Safety
+// `material` is NULL or live; `merl_path` is NULL or NUL-terminated.
+GpbStatus gpb_material_write_merl(const struct GpbMaterial *material, const char *merl_path);
 
 // Evaluates the BRDF (linear RGB, sr⁻¹) for `wi` (towards the light) and `wo` (towards the
 // viewer), 3 floats each, in the local shading frame (z = normal), into `rgb` (3 floats).
@@ -129,7 +204,10 @@ void gpb_material_eval(const struct GpbMaterial *material,
                        const float *wo,
                        float *rgb);
 
-// Evaluates `n` direction pairs: `wi`, `wo` and `rgb` each hold `n` × 3 floats.
+// Evaluates `n` direction pairs: `wi`, `wo` and `rgb` each hold `n` × 3 floats (row k is
+// floats 3k to 3k + 2); row k of `rgb` is what `gpb_material_eval` gives for row k of `wi`
+// and `wo`. `rgb` must not overlap the inputs. NULL arrays are GPB_NULL_POINTER, even for
+// n = 0.
 //
 // # Safety
 // `material` is NULL or live; each array is NULL or valid for `n` × 3 floats (`rgb` writable).
@@ -138,6 +216,19 @@ GpbStatus gpb_material_eval_batch(const struct GpbMaterial *material,
                                   const float *wi,
                                   const float *wo,
                                   float *rgb);
+
+// Fills `*opts` with the defaults (capacity GPB_MAX_CAPACITY: every row, so exact, for
+// models of up to 256 materials; threshold 1e-6; nearest; clamping on; no bake) and sets
+// `opts->struct_size` to `struct_size`, which must be `sizeof(GpbMaterialOptions)` as the
+// caller compiled it: only the fields within it are written, and bytes past this library's
+// own size are set to zero. Most callers use the header's inline
+// `gpb_material_options_default()`, which calls this with `sizeof`. GPB_NULL_POINTER for
+// NULL `opts`; GPB_INVALID_ARGUMENT for a `struct_size` outside the accepted range (see
+// GpbMaterialOptions).
+//
+// # Safety
+// `opts` is NULL or writable for `struct_size` bytes.
+GpbStatus gpb_material_options_init(struct GpbMaterialOptions *opts, size_t struct_size);
 
 // Draws ωi for `wo` (3 floats, towards the viewer, local frame) from `u` (2 floats in [0, 1);
 // others are clamped, NaN read as 0), in proportion to the luminance of f·cos θi
@@ -157,6 +248,23 @@ GpbStatus gpb_material_sample(const struct GpbMaterial *material,
                               float *pdf,
                               float *weight);
 
+// Samples `n` directions at once: row k (floats 3k to 3k + 2 of `wo`, `wi`, `weight`; 2k and
+// 2k + 1 of `u`; `pdf[k]`) is exactly what `gpb_material_sample` gives for row k of `wo` and
+// `u`, bit for bit, for a fraction of the calls' cost. The outputs must not overlap each other
+// or the inputs. NULL arrays are GPB_NULL_POINTER, even for n = 0; an `n` whose arrays would
+// exceed the address space is GPB_INVALID_ARGUMENT.
+//
+// # Safety
+// `material` is NULL or live; `wo`, `wi`, `weight` are NULL or valid for `n` × 3 floats, `u`
+// for `n` × 2, `pdf` for `n` (outputs writable).
+GpbStatus gpb_material_sample_batch(const struct GpbMaterial *material,
+                                    size_t n,
+                                    const float *wo,
+                                    const float *u,
+                                    float *wi,
+                                    float *pdf,
+                                    float *weight);
+
 // The density over solid angle with which `gpb_material_sample` draws `wi` for `wo` (3 floats
 // each, local frame). 0 for NULL pointers and for directions below the horizon, zero or
 // non-finite.
@@ -165,58 +273,19 @@ GpbStatus gpb_material_sample(const struct GpbMaterial *material,
 // `material` is NULL or live; `wo` and `wi` are NULL or valid for 3 floats.
 float gpb_material_pdf(const struct GpbMaterial *material, const float *wo, const float *wi);
 
-// Bakes the material to a MERL `.binary` file at `merl_path` (written atomically: a temporary
-// file in the same folder, then renamed). Bins without data are written as missing (-1).
+// The densities of `n` direction pairs at once: `pdf[k]` is exactly what `gpb_material_pdf`
+// gives for row k of `wo` and `wi` (floats 3k to 3k + 2), bit for bit. `pdf` must not overlap
+// the inputs. NULL arrays are GPB_NULL_POINTER, even for n = 0; an `n` whose arrays would
+// exceed the address space is GPB_INVALID_ARGUMENT.
 //
 // # Safety
-// `material` is NULL or live; `merl_path` is NULL or NUL-terminated.
-GpbStatus gpb_material_bake(const struct GpbMaterial *material, const char *merl_path);
-
-// Rows the material kept (0 for NULL).
-//
-// # Safety
-// `material` is NULL or live.
-uint32_t gpb_material_row_count(const struct GpbMaterial *material);
-
-// Bound on the error the dropped rows cause at any bin, in sr⁻¹ (0 for NULL).
-//
-// # Safety
-// `material` is NULL or live.
-double gpb_material_error_bound(const struct GpbMaterial *material);
-
-// Writes attachment `index` at the material's point into `out[0..len]`; `len` must equal
-// `gpb_model_attachment_len`. The material's kept rows and weights apply, as for its BRDF, so
-// a training material's own attachment comes back (to f32 rounding) and a truncated material's
-// stays consistent with its lookups; `gpb_material_attachment_error_bound` bounds the
-// truncation's effect.
-//
-// # Safety
-// `material` is NULL or live; `out` is NULL or writable for `len` floats.
-GpbStatus gpb_material_attachment(const struct GpbMaterial *material,
-                                  uint32_t index,
-                                  float *out,
-                                  size_t len);
-
-// Bound on the error the dropped rows cause at any value of attachment `index` (0 for NULL,
-// an index out of range, or a material that kept every row).
-//
-// # Safety
-// `material` is NULL or live.
-double gpb_material_attachment_error_bound(const struct GpbMaterial *material, uint32_t index);
-
-// Values `gpb_material_bake_values` writes: 3 × bins (0 for NULL).
-//
-// # Safety
-// `material` is NULL or live.
-uint64_t gpb_material_baked_len(const struct GpbMaterial *material);
-
-// Tabulates the material into `out[0..len]` (`len` = `gpb_material_baked_len`): physical values
-// in the MERL file's layout (channel-planar, φd fastest), −1 at bins without data, negative
-// values clamped to 0: the table `gpb_material_bake` writes, in memory the caller owns.
-//
-// # Safety
-// `material` is NULL or live; `out` is NULL or writable for `len` floats.
-GpbStatus gpb_material_bake_values(const struct GpbMaterial *material, float *out, size_t len);
+// `material` is NULL or live; `wo` and `wi` are NULL or valid for `n` × 3 floats, `pdf` NULL
+// or writable for `n`.
+GpbStatus gpb_material_pdf_batch(const struct GpbMaterial *material,
+                                 size_t n,
+                                 const float *wo,
+                                 const float *wi,
+                                 float *pdf);
 
 // Opens and validates the model file at `path` (NUL-terminated, UTF-8) by memory-mapping it.
 // On success `*out` receives the model; free it with `gpb_model_free`. The file must not be
@@ -244,61 +313,73 @@ void gpb_model_free(struct GpbModel *model);
 //
 // # Safety
 // `model` is NULL or a live model.
-uint32_t gpb_model_latent_dim(const struct GpbModel *model);
+size_t gpb_model_latent_dim(const struct GpbModel *model);
 
 // Number of materials in the model (0 for NULL).
 //
 // # Safety
 // `model` is NULL or a live model.
-uint32_t gpb_model_material_count(const struct GpbModel *model);
+size_t gpb_model_material_count(const struct GpbModel *model);
 
 // Name of material `index` (NUL-terminated UTF-8, owned by the model, valid while it lives), or
 // NULL when `model` is NULL or `index` is out of range.
 //
 // # Safety
 // `model` is NULL or a live model.
-const char *gpb_model_material_name(const struct GpbModel *model, uint32_t index);
+const char *gpb_model_material_name(const struct GpbModel *model, size_t index);
 
-// Number of attachments (per-material vectors such as `"albedo"`) the model carries; 0 for
+// Number of attachments (per-material vectors such as "albedo") the model carries; 0 for
 // NULL.
 //
 // # Safety
 // `model` is NULL or a live model.
-uint32_t gpb_model_attachment_count(const struct GpbModel *model);
+size_t gpb_model_attachment_count(const struct GpbModel *model);
 
 // Name of attachment `index` (NUL-terminated UTF-8, owned by the model, valid while it lives),
 // or NULL when `model` is NULL or `index` is out of range.
 //
 // # Safety
 // `model` is NULL or a live model.
-const char *gpb_model_attachment_name(const struct GpbModel *model, uint32_t index);
+const char *gpb_model_attachment_name(const struct GpbModel *model, size_t index);
 
 // Values per material of attachment `index` (0 when `model` is NULL or `index` is out of
 // range): the `len` `gpb_material_attachment` takes.
 //
 // # Safety
 // `model` is NULL or a live model.
-uint64_t gpb_model_attachment_len(const struct GpbModel *model, uint32_t index);
+size_t gpb_model_attachment_len(const struct GpbModel *model, size_t index);
 
-// Writes material `index`'s latent point into `out[0..dim]`; `dim` must equal the model's
-// latent dimension.
+// Writes material `index`'s latent point, `dim` doubles, into `out[0]` to `out[dim - 1]`;
+// `dim` must equal the model's latent dimension. The values are the model's own (stored as
+// double), so passing them to `gpb_material_new` gives that training material exactly.
 //
 // # Safety
-// `model` is NULL or a live model; `out` is NULL or writable for `dim` floats.
+// `model` is NULL or a live model; `out` is NULL or writable for `dim` doubles.
 GpbStatus gpb_model_latent_point(const struct GpbModel *model,
-                                 uint32_t index,
-                                 float *out,
-                                 uint32_t dim);
+                                 size_t index,
+                                 double *out,
+                                 size_t dim);
 
-// Writes the model's table shape, (θh, θd, φd) bins, into `out[0..3]`: the dimensions of
-// `gpb_material_bake_values`'s table.
+// Writes the model's table shape, the bins along (θh, θd, φd), into `out[0]`, `out[1]`,
+// `out[2]`: the dimensions of the table `gpb_material_bake` writes.
 //
 // # Safety
-// `model` is NULL or a live model; `out` is NULL or writable for 3 `uint32_t`.
-GpbStatus gpb_model_table_shape(const struct GpbModel *model, uint32_t *out);
+// `model` is NULL or a live model; `out` is NULL or writable for 3 `size_t`.
+GpbStatus gpb_model_table_shape(const struct GpbModel *model, size_t *out);
 
 #ifdef __cplusplus
 }  // extern "C"
 #endif  // __cplusplus
+
+// The default options (capacity GPB_MAX_CAPACITY: every row, so exact, for models of up to 256
+// materials; threshold 1e-6; nearest; clamping on; no bake), with struct_size =
+// sizeof(GpbMaterialOptions) as this program was compiled. Inline, so that an older program
+// keeps its shorter struct with a newer library; change fields, then pass its address to
+// gpb_material_new.
+static inline struct GpbMaterialOptions gpb_material_options_default(void) {
+  struct GpbMaterialOptions opts;
+  gpb_material_options_init(&opts, sizeof opts);
+  return opts;
+}
 
 #endif  /* GPBRDF_H */

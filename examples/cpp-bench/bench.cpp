@@ -1,5 +1,5 @@
 // What a C++ renderer pays for libgpbrdf, as ratios to its own nearest-bin MERL lookup measured
-// in the same run (issue 12's speed table). The baseline is what an outside client writes: the
+// in the same run (docs/PERFORMANCE.md's speed table). The baseline is what an outside client writes: the
 // MERL reference reader's formulas (acos/atan2 half-difference angles, in double) over its own
 // fp32, channel-interleaved copy of a `.binary` table. Each measure runs over the same random
 // direction pairs, ROUNDS times interleaved; medians are reported.
@@ -119,11 +119,11 @@ Pairs random_pairs(size_t n, uint32_t seed) {
     return p;
 }
 
-Material make_material(const GpbModel *model, const std::vector<float> &latent, uint32_t bake) {
+Material make_material(const GpbModel *model, const std::vector<double> &latent, uint32_t bake) {
     GpbMaterialOptions options = gpb_material_options_default();
     options.bake = bake;
     GpbMaterial *raw = nullptr;
-    check(gpb_material_new(model, latent.data(), uint32_t(latent.size()), &options, &raw), "gpb_material_new");
+    check(gpb_material_new(model, latent.data(), latent.size(), &options, &raw), "gpb_material_new");
     return Material(raw);
 }
 
@@ -227,19 +227,19 @@ int main(int argc, char **argv) {
         if (n_pairs == 0 || rounds <= 0) throw std::runtime_error("PAIRS and ROUNDS must be positive");
         const Model model = open_model(argv[1]);
         const MerlTable table = MerlTable::read(argv[2]);
-        const uint32_t dim = gpb_model_latent_dim(model.get());
-        const uint32_t count = gpb_model_material_count(model.get());
+        const size_t dim = gpb_model_latent_dim(model.get());
+        const size_t count = gpb_model_material_count(model.get());
 
         // The latent point of the named material, else the midpoint of the first two.
-        std::vector<float> latent(dim), other(dim);
+        std::vector<double> latent(dim), other(dim);
         int index = -1;
-        for (uint32_t i = 0; i < count; ++i)
+        for (size_t i = 0; i < count; ++i)
             if (stem(argv[2]) == gpb_model_material_name(model.get(), i)) index = int(i);
-        check(gpb_model_latent_point(model.get(), index < 0 ? 0 : uint32_t(index), latent.data(), dim),
+        check(gpb_model_latent_point(model.get(), index < 0 ? 0 : size_t(index), latent.data(), dim),
               "gpb_model_latent_point");
         check(gpb_model_latent_point(model.get(), count > 1 ? 1 : 0, other.data(), dim), "gpb_model_latent_point");
-        std::vector<float> between(dim);
-        for (uint32_t k = 0; k < dim; ++k) between[k] = 0.5f * (latent[k] + other[k]);
+        std::vector<double> between(dim);
+        for (size_t k = 0; k < dim; ++k) between[k] = 0.5 * (latent[k] + other[k]);
 
         const Pairs pairs = random_pairs(n_pairs, 1);
         float sink = 0;
@@ -283,7 +283,8 @@ int main(int argc, char **argv) {
             std::uniform_real_distribution<float> d(0.0f, 1.0f);
             for (auto &x : us) x = {d(rng), d(rng)};
         }
-        std::vector<Vec3> batch(64);
+        std::vector<Vec3> batch(64), batch_wi(64), batch_weight(64);
+        std::vector<float> batch_pdf(64);
         using Measure = std::pair<const char *, std::function<void(size_t)>>;
         const std::vector<Measure> measures = {
             {"client MERL nearest (fp32 interleaved)",
@@ -323,6 +324,30 @@ int main(int argc, char **argv) {
              }},
             {"pdf, GPB_BAKE_FULL",
              [&](size_t k) { sink += gpb_material_pdf(full.get(), pairs.wo[k].data(), pairs.wi[k].data()); }},
+            // The batch calls over the same rows, 64 at a time (as eval_batch): per row.
+            {"sample_batch of 64, GPB_BAKE_NONE",
+             [&](size_t k) {
+                 if (k % 64 != 0) return;
+                 const size_t n = std::min<size_t>(64, n_pairs - k);
+                 gpb_material_sample_batch(none.get(), n, pairs.wo[k].data(), us[k].data(), batch_wi[0].data(),
+                                           batch_pdf.data(), batch_weight[0].data());
+                 sink += batch_pdf[0];
+             }},
+            {"sample_batch of 64, GPB_BAKE_FULL",
+             [&](size_t k) {
+                 if (k % 64 != 0) return;
+                 const size_t n = std::min<size_t>(64, n_pairs - k);
+                 gpb_material_sample_batch(full.get(), n, pairs.wo[k].data(), us[k].data(), batch_wi[0].data(),
+                                           batch_pdf.data(), batch_weight[0].data());
+                 sink += batch_pdf[0];
+             }},
+            {"pdf_batch of 64, GPB_BAKE_FULL",
+             [&](size_t k) {
+                 if (k % 64 != 0) return;
+                 const size_t n = std::min<size_t>(64, n_pairs - k);
+                 gpb_material_pdf_batch(full.get(), n, pairs.wo[k].data(), pairs.wi[k].data(), batch_pdf.data());
+                 sink += batch_pdf[0];
+             }},
         };
         std::vector<std::vector<double>> times(measures.size());
         for (int r = 0; r < rounds; ++r) {
@@ -357,16 +382,19 @@ int main(int argc, char **argv) {
         const double block_ns = block_read_ns(count, table.bins(), n_pairs, rounds, sink);
         const double stream_bytes = double(count) * 3.0 * double(table.bins()) * 4.0;
 
-        std::printf("%u materials, d = %u, table %dx%dx%d, %zu random pairs, median of %d rounds\n", count, dim,
+        std::printf("%zu materials, d = %zu, table %dx%dx%d, %zu random pairs, median of %d rounds\n", count, dim,
                     table.n_th, table.n_td, table.n_pd, n_pairs, rounds);
         std::printf("%-42s %10s %10s\n", "measure", "ns", "x MERL");
         for (size_t m = 0; m < measures.size(); ++m)
             std::printf("%-42s %10.1f %10.2f\n", measures[m].first, ns[m], ns[m] / ns[0]);
         std::printf("memory limit of an unbaked lookup (one random %u-float block, no geometry): %.1f ns; "
                     "eval, GPB_BAKE_NONE = %.2f x that, %.2f x (that + the client's lookup)\n",
-                    3 * count, block_ns, ns[1] / block_ns, ns[1] / (block_ns + ns[0]));
+                    unsigned(3 * count), block_ns, ns[1] / block_ns, ns[1] / (block_ns + ns[0]));
         std::printf("sample = %.2f x its material's eval (GPB_BAKE_NONE), %.2f x (GPB_BAKE_FULL)\n", ns[4] / ns[1],
                     ns[5] / ns[3]);
+        std::printf("batch = per-element loop x: sample_batch %.2f (GPB_BAKE_NONE), %.2f (GPB_BAKE_FULL); "
+                    "pdf_batch %.2f (GPB_BAKE_FULL)\n",
+                    ns[7] / ns[4], ns[8] / ns[5], ns[9] / ns[6]);
         std::printf("sampler build on first sample: %.1f ms (GPB_BAKE_NONE), %.1f ms (GPB_BAKE_FULL)\n",
                     sampler_none * 1e3, sampler_full * 1e3);
         std::printf("full bake %.1f ms; read bandwidth (all threads) %.2f GB/s, N x D x 4 bytes = %.0f MB in %.1f ms: "

@@ -33,12 +33,12 @@ using gpb::Material;
 using gpb::Model;
 using gpb::open_model;
 
-Material make_material(const GpbModel *model, const std::vector<float> &latent) {
+Material make_material(const GpbModel *model, const std::vector<double> &latent) {
     GpbMaterial *raw = nullptr;
     GpbMaterialOptions options = gpb_material_options_default();
     options.interpolation = GPB_INTERP_TRILINEAR;
     options.bake = GPB_BAKE_LAZY;
-    check(gpb_material_new(model, latent.data(), static_cast<uint32_t>(latent.size()), &options, &raw),
+    check(gpb_material_new(model, latent.data(), latent.size(), &options, &raw),
           "gpb_material_new");
     return Material(raw);
 }
@@ -96,20 +96,20 @@ int main(int argc, char **argv) {
         const int spp = argc > 5 ? std::atoi(argv[5]) : 16;
         const bool importance = argc <= 6 || std::string(argv[6]) != "cosine";
         Model model = open_model(argv[1]);
-        const uint32_t dim = gpb_model_latent_dim(model.get());
-        const uint32_t count = gpb_model_material_count(model.get());
+        const size_t dim = gpb_model_latent_dim(model.get());
+        const size_t count = gpb_model_material_count(model.get());
 
         // Materials: the first three training points and the midpoints between them.
-        std::vector<std::vector<float>> points;
-        for (uint32_t i = 0; i < std::min<uint32_t>(count, 3); ++i) {
-            std::vector<float> p(dim);
+        std::vector<std::vector<double>> points;
+        for (size_t i = 0; i < std::min<size_t>(count, 3); ++i) {
+            std::vector<double> p(dim);
             check(gpb_model_latent_point(model.get(), i, p.data(), dim), "gpb_model_latent_point");
             points.push_back(p);
         }
         const size_t training = points.size();
         for (size_t i = 0; i + 1 < training; ++i) {
-            std::vector<float> mid(dim);
-            for (uint32_t k = 0; k < dim; ++k) mid[k] = 0.5f * (points[i][k] + points[i + 1][k]);
+            std::vector<double> mid(dim);
+            for (size_t k = 0; k < dim; ++k) mid[k] = 0.5 * (points[i][k] + points[i + 1][k]);
             points.push_back(mid);
         }
         std::vector<Material> materials;

@@ -1,15 +1,16 @@
 //! `GpbModel`: an opened `.gpb` model (memory-mapped file or caller-owned bytes).
 
-use std::ffi::{c_char, CStr};
+use std::ffi::c_char;
 use std::fs::File;
-use std::sync::Arc;
 
 use gp_core::Model;
 
 use crate::error::{
-    fail, fail_core, GpbStatus, GPB_INVALID_ARGUMENT, GPB_IO, GPB_NULL_POINTER, GPB_OK,
+    fail, fail_core, GpbStatus, GPB_DIMENSION, GPB_INVALID_ARGUMENT, GPB_IO, GPB_NULL_POINTER,
+    GPB_OK,
 };
 use crate::panic_boundary::{ffi_boundary, ffi_status};
+use crate::ptr;
 
 /// What holds a model's bytes.
 enum Storage {
@@ -19,8 +20,8 @@ enum Storage {
     Borrowed,
 }
 
-/// An opened model (opaque to C). Handed out as `Arc<GpbModel>` raw pointers; materials hold
-/// further references, so the bytes stay valid while anything uses them.
+/// An opened model (opaque to C). Reference-counted: the caller holds one reference and every
+/// material made from it another, so its bytes stay valid while anything uses them.
 pub struct GpbModel {
     /// The validated view. Declared before `storage`, so it is dropped first; it borrows the
     /// bytes `storage` keeps alive (the 'static is this struct's own lifetime, never exposed).
@@ -31,10 +32,9 @@ pub struct GpbModel {
 
 impl GpbModel {
     fn publish(self, out: *mut *mut GpbModel) -> GpbStatus {
-        let ptr = Arc::into_raw(Arc::new(self)) as *mut GpbModel;
         // SAFETY: `out` was checked non-null by every caller and points to writable storage for
         // one pointer (the API contract).
-        unsafe { *out = ptr };
+        unsafe { ptr::write(out, ptr::publish_arc(self)) };
         GPB_OK
     }
 }
@@ -43,22 +43,24 @@ impl GpbModel {
 ///
 /// # Safety
 /// `model` is NULL or a pointer from `gpb_model_open`/`gpb_model_from_bytes` not yet freed.
-pub(crate) unsafe fn model_ref<'a>(model: *const GpbModel) -> Option<&'a GpbModel> {
-    // SAFETY: by this function's contract the pointer is NULL or a live Arc<GpbModel>.
-    unsafe { model.as_ref() }
+unsafe fn model_ref<'a>(model: *const GpbModel) -> Option<&'a GpbModel> {
+    // SAFETY: by this function's contract the pointer is NULL or a live model.
+    unsafe { ptr::try_ref(model) }
 }
 
-/// A new reference to a model (for a material to hold).
+/// `f` of the live model, or `neutral` for NULL, inside the panic boundary.
 ///
 /// # Safety
-/// `model` is a non-null pointer from `gpb_model_open`/`gpb_model_from_bytes` not yet freed.
-pub(crate) unsafe fn model_arc(model: *const GpbModel) -> Arc<GpbModel> {
-    // SAFETY: the pointer came from Arc::into_raw and its count is ≥ 1 while the caller's
-    // reference lives; incrementing first makes the from_raw below own a new reference.
-    unsafe {
-        Arc::increment_strong_count(model);
-        Arc::from_raw(model)
-    }
+/// `model` is NULL or a live model.
+unsafe fn query<T: Copy>(
+    model: *const GpbModel,
+    neutral: T,
+    f: impl FnOnce(&Model<'static>) -> T,
+) -> T {
+    ffi_boundary(neutral, || {
+        // SAFETY: NULL or live by this function's contract.
+        unsafe { model_ref(model) }.map_or(neutral, |m| f(&m.model))
+    })
 }
 
 /// Opens and validates the model file at `path` (NUL-terminated, UTF-8) by memory-mapping it.
@@ -77,7 +79,7 @@ pub unsafe extern "C" fn gpb_model_open(path: *const c_char, out: *mut *mut GpbM
             );
         }
         // SAFETY: non-null and NUL-terminated by the contract above.
-        let path = unsafe { CStr::from_ptr(path) };
+        let path = unsafe { ptr::c_str(path) };
         let Ok(path) = path.to_str() else {
             return fail(GPB_INVALID_ARGUMENT, "gpb_model_open: path is not UTF-8");
         };
@@ -94,7 +96,8 @@ pub unsafe extern "C" fn gpb_model_open(path: *const c_char, out: *mut *mut GpbM
         };
         // SAFETY: the mapping lives in the same GpbModel as the view and is dropped after it
         // (field order); the view is never handed out beyond that struct's lifetime.
-        let bytes: &'static [u8] = unsafe { std::slice::from_raw_parts(map.as_ptr(), map.len()) };
+        // A map never exceeds isize::MAX bytes.
+        let bytes: &'static [u8] = unsafe { ptr::slice(map.as_ptr(), map.len()) };
         match Model::from_bytes(bytes) {
             Ok(model) => GpbModel {
                 model,
@@ -132,7 +135,7 @@ pub unsafe extern "C" fn gpb_model_from_bytes(
         }
         // SAFETY: non-null, readable for `len` bytes and kept alive by the caller for the
         // model's whole life (the documented contract); len ≤ isize::MAX was checked.
-        let slice: &'static [u8] = unsafe { std::slice::from_raw_parts(bytes, len) };
+        let slice: &'static [u8] = unsafe { ptr::slice(bytes, len) };
         match Model::from_bytes(slice) {
             Ok(model) => GpbModel {
                 model,
@@ -151,12 +154,9 @@ pub unsafe extern "C" fn gpb_model_from_bytes(
 /// `model` is NULL or a pointer from `gpb_model_open`/`gpb_model_from_bytes`, freed only once.
 #[no_mangle]
 pub unsafe extern "C" fn gpb_model_free(model: *mut GpbModel) {
-    ffi_boundary((), || {
-        if !model.is_null() {
-            // SAFETY: the pointer came from Arc::into_raw and this is the caller's one release.
-            drop(unsafe { Arc::from_raw(model as *const GpbModel) });
-        }
-    })
+    // SAFETY: NULL or from gpb_model_open/gpb_model_from_bytes (publish_arc), released once,
+    // by the contract.
+    ffi_boundary((), || unsafe { ptr::free_arc(model) })
 }
 
 /// The model's latent dimension (0 for NULL).
@@ -164,11 +164,9 @@ pub unsafe extern "C" fn gpb_model_free(model: *mut GpbModel) {
 /// # Safety
 /// `model` is NULL or a live model.
 #[no_mangle]
-pub unsafe extern "C" fn gpb_model_latent_dim(model: *const GpbModel) -> u32 {
-    ffi_boundary(0, || {
-        // SAFETY: NULL or live, by the contract.
-        unsafe { model_ref(model) }.map_or(0, |m| m.model.latent_dim() as u32)
-    })
+pub unsafe extern "C" fn gpb_model_latent_dim(model: *const GpbModel) -> usize {
+    // SAFETY: NULL or live, by the contract.
+    unsafe { query(model, 0, |m| m.latent_dim()) }
 }
 
 /// Number of materials in the model (0 for NULL).
@@ -176,11 +174,9 @@ pub unsafe extern "C" fn gpb_model_latent_dim(model: *const GpbModel) -> u32 {
 /// # Safety
 /// `model` is NULL or a live model.
 #[no_mangle]
-pub unsafe extern "C" fn gpb_model_material_count(model: *const GpbModel) -> u32 {
-    ffi_boundary(0, || {
-        // SAFETY: NULL or live, by the contract.
-        unsafe { model_ref(model) }.map_or(0, |m| m.model.material_count() as u32)
-    })
+pub unsafe extern "C" fn gpb_model_material_count(model: *const GpbModel) -> usize {
+    // SAFETY: NULL or live, by the contract.
+    unsafe { query(model, 0, |m| m.material_count()) }
 }
 
 /// A name the model owns (NUL-terminated bytes `name` picks) as a C string; NULL when `model`
@@ -192,13 +188,12 @@ unsafe fn name_of(
     model: *const GpbModel,
     name: impl Fn(&Model<'static>) -> Option<&'static [u8]>,
 ) -> *const c_char {
-    ffi_boundary(std::ptr::null(), || {
-        // SAFETY: NULL or live, by this function's contract.
-        let Some(m) = (unsafe { model_ref(model) }) else {
-            return std::ptr::null();
-        };
-        name(&m.model).map_or(std::ptr::null(), |s| s.as_ptr().cast())
-    })
+    // SAFETY: NULL or live, by this function's contract.
+    unsafe {
+        query(model, std::ptr::null(), |m| {
+            name(m).map_or(std::ptr::null(), |s| s.as_ptr().cast())
+        })
+    }
 }
 
 /// Name of material `index` (NUL-terminated UTF-8, owned by the model, valid while it lives), or
@@ -209,23 +204,21 @@ unsafe fn name_of(
 #[no_mangle]
 pub unsafe extern "C" fn gpb_model_material_name(
     model: *const GpbModel,
-    index: u32,
+    index: usize,
 ) -> *const c_char {
     // SAFETY: NULL or live, by the contract.
-    unsafe { name_of(model, |m| m.material_name_with_nul(index as usize)) }
+    unsafe { name_of(model, |m| m.material_name_with_nul(index)) }
 }
 
-/// Number of attachments (per-material vectors such as `"albedo"`) the model carries; 0 for
+/// Number of attachments (per-material vectors such as "albedo") the model carries; 0 for
 /// NULL.
 ///
 /// # Safety
 /// `model` is NULL or a live model.
 #[no_mangle]
-pub unsafe extern "C" fn gpb_model_attachment_count(model: *const GpbModel) -> u32 {
-    ffi_boundary(0, || {
-        // SAFETY: NULL or live, by the contract.
-        unsafe { model_ref(model) }.map_or(0, |m| m.model.attachment_count() as u32)
-    })
+pub unsafe extern "C" fn gpb_model_attachment_count(model: *const GpbModel) -> usize {
+    // SAFETY: NULL or live, by the contract.
+    unsafe { query(model, 0, |m| m.attachment_count()) }
 }
 
 /// Name of attachment `index` (NUL-terminated UTF-8, owned by the model, valid while it lives),
@@ -236,10 +229,10 @@ pub unsafe extern "C" fn gpb_model_attachment_count(model: *const GpbModel) -> u
 #[no_mangle]
 pub unsafe extern "C" fn gpb_model_attachment_name(
     model: *const GpbModel,
-    index: u32,
+    index: usize,
 ) -> *const c_char {
     // SAFETY: NULL or live, by the contract.
-    unsafe { name_of(model, |m| m.attachment_name_with_nul(index as usize)) }
+    unsafe { name_of(model, |m| m.attachment_name_with_nul(index)) }
 }
 
 /// Values per material of attachment `index` (0 when `model` is NULL or `index` is out of
@@ -248,69 +241,72 @@ pub unsafe extern "C" fn gpb_model_attachment_name(
 /// # Safety
 /// `model` is NULL or a live model.
 #[no_mangle]
-pub unsafe extern "C" fn gpb_model_attachment_len(model: *const GpbModel, index: u32) -> u64 {
-    ffi_boundary(0, || {
-        // SAFETY: NULL or live, by the contract.
-        unsafe { model_ref(model) }.map_or(0, |m| m.model.attachment_len(index as usize) as u64)
-    })
+pub unsafe extern "C" fn gpb_model_attachment_len(model: *const GpbModel, index: usize) -> usize {
+    // SAFETY: NULL or live, by the contract.
+    unsafe { query(model, 0, |m| m.attachment_len(index)) }
 }
 
-/// Writes material `index`'s latent point into `out[0..dim]`; `dim` must equal the model's
-/// latent dimension.
+/// Writes material `index`'s latent point, `dim` doubles, into `out[0]` to `out[dim - 1]`;
+/// `dim` must equal the model's latent dimension. The values are the model's own (stored as
+/// double), so passing them to `gpb_material_new` gives that training material exactly.
 ///
 /// # Safety
-/// `model` is NULL or a live model; `out` is NULL or writable for `dim` floats.
+/// `model` is NULL or a live model; `out` is NULL or writable for `dim` doubles.
 #[no_mangle]
 pub unsafe extern "C" fn gpb_model_latent_point(
     model: *const GpbModel,
-    index: u32,
-    out: *mut f32,
-    dim: u32,
+    index: usize,
+    out: *mut f64,
+    dim: usize,
 ) -> GpbStatus {
     ffi_status(|| {
+        let call = "gpb_model_latent_point";
         // SAFETY: NULL or live, by the contract.
         let Some(m) = (unsafe { model_ref(model) }) else {
-            return fail(GPB_NULL_POINTER, "gpb_model_latent_point: model is NULL");
+            return fail(GPB_NULL_POINTER, format!("{call}: model is NULL"));
         };
         if out.is_null() {
-            return fail(GPB_NULL_POINTER, "gpb_model_latent_point: out is NULL");
+            return fail(GPB_NULL_POINTER, format!("{call}: out is NULL"));
         }
         let m = &m.model;
-        if dim as usize != m.latent_dim() {
+        if dim != m.latent_dim() {
             return fail(
-                crate::error::GPB_DIMENSION,
+                GPB_DIMENSION,
                 format!(
-                    "gpb_model_latent_point: dim {dim} but the model's latent dimension is {}",
+                    "{call}: dim {dim} but the model's latent dimension is {}",
                     m.latent_dim()
                 ),
             );
         }
-        if index as usize >= m.material_count() {
+        if index >= m.material_count() {
             return fail(
                 GPB_INVALID_ARGUMENT,
                 format!(
-                    "gpb_model_latent_point: index {index} out of range (model has {})",
+                    "{call}: index {index} out of range (model has {})",
                     m.material_count()
                 ),
             );
         }
-        // SAFETY: non-null and writable for `dim` floats by the contract.
-        let out = unsafe { std::slice::from_raw_parts_mut(out, dim as usize) };
-        let point = m.latent_point(index as usize).unwrap_or_default();
-        for (o, x) in out.iter_mut().zip(&point) {
-            *o = *x as f32;
+        // SAFETY: non-null and writable for `dim` doubles by the contract; `dim` is the
+        // model's dimension, so the slice is small.
+        let out = unsafe { ptr::slice_mut(out, dim) };
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = m.latent(index, k);
         }
         GPB_OK
     })
 }
 
-/// Writes the model's table shape, (θh, θd, φd) bins, into `out[0..3]`: the dimensions of
-/// `gpb_material_bake_values`'s table.
+/// Writes the model's table shape, the bins along (θh, θd, φd), into `out[0]`, `out[1]`,
+/// `out[2]`: the dimensions of the table `gpb_material_bake` writes.
 ///
 /// # Safety
-/// `model` is NULL or a live model; `out` is NULL or writable for 3 `uint32_t`.
+/// `model` is NULL or a live model; `out` is NULL or writable for 3 `size_t`.
 #[no_mangle]
-pub unsafe extern "C" fn gpb_model_table_shape(model: *const GpbModel, out: *mut u32) -> GpbStatus {
+pub unsafe extern "C" fn gpb_model_table_shape(
+    model: *const GpbModel,
+    out: *mut usize,
+) -> GpbStatus {
     ffi_status(|| {
         // SAFETY: NULL or live, by the contract.
         let Some(m) = (unsafe { model_ref(model) }) else {
@@ -320,9 +316,9 @@ pub unsafe extern "C" fn gpb_model_table_shape(model: *const GpbModel, out: *mut
             return fail(GPB_NULL_POINTER, "gpb_model_table_shape: out is NULL");
         }
         let t = m.model.shape();
+        let dims = [t.theta_h, t.theta_d, t.phi_d].map(|v| v as usize);
         // SAFETY: non-null and writable for 3 values by the contract.
-        let out = unsafe { std::slice::from_raw_parts_mut(out, 3) };
-        out.copy_from_slice(&[t.theta_h, t.theta_d, t.phi_d]);
+        unsafe { ptr::slice_mut(out, 3) }.copy_from_slice(&dims);
         GPB_OK
     })
 }

@@ -67,7 +67,7 @@ fn dense_weights(model: &Model<'_>, q: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-fn new_material(model: *const GpbModel, latent: &[f32], capacity: u32) -> *mut GpbMaterial {
+fn new_material(model: *const GpbModel, latent: &[f64], capacity: usize) -> *mut GpbMaterial {
     let mut options = gpb_material_options_default();
     options.capacity = capacity;
     options.threshold = 0.0;
@@ -116,7 +116,7 @@ fn attachments_match_a_dense_sum_over_the_npy_rows() {
         };
         assert_eq!(name(0), "albedo");
         assert_eq!(name(1), "coefficients");
-        assert_eq!(gpb_model_attachment_len(model, 1), k as u64);
+        assert_eq!(gpb_model_attachment_len(model, 1), k);
         assert_eq!(gpb_model_attachment_len(model, 0), 48);
         assert!(gpb_model_attachment_name(model, 2).is_null());
         assert_eq!(gpb_model_attachment_len(model, 2), 0);
@@ -146,10 +146,8 @@ fn attachments_match_a_dense_sum_over_the_npy_rows() {
     let interior = points.len();
     points.extend((0..n).map(lat));
     for (p, q) in points.iter().enumerate() {
-        let latent: Vec<f32> = q.iter().map(|v| *v as f32).collect();
-        let q: Vec<f64> = latent.iter().map(|v| *v as f64).collect();
-        let w = dense_weights(&core, &q);
-        let m = new_material(model, &latent, GPB_MAX_CAPACITY);
+        let w = dense_weights(&core, q);
+        let m = new_material(model, q, GPB_MAX_CAPACITY);
         let mut out = vec![0.0f32; k];
         // SAFETY: live material, k writable floats.
         let status = unsafe { gpb_material_attachment(m, 1, out.as_mut_ptr(), k) };
@@ -171,9 +169,9 @@ fn attachments_match_a_dense_sum_over_the_npy_rows() {
     }
 
     // A material keeping 3 rows: its own kept rows' sum, within its bound of the full sum.
-    let q: Vec<f32> = points[0].iter().map(|v| *v as f32).collect();
-    let w = dense_weights(&core, &q.iter().map(|v| *v as f64).collect::<Vec<_>>());
-    let m = new_material(model, &q, 3);
+    let q = &points[0];
+    let w = dense_weights(&core, q);
+    let m = new_material(model, q, 3);
     let mut out = vec![0.0f32; k];
     // SAFETY: live material, k writable floats.
     let bound = unsafe {

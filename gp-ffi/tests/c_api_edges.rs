@@ -1,5 +1,5 @@
 //! The C API's edges, called from Rust: NULL arrays with a live material, empty and NULL
-//! batches, bake paths that are NULL or not UTF-8, zero-length bytes; and the bake written to a
+//! batches, MERL paths that are NULL or not UTF-8, zero-length bytes; and the table written to a
 //! file against the material's own evaluations, read back through an independent MERL reader
 //! (gp-train's) and the MERL reference lookup.
 
@@ -34,13 +34,13 @@ fn null_arrays_empty_batches_bad_paths_and_the_bake_file() {
     assert!(other.is_null());
     assert!(last_error().contains("truncated"), "{}", last_error());
 
-    let mut latent = [0.0f32; 2];
-    // SAFETY: live model, two writable floats.
+    let mut latent = [0.0f64; 2];
+    // SAFETY: live model, two writable doubles.
     let status = unsafe { gpb_model_latent_point(model, 1, latent.as_mut_ptr(), 2) };
     assert_eq!(status, GPB_OK);
     latent[0] += 0.2;
     let mut m: *mut GpbMaterial = std::ptr::null_mut();
-    // SAFETY: live model, 2 latent floats, default options (NULL), valid out-pointer.
+    // SAFETY: live model, 2 latent doubles, default options (NULL), valid out-pointer.
     let status = unsafe { gpb_material_new(model, latent.as_ptr(), 2, std::ptr::null(), &mut m) };
     assert_eq!(status, GPB_OK);
 
@@ -90,30 +90,33 @@ fn null_arrays_empty_batches_bad_paths_and_the_bake_file() {
     assert_eq!(status, GPB_INVALID_ARGUMENT);
     assert!(last_error().contains("too large"), "{}", last_error());
 
-    // Bake paths: NULL, not UTF-8, a folder that does not exist.
+    // MERL paths: NULL, not UTF-8, a folder that does not exist.
     // SAFETY: live material, NULL path.
-    let status = unsafe { gpb_material_bake(m, std::ptr::null()) };
+    let status = unsafe { gpb_material_write_merl(m, std::ptr::null()) };
     assert_eq!(status, GPB_NULL_POINTER);
     let not_utf8 = CString::new(b"bake-\xff.binary".to_vec()).unwrap();
     // SAFETY: live material, NUL-terminated path.
-    let status = unsafe { gpb_material_bake(m, not_utf8.as_ptr()) };
+    let status = unsafe { gpb_material_write_merl(m, not_utf8.as_ptr()) };
     assert_eq!(status, GPB_INVALID_ARGUMENT);
     assert!(last_error().contains("UTF-8"), "{}", last_error());
     let missing = CString::new("/nonexistent/folder/bake.binary").unwrap();
     // SAFETY: as above.
-    assert_eq!(unsafe { gpb_material_bake(m, missing.as_ptr()) }, GPB_IO);
+    assert_eq!(
+        unsafe { gpb_material_write_merl(m, missing.as_ptr()) },
+        GPB_IO
+    );
     assert!(
         last_error().contains("/nonexistent/folder"),
         "{}",
         last_error()
     );
 
-    // The bake file against eval: read by gp-train's reader, looked up with the MERL
+    // The MERL file against eval: read by gp-train's reader, looked up with the MERL
     // reference formulas (f64), at a pair inside every bin.
     let bake_path = dir.join("bake.binary");
     let c_bake = CString::new(bake_path.as_os_str().as_bytes()).unwrap();
     // SAFETY: live material, NUL-terminated path.
-    let status = unsafe { gpb_material_bake(m, c_bake.as_ptr()) };
+    let status = unsafe { gpb_material_write_merl(m, c_bake.as_ptr()) };
     assert_eq!(status, GPB_OK, "{}", last_error());
     let bytes = std::fs::read(&bake_path).unwrap();
     let file = MerlFile::parse(&bytes, &bake_path).unwrap();
@@ -136,7 +139,7 @@ fn null_arrays_empty_batches_bad_paths_and_the_bake_file() {
     // f32 rounding of the stored value, and pairs within rounding of a bin edge.
     assert!(
         worst <= 1e-5,
-        "bake file against eval: worst relative error {worst:e}"
+        "MERL file against eval: worst relative error {worst:e}"
     );
 
     // SAFETY: made above, freed once each.
@@ -147,17 +150,17 @@ fn null_arrays_empty_batches_bad_paths_and_the_bake_file() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// The baked table into the caller's memory: the same values the bake file holds (read back
+/// The baked table into the caller's memory: the same values the MERL file holds (read back
 /// through gp-train's MERL reader), the table's shape, and the bad calls.
 #[test]
-fn bake_values_and_table_shape() {
+fn bake_and_table_shape() {
     let dir = scratch("c-api-bake-values");
     let (model_path, _) = small_model(&dir, 4, 2);
     let path = CString::new(model_path.as_os_str().as_bytes()).unwrap();
     let mut model: *mut GpbModel = std::ptr::null_mut();
     // SAFETY: NUL-terminated path, valid out-pointer.
     assert_eq!(unsafe { gpb_model_open(path.as_ptr(), &mut model) }, GPB_OK);
-    let mut shape = [0u32; 3];
+    let mut shape = [0usize; 3];
     // SAFETY: live model, 3 writable values; then NULLs.
     unsafe {
         assert_eq!(gpb_model_table_shape(model, shape.as_mut_ptr()), GPB_OK);
@@ -171,25 +174,22 @@ fn bake_values_and_table_shape() {
         );
     }
     assert_eq!(shape, [10, 10, 20]);
-    let latent = [0.1f32, -0.2];
+    let latent = [0.1f64, -0.2];
     let mut m: *mut GpbMaterial = std::ptr::null_mut();
-    // SAFETY: live model, 2 latent floats, default options, valid out-pointer.
+    // SAFETY: live model, 2 latent doubles, default options, valid out-pointer.
     let status = unsafe { gpb_material_new(model, latent.as_ptr(), 2, std::ptr::null(), &mut m) };
     assert_eq!(status, GPB_OK);
     // SAFETY: a live material.
-    let len = unsafe { gpb_material_baked_len(m) } as usize;
+    let len = unsafe { gpb_material_baked_len(m) };
     // SAFETY: NULL.
     assert_eq!(unsafe { gpb_material_baked_len(std::ptr::null()) }, 0);
     assert_eq!(len, 3 * 10 * 10 * 20);
     let mut values = vec![0.0f32; len];
     // SAFETY: live material, `len` writable floats; then a wrong length and NULLs.
     unsafe {
+        assert_eq!(gpb_material_bake(m, values.as_mut_ptr(), len), GPB_OK);
         assert_eq!(
-            gpb_material_bake_values(m, values.as_mut_ptr(), len),
-            GPB_OK
-        );
-        assert_eq!(
-            gpb_material_bake_values(m, values.as_mut_ptr(), len - 1),
+            gpb_material_bake(m, values.as_mut_ptr(), len - 1),
             GPB_INVALID_ARGUMENT
         );
         assert!(
@@ -198,18 +198,21 @@ fn bake_values_and_table_shape() {
             last_error()
         );
         assert_eq!(
-            gpb_material_bake_values(std::ptr::null(), values.as_mut_ptr(), len),
+            gpb_material_bake(std::ptr::null(), values.as_mut_ptr(), len),
             GPB_NULL_POINTER
         );
         assert_eq!(
-            gpb_material_bake_values(m, std::ptr::null_mut(), len),
+            gpb_material_bake(m, std::ptr::null_mut(), len),
             GPB_NULL_POINTER
         );
     }
     let file = dir.join("baked.binary");
     let c_file = CString::new(file.as_os_str().as_bytes()).unwrap();
     // SAFETY: live material, NUL-terminated path.
-    assert_eq!(unsafe { gpb_material_bake(m, c_file.as_ptr()) }, GPB_OK);
+    assert_eq!(
+        unsafe { gpb_material_write_merl(m, c_file.as_ptr()) },
+        GPB_OK
+    );
     let merl = MerlFile::read(&file).unwrap();
     let bins = 10 * 10 * 20;
     for (k, v) in values.iter().enumerate() {

@@ -54,6 +54,9 @@ fn cpp_bench_agrees_with_its_own_merl_reader_and_reports_every_measure() {
         "sample, GPB_BAKE_NONE",
         "sample, GPB_BAKE_FULL",
         "pdf, GPB_BAKE_FULL",
+        "sample_batch of 64, GPB_BAKE_NONE",
+        "sample_batch of 64, GPB_BAKE_FULL",
+        "pdf_batch of 64, GPB_BAKE_FULL",
     ] {
         let line = stdout
             .lines()
@@ -67,7 +70,12 @@ fn cpp_bench_agrees_with_its_own_merl_reader_and_reports_every_measure() {
             .collect();
         assert!(values.iter().all(|v| v.is_finite() && *v > 0.0), "{line}");
     }
-    for line in ["full bake", "first 256^2 sphere", "sample ="] {
+    for line in [
+        "full bake",
+        "first 256^2 sphere",
+        "sample =",
+        "batch = per-element loop",
+    ] {
         assert!(stdout.contains(line), "no {line} line");
     }
     // Bad arguments are errors with a message, not crashes.

@@ -289,13 +289,12 @@ fn through_the_c_api(bytes: &[u8], points: &[Vec<f64>], what: &str) {
         "{what}: the C API refuses what gp-core opens"
     );
     for (p, latent) in points.iter().enumerate() {
-        let latent: Vec<f32> = latent.iter().map(|v| *v as f32).collect();
         for bake in [GPB_BAKE_NONE, GPB_BAKE_FULL, GPB_BAKE_LAZY] {
             // Sampling builds the default table (262,144 lookups) on first use: once a model.
             let sampled = p == 1 && bake == GPB_BAKE_LAZY;
             let mut options = gpb_material_options_default();
             options.bake = bake;
-            let Ok(m) = material_with(model, &latent, &options) else {
+            let Ok(m) = material_with(model, latent, &options) else {
                 continue;
             };
             let (wi, wo, u) = ([0.2f32, 0.1, 0.97], [-0.3f32, 0.2, 0.93], [0.4f32, 0.6]);

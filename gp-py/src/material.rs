@@ -35,21 +35,21 @@ impl Drop for MaterialHandle {
 #[pyclass(module = "gpbrdf", frozen)]
 pub struct Material {
     handle: MaterialHandle,
-    shape: [u32; 3],
+    shape: [usize; 3],
     attachments: Vec<(String, usize)>,
 }
 
 /// The material at `latent` of the live model `m`.
 pub(crate) fn new_material(
     m: *mut GpbModel,
-    latent: &[f32],
+    latent: &[f64],
     capacity: Option<u32>,
     bake: Option<&str>,
     interpolation: Option<&str>,
 ) -> PyResult<Material> {
     let mut options = gpb_material_options_default();
     if let Some(c) = capacity {
-        options.capacity = c;
+        options.capacity = c as usize;
     }
     options.bake = match bake.unwrap_or("none") {
         "none" => GPB_BAKE_NONE,
@@ -72,11 +72,9 @@ pub(crate) fn new_material(
     };
     let mut raw: *mut GpbMaterial = std::ptr::null_mut();
     // SAFETY: a live model, `latent.len()` readable floats, valid options and out-pointer.
-    check(unsafe {
-        gpb_material_new(m, latent.as_ptr(), latent.len() as u32, &options, &mut raw)
-    })?;
+    check(unsafe { gpb_material_new(m, latent.as_ptr(), latent.len(), &options, &mut raw) })?;
     let handle = MaterialHandle(raw);
-    let mut shape = [0u32; 3];
+    let mut shape = [0usize; 3];
     // SAFETY: a live model, 3 writable values.
     check(unsafe { gpb_model_table_shape(m, shape.as_mut_ptr()) })?;
     let attachments = attachments_of(m);
@@ -209,15 +207,15 @@ impl Material {
     fn bake<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
         let handle = &self.handle;
         // SAFETY: a live material.
-        let len = unsafe { gpb_material_baked_len(handle.0) } as usize;
+        let len = unsafe { gpb_material_baked_len(handle.0) };
         let (status, values) = py.allow_threads(|| {
             let mut values = vec![0.0f32; len];
             // SAFETY: a live material, `len` writable floats.
-            let status = unsafe { gpb_material_bake_values(handle.0, values.as_mut_ptr(), len) };
+            let status = unsafe { gpb_material_bake(handle.0, values.as_mut_ptr(), len) };
             (status, values)
         });
         check(status)?;
-        let [h, d, p] = self.shape.map(|v| v as usize);
+        let [h, d, p] = self.shape;
         values
             .into_pyarray(py)
             .reshape(vec![3, h, d, p])
@@ -240,15 +238,13 @@ impl Material {
             })?;
         let mut values = vec![0.0f32; len];
         // SAFETY: a live material, `len` writable floats.
-        check(unsafe {
-            gpb_material_attachment(self.handle.0, index as u32, values.as_mut_ptr(), len)
-        })?;
+        check(unsafe { gpb_material_attachment(self.handle.0, index, values.as_mut_ptr(), len) })?;
         Ok(values.into_pyarray(py))
     }
 
     /// Rows of the model the material kept.
     #[getter]
-    fn row_count(&self) -> u32 {
+    fn row_count(&self) -> usize {
         // SAFETY: a live material.
         unsafe { gpb_material_row_count(self.handle.0) }
     }
@@ -257,7 +253,7 @@ impl Material {
     #[getter]
     fn error_bound(&self) -> f64 {
         // SAFETY: a live material.
-        unsafe { gpb_material_error_bound(self.handle.0) }
+        unsafe { gpb_material_error_bound_max(self.handle.0) }
     }
 
     /// Writes the baked table as a MERL `.binary` file (atomically).
@@ -265,6 +261,6 @@ impl Material {
         let c = CString::new(path.as_os_str().as_encoded_bytes())
             .map_err(|_| value_error("the path holds a NUL byte"))?;
         // SAFETY: a live material and a NUL-terminated path.
-        check(unsafe { gpb_material_bake(self.handle.0, c.as_ptr()) })
+        check(unsafe { gpb_material_write_merl(self.handle.0, c.as_ptr()) })
     }
 }

@@ -70,7 +70,7 @@ impl Model {
 
     /// Latent dimension d.
     #[getter]
-    fn latent_dim(&self) -> PyResult<u32> {
+    fn latent_dim(&self) -> PyResult<usize> {
         // SAFETY: a live model.
         self.with(|m| Ok(unsafe { gpb_model_latent_dim(m) }))
     }
@@ -81,8 +81,8 @@ impl Model {
         self.with(names_of)
     }
 
-    /// The training materials' latent points, (N, d) float64 (stored f64, as the C API gives
-    /// them: f32).
+    /// The training materials' latent points, (N, d) float64 (as stored, and as the C API gives
+    /// them).
     #[getter]
     fn latent<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let (n, d, values) = self.with(latent_points)?;
@@ -105,9 +105,9 @@ impl Model {
 
     /// The table shape (θh, θd, φd) of every material.
     #[getter]
-    fn table_shape(&self) -> PyResult<(u32, u32, u32)> {
+    fn table_shape(&self) -> PyResult<(usize, usize, usize)> {
         self.with(|m| {
-            let mut out = [0u32; 3];
+            let mut out = [0usize; 3];
             // SAFETY: a live model and 3 writable values.
             check(unsafe { gpb_model_table_shape(m, out.as_mut_ptr()) })?;
             Ok((out[0], out[1], out[2]))
@@ -127,8 +127,8 @@ impl Model {
         interpolation: Option<&str>,
     ) -> PyResult<Material> {
         self.with(|m| {
-            let point: Vec<f32> = match (latent, name) {
-                (Some(x), None) => x.iter().map(|v| *v as f32).collect(),
+            let point: Vec<f64> = match (latent, name) {
+                (Some(x), None) => x,
                 (None, Some(name)) => {
                     let names = names_of(m)?;
                     let i = names.iter().position(|n| n == name).ok_or_else(|| {
@@ -138,10 +138,7 @@ impl Model {
                         ))
                     })?;
                     let (_, d, values) = latent_points(m)?;
-                    values[i * d..(i + 1) * d]
-                        .iter()
-                        .map(|v| *v as f32)
-                        .collect()
+                    values[i * d..(i + 1) * d].to_vec()
                 }
                 _ => return Err(value_error("give exactly one of latent= and name=")),
             };
@@ -169,14 +166,14 @@ impl Model {
 fn latent_points(m: *mut GpbModel) -> PyResult<(usize, usize, Vec<f64>)> {
     // SAFETY: a live model.
     let (n, d) = unsafe { (gpb_model_material_count(m), gpb_model_latent_dim(m)) };
-    let mut values = Vec::with_capacity(n as usize * d as usize);
-    let mut point = vec![0.0f32; d as usize];
+    let mut values = Vec::with_capacity(n * d);
+    let mut point = vec![0.0f64; d];
     for i in 0..n {
         // SAFETY: a live model and d writable floats.
         check(unsafe { gpb_model_latent_point(m, i, point.as_mut_ptr(), d) })?;
         values.extend(point.iter().map(|v| *v as f64));
     }
-    Ok((n as usize, d as usize, values))
+    Ok((n, d, values))
 }
 
 /// The material names of the live model `m`.
@@ -216,7 +213,7 @@ pub(crate) fn attachments_of(m: *mut GpbModel) -> Vec<(String, usize)> {
                 // SAFETY: a non-null name is NUL-terminated and owned by the live model.
                 unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
             };
-            (name, len as usize)
+            (name, len)
         })
         .collect()
 }

@@ -7,6 +7,7 @@
 #include "gpbrdf.h"
 
 #include <float.h>
+#include <stdint.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdio.h>
@@ -54,7 +55,8 @@ static int close_enough(float got, float want) {
 static void null_pointers(const char *model_path) {
     GpbModel *model = NULL;
     GpbMaterial *material = NULL;
-    float v[16] = {0}, wi[3] = {0, 0, 1}, wo[3] = {0, 0, 1}, rgb[3] = {1, 1, 1};
+    double v[16] = {0};
+    float wi[3] = {0, 0, 1}, wo[3] = {0, 0, 1}, rgb[3] = {1, 1, 1};
     CHECK(gpb_model_open(NULL, &model) == GPB_NULL_POINTER, "open(NULL)");
     CHECK(strlen(gpb_last_error_message()) > 0, "a failure leaves a message");
     CHECK(gpb_model_open(model_path, NULL) == GPB_NULL_POINTER, "open(out NULL)");
@@ -72,9 +74,15 @@ static void null_pointers(const char *model_path) {
     CHECK(rgb[0] == 0 && rgb[1] == 0 && rgb[2] == 0, "eval(NULL material) gives 0");
     gpb_material_eval(NULL, NULL, NULL, NULL); /* must not crash */
     CHECK(gpb_material_eval_batch(NULL, 1, wi, wo, rgb) == GPB_NULL_POINTER, "eval_batch(NULL)");
-    CHECK(gpb_material_bake(NULL, "x.binary") == GPB_NULL_POINTER, "bake(NULL)");
+    CHECK(gpb_material_write_merl(NULL, "x.binary") == GPB_NULL_POINTER, "write_merl(NULL)");
+    CHECK(gpb_material_bake(NULL, rgb, 3) == GPB_NULL_POINTER, "bake(NULL)");
     CHECK(gpb_material_row_count(NULL) == 0, "row_count(NULL)");
-    CHECK(gpb_material_error_bound(NULL) == 0.0, "error_bound(NULL)");
+    CHECK(gpb_material_error_bound_max(NULL) == 0.0, "error_bound_max(NULL)");
+    CHECK(gpb_material_error_bound_rms(NULL) == 0.0, "error_bound_rms(NULL)");
+    float u[2] = {0.5f, 0.5f}, pdf = 1;
+    CHECK(gpb_material_sample_batch(NULL, 1, wo, u, wi, &pdf, rgb) == GPB_NULL_POINTER, "sample_batch(NULL)");
+    CHECK(gpb_material_pdf_batch(NULL, 1, wo, wi, &pdf) == GPB_NULL_POINTER, "pdf_batch(NULL)");
+    CHECK(gpb_material_options_init(NULL, sizeof(GpbMaterialOptions)) == GPB_NULL_POINTER, "options_init(NULL)");
 }
 
 static void bad_files(const char *truncated, const char *wrong_version) {
@@ -89,12 +97,13 @@ static void bad_files(const char *truncated, const char *wrong_version) {
     CHECK(model == NULL, "no model was published");
 }
 
-static void bad_materials(GpbModel *model, uint32_t dim) {
+static void bad_materials(GpbModel *model, size_t dim) {
     GpbMaterial *m = NULL;
-    float latent[16] = {0};
-    float point[16];
+    double latent[16] = {0};
+    double point[16];
     CHECK(gpb_model_latent_point(model, 0, point, dim + 1) == GPB_DIMENSION, "latent_point wrong dim");
     CHECK(gpb_model_latent_point(model, 100000, point, dim) == GPB_INVALID_ARGUMENT, "latent_point index");
+    CHECK(gpb_model_latent_point(model, SIZE_MAX, point, dim) == GPB_INVALID_ARGUMENT, "latent_point SIZE_MAX");
     CHECK(gpb_model_latent_point(model, 0, NULL, dim) == GPB_NULL_POINTER, "latent_point(out NULL)");
     CHECK(gpb_material_new(model, latent, dim + 1, NULL, &m) == GPB_DIMENSION, "wrong dimension");
     CHECK(gpb_material_new(model, NULL, dim, NULL, &m) == GPB_NULL_POINTER, "latent NULL");
@@ -106,6 +115,7 @@ static void bad_materials(GpbModel *model, uint32_t dim) {
     latent[0] = 0;
     GpbMaterialOptions o = gpb_material_options_default();
     CHECK(o.capacity == GPB_MAX_CAPACITY && o.interpolation == GPB_INTERP_NEAREST && o.clamp_negative, "defaults");
+    CHECK(o.struct_size == sizeof(GpbMaterialOptions), "struct_size %zu", o.struct_size);
     o.capacity = 0;
     CHECK(gpb_material_new(model, latent, dim, &o, &m) == GPB_CAPACITY, "capacity 0");
     o.capacity = GPB_MAX_CAPACITY + 1;
@@ -119,7 +129,49 @@ static void bad_materials(GpbModel *model, uint32_t dim) {
     CHECK(m == NULL, "no material was published");
 }
 
-static void training_points(GpbModel *model, uint32_t dim, const char *vectors_path) {
+/* struct_size: this header's size works; zero and too small fail, naming struct_size; a larger
+ * struct (a newer caller) works when its unknown tail is zero and fails otherwise.
+ * tests/c/old_options.c checks a caller compiled against a shorter struct. */
+static void options_struct_size(GpbModel *model, size_t dim) {
+    double latent[16] = {0};
+    GpbMaterial *m = NULL;
+    GpbMaterialOptions o = gpb_material_options_default();
+    o.struct_size = 0;
+    CHECK(gpb_material_new(model, latent, dim, &o, &m) == GPB_INVALID_ARGUMENT && m == NULL, "struct_size 0");
+    CHECK(strstr(gpb_last_error_message(), "struct_size") != NULL, "names struct_size: %s", gpb_last_error_message());
+    o.struct_size = sizeof(size_t);
+    CHECK(gpb_material_new(model, latent, dim, &o, &m) == GPB_INVALID_ARGUMENT && m == NULL, "struct_size 8");
+    o.struct_size = 1u << 20;
+    CHECK(gpb_material_new(model, latent, dim, &o, &m) == GPB_INVALID_ARGUMENT && m == NULL, "struct_size 1 MiB");
+    CHECK(gpb_material_options_init(&o, 4) == GPB_INVALID_ARGUMENT, "options_init with 4 bytes");
+    /* Through capacity only: the rest are defaults. */
+    o = gpb_material_options_default();
+    o.capacity = 2;
+    o.struct_size = offsetof(GpbMaterialOptions, capacity) + sizeof o.capacity;
+    o.bake = 99; /* past struct_size: never read */
+    CHECK(gpb_material_new(model, latent, dim, &o, &m) == GPB_OK, "struct_size through capacity");
+    CHECK(gpb_material_row_count(m) <= 2, "capacity read: %zu rows", gpb_material_row_count(m));
+    gpb_material_free(m);
+    m = NULL;
+    struct {
+        GpbMaterialOptions known;
+        uint64_t future[3];
+    } newer;
+    CHECK(gpb_material_options_init(&newer.known, sizeof newer) == GPB_OK, "options_init of a larger struct");
+    CHECK(newer.known.struct_size == sizeof newer && newer.future[0] == 0 && newer.future[2] == 0,
+          "init zeroes the unknown tail");
+    newer.known.capacity = 3;
+    CHECK(gpb_material_new(model, latent, dim, &newer.known, &m) == GPB_OK, "larger struct, zero tail");
+    CHECK(gpb_material_row_count(m) <= 3, "larger struct's capacity read");
+    gpb_material_free(m);
+    m = NULL;
+    newer.future[1] = 7;
+    CHECK(gpb_material_new(model, latent, dim, &newer.known, &m) == GPB_INVALID_ARGUMENT && m == NULL,
+          "larger struct, non-zero tail");
+    CHECK(strstr(gpb_last_error_message(), "struct_size") != NULL, "names struct_size: %s", gpb_last_error_message());
+}
+
+static void training_points(GpbModel *model, size_t dim, const char *vectors_path) {
     size_t len = 0;
     unsigned char *buf = read_file(vectors_path, &len);
     CHECK(buf != NULL, "read %s", vectors_path);
@@ -133,13 +185,14 @@ static void training_points(GpbModel *model, uint32_t dim, const char *vectors_p
         uint32_t k;
         memcpy(&k, buf + at, 4);
         at += 4;
-        float latent[16];
+        double latent[16];
         CHECK(gpb_model_latent_point(model, i, latent, dim) == GPB_OK, "latent_point %u", i);
         GpbMaterial *m = NULL;
         CHECK(gpb_material_new(model, latent, dim, NULL, &m) == GPB_OK, "material %u", i);
         if (!m) return;
         CHECK(gpb_material_row_count(m) == 1, "training point %u keeps exactly its row", i);
-        CHECK(gpb_material_error_bound(m) == 0.0, "training point %u drops nothing", i);
+        CHECK(gpb_material_error_bound_max(m) == 0.0, "training point %u drops nothing", i);
+        CHECK(gpb_material_error_bound_rms(m) == 0.0, "training point %u drops nothing (rms)", i);
         size_t mismatches = 0;
         float *wis = malloc(sizeof(float) * 3 * k), *wos = malloc(sizeof(float) * 3 * k);
         float *batch = malloc(sizeof(float) * 3 * k), *single = malloc(sizeof(float) * 3 * k);
@@ -177,17 +230,17 @@ static void lifetimes_bytes_and_bake(const char *model_path, const char *bake_pa
     CHECK(gpb_model_open(model_path, &mapped) == GPB_OK, "open");
     CHECK(gpb_model_from_bytes(bytes, len, &borrowed) == GPB_OK, "from_bytes");
     if (!mapped || !borrowed) return;
-    uint32_t n = gpb_model_material_count(mapped), dim = gpb_model_latent_dim(mapped);
+    size_t n = gpb_model_material_count(mapped), dim = gpb_model_latent_dim(mapped);
     CHECK(n == gpb_model_material_count(borrowed) && dim == gpb_model_latent_dim(borrowed), "same model");
-    for (uint32_t i = 0; i < n; i++) {
+    for (size_t i = 0; i < n; i++) {
         const char *a = gpb_model_material_name(mapped, i), *b = gpb_model_material_name(borrowed, i);
-        CHECK(a && b && strcmp(a, b) == 0 && strlen(a) > 0, "name %u", i);
+        CHECK(a && b && strcmp(a, b) == 0 && strlen(a) > 0, "name %zu", i);
     }
     CHECK(gpb_model_material_name(mapped, n) == NULL, "name out of range is NULL");
-    float a[16], b[16], mid[16];
+    double a[16], b[16], mid[16];
     gpb_model_latent_point(mapped, 0, a, dim);
     gpb_model_latent_point(mapped, n - 1, b, dim);
-    for (uint32_t k = 0; k < dim; k++) mid[k] = 0.5f * (a[k] + b[k]);
+    for (size_t k = 0; k < dim; k++) mid[k] = 0.5 * (a[k] + b[k]);
     GpbMaterialOptions o = gpb_material_options_default();
     o.interpolation = GPB_INTERP_TRILINEAR;
     GpbMaterial *m1 = NULL, *m2 = NULL;
@@ -205,7 +258,8 @@ static void lifetimes_bytes_and_bake(const char *model_path, const char *bake_pa
     CHECK(r1[0] == 0 && r1[1] == 0 && r1[2] == 0, "NaN direction gives 0");
     gpb_material_eval(m1, below, wo, r1);
     CHECK(r1[0] == 0 && r1[1] == 0 && r1[2] == 0, "below the horizon gives 0");
-    CHECK(gpb_material_bake(m1, bake_path) == GPB_OK, "bake");
+    CHECK(gpb_material_error_bound_rms(m1) <= gpb_material_error_bound_max(m1), "rms bound <= max bound");
+    CHECK(gpb_material_write_merl(m1, bake_path) == GPB_OK, "write_merl");
     size_t baked_len = 0;
     unsigned char *baked = read_file(bake_path, &baked_len);
     CHECK(baked != NULL && baked_len > 12, "baked file exists");
@@ -215,7 +269,7 @@ static void lifetimes_bytes_and_bake(const char *model_path, const char *bake_pa
         CHECK(baked_len == 12 + 3 * 8 * (size_t)dims[0] * dims[1] * dims[2], "baked file has the MERL size");
         free(baked);
     }
-    CHECK(gpb_material_bake(m1, "/nonexistent/dir/x.binary") == GPB_IO, "bake to a missing folder");
+    CHECK(gpb_material_write_merl(m1, "/nonexistent/dir/x.binary") == GPB_IO, "write_merl to a missing folder");
     gpb_material_free(m1);
     gpb_material_free(m2);
     free(bytes);
@@ -255,15 +309,70 @@ static void *lazy_worker(void *arg) {
     return NULL;
 }
 
+/* Bit-identical batches: sample_batch and pdf_batch against one call per row, over random rows
+ * with edge cases among them (below the horizon, NaN, zero, u outside [0, 1) or NaN). */
+static void batches_equal_single_calls(const GpbMaterial *m, uint32_t mode) {
+    const size_t n = quick ? 300 : 3000;
+    float *wo = malloc(sizeof(float) * 3 * n), *wi_in = malloc(sizeof(float) * 3 * n);
+    float *u = malloc(sizeof(float) * 2 * n);
+    float *wi = malloc(sizeof(float) * 3 * n), *pdf = malloc(sizeof(float) * n), *w = malloc(sizeof(float) * 3 * n);
+    float *wi1 = malloc(sizeof(float) * 3 * n), *pdf1 = malloc(sizeof(float) * n), *w1 = malloc(sizeof(float) * 3 * n);
+    float *p_batch = malloc(sizeof(float) * n), *p_single = malloc(sizeof(float) * n);
+    uint32_t h = 12345u + mode;
+    for (size_t k = 0; k < n; k++) {
+        direction((uint32_t)(3 * k + mode), wo + 3 * k);
+        direction((uint32_t)(3 * k + 1 + mode), wi_in + 3 * k);
+        h = h * 1664525u + 1013904223u;
+        u[2 * k] = (float)(h >> 8) / 16777216.0f;
+        h = h * 1664525u + 1013904223u;
+        u[2 * k + 1] = (float)(h >> 8) / 16777216.0f;
+        float *edge = (k % 2) ? wo + 3 * k : wi_in + 3 * k;
+        switch (k % 11) {
+        case 0: edge[2] = -edge[2]; break;           /* below the horizon */
+        case 1: edge[0] = NAN; break;                 /* NaN */
+        case 2: edge[0] = edge[1] = edge[2] = 0; break; /* zero */
+        case 3: edge[2] = 0; break;                   /* on the horizon */
+        case 4: u[2 * k] = NAN; break;
+        case 5: u[2 * k + 1] = 1.5f; u[2 * k] = -0.25f; break;
+        case 6: edge[0] *= 1e20f; edge[1] *= 1e20f; edge[2] *= 1e20f; break; /* far from unit */
+        case 7: edge[2] = INFINITY; break;
+        default: break;
+        }
+    }
+    CHECK(gpb_material_sample_batch(m, n, wo, u, wi, pdf, w) == GPB_OK, "sample_batch");
+    CHECK(gpb_material_pdf_batch(m, n, wo, wi_in, p_batch) == GPB_OK, "pdf_batch");
+    int sampled = 0;
+    for (size_t k = 0; k < n; k++) {
+        CHECK(gpb_material_sample(m, wo + 3 * k, u + 2 * k, wi1 + 3 * k, pdf1 + k, w1 + 3 * k) == GPB_OK, "sample");
+        p_single[k] = gpb_material_pdf(m, wo + 3 * k, wi_in + 3 * k);
+        if (pdf1[k] > 0) sampled++;
+    }
+    CHECK(memcmp(wi, wi1, sizeof(float) * 3 * n) == 0 && memcmp(pdf, pdf1, sizeof(float) * n) == 0 &&
+              memcmp(w, w1, sizeof(float) * 3 * n) == 0,
+          "mode %u: sample_batch differs from gpb_material_sample", mode);
+    CHECK(memcmp(p_batch, p_single, sizeof(float) * n) == 0, "mode %u: pdf_batch differs from gpb_material_pdf", mode);
+    CHECK(sampled > (int)n / 2, "mode %u: only %d of %zu rows sampled", mode, sampled, n);
+    /* n = 0 touches nothing; NULL arrays are refused whatever n is. */
+    CHECK(gpb_material_sample_batch(m, 0, wo, u, wi, pdf, w) == GPB_OK, "sample_batch n = 0");
+    CHECK(gpb_material_pdf_batch(m, 0, wo, wi_in, p_batch) == GPB_OK, "pdf_batch n = 0");
+    CHECK(gpb_material_sample_batch(m, 0, wo, NULL, wi, pdf, w) == GPB_NULL_POINTER, "sample_batch NULL u");
+    CHECK(gpb_material_sample_batch(m, 1, wo, u, wi, pdf, NULL) == GPB_NULL_POINTER, "sample_batch NULL weight");
+    CHECK(gpb_material_pdf_batch(m, 1, wo, wi_in, NULL) == GPB_NULL_POINTER, "pdf_batch NULL pdf");
+    CHECK(gpb_material_sample_batch(m, SIZE_MAX / 4, wo, u, wi, pdf, w) == GPB_INVALID_ARGUMENT, "sample_batch huge n");
+    CHECK(gpb_material_pdf_batch(m, SIZE_MAX / 4, wo, wi_in, p_batch) == GPB_INVALID_ARGUMENT, "pdf_batch huge n");
+    free(wo); free(wi_in); free(u); free(wi); free(pdf); free(w); free(wi1); free(pdf1); free(w1);
+    free(p_batch); free(p_single);
+}
+
 /* GPB_BAKE_NONE, FULL and LAZY give the same BRDF (LAZY bit for bit FULL's, also from four
  * threads at once on one material), and every one samples: weight = eval cos / pdf, and the
  * pdf the sample reports is gpb_material_pdf's. */
-static void bake_modes_and_sampling(GpbModel *model, uint32_t dim) {
-    float a[16], b[16], mid[16];
-    uint32_t n = gpb_model_material_count(model);
+static void bake_modes_and_sampling(GpbModel *model, size_t dim) {
+    double a[16], b[16], mid[16];
+    size_t n = gpb_model_material_count(model);
     gpb_model_latent_point(model, 0, a, dim);
     gpb_model_latent_point(model, n - 1, b, dim);
-    for (uint32_t k = 0; k < dim; k++) mid[k] = 0.4f * a[k] + 0.6f * b[k];
+    for (size_t k = 0; k < dim; k++) mid[k] = 0.4 * a[k] + 0.6 * b[k];
     GpbMaterialOptions o = gpb_material_options_default();
     CHECK(o.bake == GPB_BAKE_NONE, "the default does not bake");
     o.bake = 3;
@@ -323,6 +432,7 @@ static void bake_modes_and_sampling(GpbModel *model, uint32_t dim) {
             }
             CHECK(missing == 0 && bad_pdf == 0 && bad_weight == 0,
                   "mode %u: %d missing, %d bad pdfs, %d bad weights", mode, missing, bad_pdf, bad_weight);
+            batches_equal_single_calls(m[mode], mode);
         }
         float below[3] = {0, 0, -1}, up[3] = {0, 0, 1}, u[2] = {0.5f, 0.5f}, wi[3], pdf = 1, w[3] = {1, 1, 1};
         CHECK(gpb_material_sample(m[2], below, u, wi, &pdf, w) == GPB_OK && pdf == 0 && w[0] == 0,
@@ -347,8 +457,9 @@ int main(int argc, char **argv) {
     GpbModel *model = NULL;
     CHECK(gpb_model_open(argv[1], &model) == GPB_OK, "open %s", argv[1]);
     if (model) {
-        uint32_t dim = gpb_model_latent_dim(model);
-        CHECK(dim >= 1 && dim <= 16, "dim %u", dim);
+        size_t dim = gpb_model_latent_dim(model);
+        CHECK(dim >= 1 && dim <= 16, "dim %zu", dim);
+        options_struct_size(model, dim);
         bad_materials(model, dim);
         training_points(model, dim, argv[4]);
         bake_modes_and_sampling(model, dim);

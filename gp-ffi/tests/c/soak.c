@@ -92,11 +92,11 @@ static void *churner(void *arg) {
     while (now() < end) {
         GpbModel *model = NULL;
         if (gpb_model_open(model_path, &model) != GPB_OK) fail("open", 0);
-        uint32_t dim = gpb_model_latent_dim(model);
-        float latent[16] = {0};
+        size_t dim = gpb_model_latent_dim(model);
+        double latent[16] = {0};
         if (gpb_model_latent_point(model, rounds % gpb_model_material_count(model), latent, dim) != GPB_OK)
             fail("latent_point", 0);
-        latent[0] += 0.1f * (float)(id + 1);
+        latent[0] += 0.1 * (double)(id + 1);
         GpbMaterialOptions o = gpb_material_options_default();
         o.bake = rounds % 3;
         GpbMaterial *m = NULL, *n = NULL;
@@ -130,11 +130,11 @@ int main(int argc, char **argv) {
 
     GpbModel *model = NULL;
     if (gpb_model_open(model_path, &model) != GPB_OK) fail("open", 0);
-    uint32_t dim = gpb_model_latent_dim(model);
-    float a[16] = {0}, b[16] = {0}, latent[16] = {0};
+    size_t dim = gpb_model_latent_dim(model);
+    double a[16] = {0}, b[16] = {0}, latent[16] = {0};
     gpb_model_latent_point(model, 0, a, dim);
     gpb_model_latent_point(model, 1, b, dim);
-    for (uint32_t k = 0; k < dim; k++) latent[k] = 0.5f * (a[k] + b[k]);
+    for (size_t k = 0; k < dim; k++) latent[k] = 0.5 * (a[k] + b[k]);
     for (unsigned m = 0; m < 3; m++) {
         GpbMaterialOptions o = gpb_material_options_default();
         o.bake = m;  // GPB_BAKE_NONE, GPB_BAKE_FULL, GPB_BAKE_LAZY

@@ -154,20 +154,14 @@ pub fn last_error() -> String {
 /// A material made through the C API with `options`: the pointer, or the failing status.
 pub fn material_with(
     model: *const gpbrdf::model::GpbModel,
-    latent: &[f32],
+    latent: &[f64],
     options: &gpbrdf::material::GpbMaterialOptions,
 ) -> Result<*mut gpbrdf::material::GpbMaterial, gpbrdf::error::GpbStatus> {
     let mut m: *mut gpbrdf::material::GpbMaterial = std::ptr::null_mut();
-    // SAFETY: `model` is live (the callers' contract), `latent` holds `len` floats, and the
+    // SAFETY: `model` is live (the callers' contract), `latent` holds `len` doubles, and the
     // options and out-pointer are valid.
     let status = unsafe {
-        gpbrdf::material::gpb_material_new(
-            model,
-            latent.as_ptr(),
-            latent.len() as u32,
-            options,
-            &mut m,
-        )
+        gpbrdf::material::gpb_material_new(model, latent.as_ptr(), latent.len(), options, &mut m)
     };
     if status == gpbrdf::error::GPB_OK {
         Ok(m)
