@@ -101,10 +101,8 @@ fn null_arrays_empty_batches_bad_paths_and_the_bake_file() {
     assert!(last_error().contains("UTF-8"), "{}", last_error());
     let missing = CString::new("/nonexistent/folder/bake.binary").unwrap();
     // SAFETY: as above.
-    assert_eq!(
-        unsafe { gpb_material_write_merl(m, missing.as_ptr()) },
-        GPB_IO
-    );
+    let status = unsafe { gpb_material_write_merl(m, missing.as_ptr()) };
+    assert_eq!(status, GPB_IO);
     assert!(
         last_error().contains("/nonexistent/folder"),
         "{}",
@@ -209,10 +207,8 @@ fn bake_and_table_shape() {
     let file = dir.join("baked.binary");
     let c_file = CString::new(file.as_os_str().as_bytes()).unwrap();
     // SAFETY: live material, NUL-terminated path.
-    assert_eq!(
-        unsafe { gpb_material_write_merl(m, c_file.as_ptr()) },
-        GPB_OK
-    );
+    let status = unsafe { gpb_material_write_merl(m, c_file.as_ptr()) };
+    assert_eq!(status, GPB_OK);
     let merl = MerlFile::read(&file).unwrap();
     let bins = 10 * 10 * 20;
     for (k, v) in values.iter().enumerate() {

@@ -169,9 +169,9 @@ fn latent_points(m: *mut GpbModel) -> PyResult<(usize, usize, Vec<f64>)> {
     let mut values = Vec::with_capacity(n * d);
     let mut point = vec![0.0f64; d];
     for i in 0..n {
-        // SAFETY: a live model and d writable floats.
+        // SAFETY: a live model and d writable doubles.
         check(unsafe { gpb_model_latent_point(m, i, point.as_mut_ptr(), d) })?;
-        values.extend(point.iter().map(|v| *v as f64));
+        values.extend_from_slice(&point);
     }
     Ok((n, d, values))
 }

@@ -47,7 +47,7 @@ def database(tmp_path_factory):
 class Options(ctypes.Structure):
     """GpbMaterialOptions, as include/gpbrdf.h declares it."""
 
-    _fields_ = [("capacity", ctypes.c_uint32), ("threshold", ctypes.c_double),
+    _fields_ = [("struct_size", ctypes.c_size_t), ("capacity", ctypes.c_size_t), ("threshold", ctypes.c_double),
                 ("interpolation", ctypes.c_uint32), ("clamp_negative", ctypes.c_bool),
                 ("bake", ctypes.c_uint32)]
 
@@ -62,11 +62,13 @@ class CApi:
         lib = ctypes.CDLL(str(_built("libgpbrdf.so", "GPBRDF_LIB")))
         P = ctypes.c_void_p
         F = ctypes.POINTER(ctypes.c_float)
+        D = ctypes.POINTER(ctypes.c_double)
         lib.gpb_model_open.argtypes = [ctypes.c_char_p, ctypes.POINTER(P)]
         lib.gpb_model_open.restype = ctypes.c_uint32
         lib.gpb_model_free.argtypes = [P]
-        lib.gpb_material_options_default.restype = Options
-        lib.gpb_material_new.argtypes = [P, F, ctypes.c_uint32, ctypes.POINTER(Options), ctypes.POINTER(P)]
+        lib.gpb_material_options_init.argtypes = [ctypes.POINTER(Options), ctypes.c_size_t]
+        lib.gpb_material_options_init.restype = ctypes.c_uint32
+        lib.gpb_material_new.argtypes = [P, D, ctypes.c_size_t, ctypes.POINTER(Options), ctypes.POINTER(P)]
         lib.gpb_material_new.restype = ctypes.c_uint32
         lib.gpb_material_free.argtypes = [P]
         lib.gpb_material_eval_batch.argtypes = [P, ctypes.c_size_t, F, F, F]
@@ -84,11 +86,13 @@ class CApi:
     def material(self, model_path, latent, bake="none"):
         model = ctypes.c_void_p()
         assert self.lib.gpb_model_open(str(model_path).encode(), ctypes.byref(model)) == 0
-        latent = np.ascontiguousarray(latent, dtype=np.float32)
-        options = self.lib.gpb_material_options_default()
+        latent = np.ascontiguousarray(latent, dtype=np.float64)
+        options = Options()
+        assert self.lib.gpb_material_options_init(ctypes.byref(options), ctypes.sizeof(Options)) == 0
         options.bake = BAKES[bake]
         m = ctypes.c_void_p()
-        status = self.lib.gpb_material_new(model, self.ptr(latent), len(latent), ctypes.byref(options),
+        status = self.lib.gpb_material_new(model, latent.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
+                                           len(latent), ctypes.byref(options),
                                            ctypes.byref(m))
         assert status == 0
         self.lib.gpb_model_free(model)

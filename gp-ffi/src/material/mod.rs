@@ -1,6 +1,7 @@
 //! `GpbMaterial`: a material at a latent point. This file is the object and its lifecycle
-//! (made, freed, its rows and error bounds); the calls on it are by topic: [`options`] (how it
-//! is made), [`eval`], [`sampling`], [`bake`] (tables and MERL files) and [`attachment`].
+//! (made, freed, its rows and error bounds); the calls on it are by topic, in private modules
+//! re-exported here: `options` (how it is made, `GpbMaterialOptions`), `eval`, `sampling`,
+//! `bake` (tables and MERL files) and `attachment`.
 
 mod attachment;
 mod bake;
