@@ -47,9 +47,10 @@ typedef uint32_t GpbStatus;
 // this struct keeps working. A `struct_size` smaller than `offsetof(capacity) +
 // sizeof(capacity)` (the first field after `struct_size`), or above 4096, is
 // GPB_INVALID_ARGUMENT; so is a struct larger than this library's whose bytes past this
-// library's size are not all zero (fields this library does not know). Fields are only ever
-// appended, each starting at or past the previous version's size, and a later field's zero
-// means its default.
+// library's size are not all zero (fields this library does not know). Both functions above
+// write every byte of the struct, padding included, so a struct started from them passes.
+// Fields are only ever appended, each starting at or past the previous version's size and
+// leaving no padding after it, and a later field's zero means its default.
 typedef struct GpbMaterialOptions {
   // sizeof(GpbMaterialOptions) as the caller compiled it (set by the two functions above).
   size_t struct_size;
@@ -250,9 +251,10 @@ GpbStatus gpb_material_sample(const struct GpbMaterial *material,
 
 // Samples `n` directions at once: row k (floats 3k to 3k + 2 of `wo`, `wi`, `weight`; 2k and
 // 2k + 1 of `u`; `pdf[k]`) is exactly what `gpb_material_sample` gives for row k of `wo` and
-// `u`, bit for bit, for a fraction of the calls' cost. The outputs must not overlap each other
-// or the inputs. NULL arrays are GPB_NULL_POINTER, even for n = 0; an `n` whose arrays would
-// exceed the address space is GPB_INVALID_ARGUMENT.
+// `u`, bit for bit: one call instead of n for callers whose every call costs (Python, a
+// wavefront renderer); per row it costs what the single call does. The outputs must not
+// overlap each other or the inputs. NULL arrays are GPB_NULL_POINTER, even for n = 0; an `n`
+// whose arrays would exceed the address space is GPB_INVALID_ARGUMENT.
 //
 // # Safety
 // `material` is NULL or live; `wo`, `wi`, `weight` are NULL or valid for `n` × 3 floats, `u`

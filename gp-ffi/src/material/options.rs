@@ -4,7 +4,9 @@
 //! the fields that lie wholly inside that size and takes defaults for the rest, so a program
 //! built against an older, shorter header keeps working; a newer, longer struct is accepted when
 //! every byte this library does not know is zero (the rule of Linux's `copy_struct_from_user`).
-//! Fields are only ever appended, each starting at or past the previous version's size.
+//! Fields are only ever appended, each starting at or past the previous version's size and
+//! without implicit padding after it (an older library checks those bytes are zero; a struct
+//! copy need not preserve padding).
 
 use std::mem::{offset_of, size_of};
 
@@ -39,9 +41,10 @@ pub const GPB_BAKE_LAZY: u32 = 2;
 /// this struct keeps working. A `struct_size` smaller than `offsetof(capacity) +
 /// sizeof(capacity)` (the first field after `struct_size`), or above 4096, is
 /// GPB_INVALID_ARGUMENT; so is a struct larger than this library's whose bytes past this
-/// library's size are not all zero (fields this library does not know). Fields are only ever
-/// appended, each starting at or past the previous version's size, and a later field's zero
-/// means its default.
+/// library's size are not all zero (fields this library does not know). Both functions above
+/// write every byte of the struct, padding included, so a struct started from them passes.
+/// Fields are only ever appended, each starting at or past the previous version's size and
+/// leaving no padding after it, and a later field's zero means its default.
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct GpbMaterialOptions {

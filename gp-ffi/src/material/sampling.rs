@@ -146,9 +146,10 @@ pub unsafe extern "C" fn gpb_material_sample(
 
 /// Samples `n` directions at once: row k (floats 3k to 3k + 2 of `wo`, `wi`, `weight`; 2k and
 /// 2k + 1 of `u`; `pdf[k]`) is exactly what `gpb_material_sample` gives for row k of `wo` and
-/// `u`, bit for bit, for a fraction of the calls' cost. The outputs must not overlap each other
-/// or the inputs. NULL arrays are GPB_NULL_POINTER, even for n = 0; an `n` whose arrays would
-/// exceed the address space is GPB_INVALID_ARGUMENT.
+/// `u`, bit for bit: one call instead of n for callers whose every call costs (Python, a
+/// wavefront renderer); per row it costs what the single call does. The outputs must not
+/// overlap each other or the inputs. NULL arrays are GPB_NULL_POINTER, even for n = 0; an `n`
+/// whose arrays would exceed the address space is GPB_INVALID_ARGUMENT.
 ///
 /// # Safety
 /// `material` is NULL or live; `wo`, `wi`, `weight` are NULL or valid for `n` × 3 floats, `u`
