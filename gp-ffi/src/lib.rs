@@ -23,7 +23,5 @@ mod ptr;
 /// The library version, e.g. "gpbrdf 0.1.0" (static, NUL-terminated).
 #[no_mangle]
 pub extern "C" fn gpb_version() -> *const core::ffi::c_char {
-    concat!("gpbrdf ", env!("CARGO_PKG_VERSION"), "\0")
-        .as_ptr()
-        .cast()
+    ptr::c_chars(concat!("gpbrdf ", env!("CARGO_PKG_VERSION"), "\0").as_bytes())
 }

@@ -191,7 +191,7 @@ unsafe fn name_of(
     // SAFETY: NULL or live, by this function's contract.
     unsafe {
         query(model, std::ptr::null(), |m| {
-            name(m).map_or(std::ptr::null(), |s| s.as_ptr().cast())
+            name(m).map_or(std::ptr::null(), ptr::c_chars)
         })
     }
 }

@@ -145,6 +145,22 @@ pub(crate) unsafe fn bytes_of<'a, T>(p: *const T, len: usize) -> &'a [u8] {
     unsafe { std::slice::from_raw_parts(p.cast::<u8>(), len) }
 }
 
+/// The first `len` bytes of the object at `p`, writable.
+///
+/// # Safety
+/// `p` is non-null and writable for `len` bytes (at most `isize::MAX`), and nothing else reaches
+/// them while the slice lives.
+pub(crate) unsafe fn bytes_of_mut<'a, T>(p: *mut T, len: usize) -> &'a mut [u8] {
+    // SAFETY: by this function's contract; any byte may be written as a u8.
+    unsafe { std::slice::from_raw_parts_mut(p.cast::<u8>(), len) }
+}
+
+/// A NUL-terminated string the library owns, as C's `const char *` (no copy).
+pub(crate) fn c_chars(nul_terminated: &[u8]) -> *const c_char {
+    debug_assert_eq!(nul_terminated.last(), Some(&0));
+    nul_terminated.as_ptr().cast()
+}
+
 /// The NUL-terminated string at `p`.
 ///
 /// # Safety

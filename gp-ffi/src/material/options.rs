@@ -129,7 +129,7 @@ pub unsafe extern "C" fn gpb_material_options_init(
         // SAFETY: non-null and writable for `struct_size` bytes by the contract, so for the
         // `known` bytes copied and the zeroed tail past them.
         unsafe {
-            let out = ptr::slice_mut(opts.cast::<u8>(), struct_size);
+            let out = ptr::bytes_of_mut(opts, struct_size);
             out[..known].copy_from_slice(&bytes[..known]);
             out[known..].fill(0);
         }
