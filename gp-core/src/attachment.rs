@@ -1,7 +1,7 @@
 //! Attachments: per-material vectors a model carries besides its BRDFs (directional albedo,
 //! pre-rendered images, basis coefficients), interpolated with a material's own kriging weights,
 //! `a(x) = ā (1 − Σ wᵢ) + Σ wᵢ aᵢ`, so exact at the training points
-//! ([`crate::format`] has the layout).
+//! (`docs/FORMATS.md` has the layout).
 //!
 //! Use [`Material::attachment`] for the value at a material's point: it applies the material's
 //! kept rows, so a truncated material's attachments stay consistent with its BRDF, and
@@ -10,7 +10,7 @@
 //! the interpolated BRDF (an interpolated albedo is not the albedo of the interpolated BRDF).
 //!
 //! ```
-//! # fn demo(model: &gp_core::Model<'_>, m: &gp_core::Material<'_, 32>) -> Result<(), gp_core::Error> {
+//! # fn demo(model: &gp_core::Model<'_>, m: &gp_core::ExactMaterial<'_>) -> Result<(), gp_core::Error> {
 //! if let Some(a) = model.attachment_index("albedo") {
 //!     let mut albedo = [0.0f32; 64];
 //!     let len = model.attachment_len(a);

@@ -8,11 +8,10 @@
 //! - [`TableBrdf`] gives a [`MerlTable`] its lookup mode, [`FnBrdf`] makes a closure a BRDF.
 //!
 //! Implemented by [`crate::Material`], [`TableBrdf`] (and so [`crate::BakedMaterial`]) and
-//! [`FnBrdf`]. Sampling any of them is [`crate::sampling`]'s.
+//! [`FnBrdf`]. [`Sampler`](crate::Sampler) samples any of them.
 //!
 //! ```
-//! use gp_core::brdf::{Brdf, FnBrdf, TableBrdf};
-//! use gp_core::{Interpolation, MerlTable, TableShape, MERL_SCALES};
+//! use gp_core::{Brdf, FnBrdf, Interpolation, MerlTable, TableBrdf, TableShape, MERL_SCALES};
 //!
 //! fn albedo_at_normal(b: &impl Brdf) -> f64 {
 //!     b.eval_f64([0.0, 0.0, 1.0], [0.0, 0.0, 1.0])[0] * core::f64::consts::PI

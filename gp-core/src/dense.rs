@@ -1,7 +1,7 @@
 //! The dense lookup kernel: one bin's contiguous block of all N rows against per-row f32
 //! coefficients.
 //!
-//! In a bin-major model (`gp_core::format::Layout::BinMajor`, the default) the N rows of a
+//! In a bin-major model (`Layout::BinMajor`, the default) the N rows of a
 //! bin are one block, `[row · 3 + channel]`, 12·N bytes in f32 (1.2 KB at N = 100) or 6·N in
 //! f16. A [`Material`](crate::Material) that keeps most rows blends such a block with one f32
 //! coefficient per value (the row's coefficient repeated for its three channels, 0 for dropped
@@ -17,27 +17,15 @@
 //! crate::Material::eval_batch) requests the blocks of lookups a few ahead while it blends the
 //! current one, and a bake the blocks 32 bins ahead of the one it blends. It is this crate's one
 //! use of `unsafe` (`core::arch`'s prefetch hint, x86-64 only; elsewhere it does nothing).
-//!
-//! ```
-//! use gp_core::dense::{blend, Block};
-//!
-//! // Two rows: (1, 2, 3) and (10, 20, 30) sr⁻¹, with coefficients 0.5 and 0.25.
-//! let values: Vec<u8> = [1.0f32, 2.0, 3.0, 10.0, 20.0, 30.0]
-//!     .iter()
-//!     .flat_map(|v| v.to_le_bytes())
-//!     .collect();
-//! let coefficients = [0.5f32, 0.5, 0.5, 0.25, 0.25, 0.25];
-//! assert_eq!(blend(Block::F32(&values), &coefficients), [3.0, 6.0, 9.0]);
-//! ```
 
 use wide::f32x8;
 
 /// Accumulator lanes: a multiple of 3 (channels) and of 8 (f32 in an AVX register).
-pub const LANES: usize = 24;
+pub(crate) const LANES: usize = 24;
 
 /// One bin's stored values of every row, `[row · 3 + channel]`, as little-endian bytes.
 #[derive(Clone, Copy, Debug)]
-pub enum Block<'a> {
+pub(crate) enum Block<'a> {
     /// 4 bytes a value.
     F32(&'a [u8]),
     /// 2 bytes a value (IEEE binary16).
@@ -47,7 +35,7 @@ pub enum Block<'a> {
 /// Σ over the block's values of `coefficients[k] · value[k]`, per channel (k mod 3). Values
 /// beyond the shorter of the two are ignored.
 #[inline]
-pub fn blend(block: Block<'_>, coefficients: &[f32]) -> [f32; 3] {
+pub(crate) fn blend(block: Block<'_>, coefficients: &[f32]) -> [f32; 3] {
     match block {
         Block::F32(bytes) => blend_with::<4, { 4 * LANES }>(bytes, coefficients, |v| {
             f32::from_le_bytes([v[0], v[1], v[2], v[3]])
@@ -61,7 +49,7 @@ pub fn blend(block: Block<'_>, coefficients: &[f32]) -> [f32; 3] {
 /// Asks the memory system for every cache line of `bytes` without waiting for them: a hint,
 /// which changes no value and no bit of any result, only when the lines arrive.
 #[inline(always)]
-pub fn prefetch(bytes: &[u8]) {
+pub(crate) fn prefetch(bytes: &[u8]) {
     #[cfg(all(target_arch = "x86_64", target_feature = "sse"))]
     for line in bytes.chunks(64) {
         // SAFETY: `_mm_prefetch` is unsafe only because it needs the SSE target feature, which
@@ -148,6 +136,17 @@ fn blend_with<const BYTES: usize, const CHUNK: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two rows, (1, 2, 3) and (10, 20, 30) sr⁻¹, with coefficients 0.5 and 0.25.
+    #[test]
+    fn blend_of_two_rows() {
+        let mut values = [0u8; 24];
+        for (k, v) in [1.0f32, 2.0, 3.0, 10.0, 20.0, 30.0].iter().enumerate() {
+            values[4 * k..4 * k + 4].copy_from_slice(&v.to_le_bytes());
+        }
+        let coefficients = [0.5f32, 0.5, 0.5, 0.25, 0.25, 0.25];
+        assert_eq!(blend(Block::F32(&values), &coefficients), [3.0, 6.0, 9.0]);
+    }
 
     /// Every binary16 value, against the `half` crate's conversion.
     #[test]

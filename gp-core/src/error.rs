@@ -5,6 +5,9 @@
 
 use core::fmt;
 
+/// The MERL header's three dimensions, in order (what [`Error::MerlDimension`]'s `axis` names).
+const AXES: [&str; 3] = ["theta_h", "theta_d", "phi_d"];
+
 /// Everything that can go wrong in `gp-core`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
@@ -199,7 +202,7 @@ impl fmt::Display for Error {
             Error::MerlDimension { axis, value } => write!(
                 f,
                 "header dimension {} = {value} is not positive",
-                crate::merl::AXES[(axis as usize).min(2)]
+                AXES[(axis as usize).min(2)]
             ),
             Error::MerlFileSize {
                 dims,

@@ -1,5 +1,8 @@
-//! The `.gpb` model file format (docs/DESIGN.md §4), shared by the writer (`gp-train`) and the
-//! zero-copy reader ([`crate::model::Model`]).
+//! The `.gpb` model file format, shared by the writer (`gp-train`) and the zero-copy reader
+//! ([`Model`](crate::Model)); public as [`gp_core::host::format`](crate::host::format).
+//!
+//! [docs/FORMATS.md](../../docs/FORMATS.md) is the one spec of `.gpb`; this module is its code,
+//! and the summary below follows it.
 //!
 //! ```text
 //! offset  size  what
@@ -255,7 +258,7 @@ pub const fn fnv1a64(bytes: &[u8]) -> u64 {
 }
 
 /// FNV-1a continued from a previous state (hash a stream in pieces).
-pub const fn fnv1a64_continue(mut state: u64, bytes: &[u8]) -> u64 {
+pub(crate) const fn fnv1a64_continue(mut state: u64, bytes: &[u8]) -> u64 {
     let mut i = 0;
     while i < bytes.len() {
         state ^= bytes[i] as u64;

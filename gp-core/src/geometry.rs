@@ -42,13 +42,13 @@ pub struct HalfDiff {
 
 /// (θh, θd, φd): what an isotropic table is indexed by, as [`HalfDiff`] has them.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct IsotropicAngles {
+pub(crate) struct IsotropicAngles {
     /// Polar angle of the half vector, in [0, π/2].
-    pub theta_h: f64,
+    pub(crate) theta_h: f64,
     /// Polar angle of ωi in the half-vector frame.
-    pub theta_d: f64,
+    pub(crate) theta_d: f64,
     /// Azimuth of ωi in the half-vector frame, in [-π, π].
-    pub phi_d: f64,
+    pub(crate) phi_d: f64,
 }
 
 impl IsotropicAngles {
@@ -58,7 +58,7 @@ impl IsotropicAngles {
     /// within 1e-6 rad of the f64 one). A lookup's bin then differs from the MERL reference's
     /// only for angles that close to a bin edge (`tests::fast_bins_match_the_reference`
     /// counts them). Same errors as [`HalfDiff::from_directions`].
-    pub fn from_directions(wi: [f32; 3], wo: [f32; 3]) -> Result<Self, Error> {
+    pub(crate) fn from_directions(wi: [f32; 3], wo: [f32; 3]) -> Result<Self, Error> {
         let f = HalfFrame::of(wi.map(f64::from), wo.map(f64::from))?;
         let [dx, dy, dz] = f.d;
         let atan2 = |y: f64, x: f64| libm::atan2f(y as f32, x as f32) as f64;
@@ -109,7 +109,7 @@ fn dot(a: Vec3, b: Vec3) -> f64 {
 }
 
 /// Normalises `v`, rejecting non-finite and zero-length vectors.
-pub fn normalize(v: Vec3) -> Result<Vec3, Error> {
+fn normalize(v: Vec3) -> Result<Vec3, Error> {
     if !(v[0].is_finite() && v[1].is_finite() && v[2].is_finite()) {
         return Err(Error::NonFiniteDirection);
     }
@@ -139,7 +139,7 @@ impl HalfDiff {
     }
 
     /// The three angles an isotropic table is indexed by.
-    pub fn isotropic(&self) -> IsotropicAngles {
+    pub(crate) fn isotropic(&self) -> IsotropicAngles {
         IsotropicAngles {
             theta_h: self.theta_h,
             theta_d: self.theta_d,

@@ -1,17 +1,12 @@
-//! The covariance function and kriging weights `w(x) = K⁻¹ k(x)` (docs/DESIGN.md §2), computed in f64
-//! from the model's stored Cholesky factor, without allocation.
+//! The covariance function `c(x, x') = exp(-|x - x'|² / 2)` and kriging weights
+//! `w(x) = K⁻¹ k(x)` (docs/DESIGN.md §2), computed in f64 from the model's stored Cholesky
+//! factor, without allocation.
 
 use crate::error::Error;
 use crate::model::Model;
 
-/// `c(x, x') = exp(-|x - x'|² / 2)` for points given as slices of equal length.
-pub fn covariance(a: &[f64], b: &[f64]) -> f64 {
-    let r2: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
-    libm::exp(-0.5 * r2)
-}
-
 /// Checks a latent point against the model: right dimension, every coordinate finite.
-pub fn check_latent(model: &Model<'_>, latent: &[f64]) -> Result<(), Error> {
+pub(crate) fn check_latent(model: &Model<'_>, latent: &[f64]) -> Result<(), Error> {
     if latent.len() != model.latent_dim() {
         return Err(Error::DimensionMismatch {
             expected: model.latent_dim() as u32,
@@ -27,7 +22,7 @@ pub fn check_latent(model: &Model<'_>, latent: &[f64]) -> Result<(), Error> {
 /// Whether `query` is training point `point` up to f32 rounding: renderers and the C API pass
 /// latent points as f32, and a training point must still reproduce its material exactly (the
 /// nugget makes `m` discontinuous there, so "almost equal" would not be close).
-pub fn same_point(point: &[f64], query: &[f64]) -> bool {
+pub(crate) fn same_point(point: &[f64], query: &[f64]) -> bool {
     point
         .iter()
         .zip(query)
@@ -58,7 +53,7 @@ pub fn nugget_bump(r2: f64, nearest2: f64) -> f64 {
 /// [`nugget_bump`], so at a training point `k` is exactly column i of K, the weights are `e_i`,
 /// and they are continuous around it. That case is returned exactly rather than through the
 /// solve (a material at a training point reproduces it bit for bit). "x == x_i" allows f32
-/// rounding of each coordinate ([`same_point`]).
+/// rounding of each coordinate.
 pub fn kriging_weights(model: &Model<'_>, latent: &[f64], out: &mut [f64]) -> Result<(), Error> {
     check_latent(model, latent)?;
     let n = model.material_count();

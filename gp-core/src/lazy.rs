@@ -10,15 +10,15 @@
 //! [`Material::bake_block`] and publishes it (release); a thread that meets a block being filled
 //! does not wait but computes its one bin the same way, which gives the same bits. So a lookup
 //! never blocks and always returns what the full bake holds. The caller provides both arrays
-//! (zeroed: [`values_len`] and [`blocks_len`] elements).
+//! (zeroed: [`lazy_values_len`] and [`lazy_blocks_len`] elements).
 //!
 //! ```
-//! # use gp_core::lazy::{blocks_len, values_len, LazyBake};
+//! # use gp_core::{lazy_blocks_len, lazy_values_len, LazyBake};
 //! # use core::sync::atomic::{AtomicU32, AtomicU8};
 //! # fn demo<const M: usize>(material: &gp_core::Material<'_, M>) {
-//! let bins = material.model().shape().bins();
-//! let values: Vec<AtomicU32> = (0..values_len(bins)).map(|_| AtomicU32::new(0)).collect();
-//! let blocks: Vec<AtomicU8> = (0..blocks_len(bins)).map(|_| AtomicU8::new(0)).collect();
+//! let bins = material.model().table_shape().bins();
+//! let values: Vec<AtomicU32> = (0..lazy_values_len(bins)).map(|_| AtomicU32::new(0)).collect();
+//! let blocks: Vec<AtomicU8> = (0..lazy_blocks_len(bins)).map(|_| AtomicU8::new(0)).collect();
 //! let lazy = LazyBake::new(material, &values, &blocks).unwrap();
 //! let rgb = lazy.eval([0.0, 0.6, 0.8], [0.0, -0.6, 0.8]);
 //! # let _ = rgb;
@@ -46,12 +46,12 @@ pub struct LazyBake<'s, 'm, 'a, const M: usize> {
 }
 
 /// `AtomicU32`s the lazy table of a model with `bins` bins needs: 3 per bin.
-pub const fn values_len(bins: usize) -> usize {
+pub const fn lazy_values_len(bins: usize) -> usize {
     3 * bins
 }
 
-/// `AtomicU8` block states it needs: one per [`BAKE_BLOCK`] bins.
-pub const fn blocks_len(bins: usize) -> usize {
+/// `AtomicU8` block states it needs: one per block of 256 bins.
+pub const fn lazy_blocks_len(bins: usize) -> usize {
     bins.div_ceil(BAKE_BLOCK)
 }
 
@@ -63,10 +63,10 @@ impl<'s, 'm, 'a, const M: usize> LazyBake<'s, 'm, 'a, M> {
         values: &'s [AtomicU32],
         blocks: &'s [AtomicU8],
     ) -> Result<Self, Error> {
-        let bins = material.model().shape().bins();
+        let bins = material.model().table_shape().bins();
         for (needed, actual) in [
-            (values_len(bins), values.len()),
-            (blocks_len(bins), blocks.len()),
+            (lazy_values_len(bins), values.len()),
+            (lazy_blocks_len(bins), blocks.len()),
         ] {
             if needed != actual {
                 return Err(Error::LengthMismatch {
@@ -88,8 +88,8 @@ impl<'s, 'm, 'a, const M: usize> LazyBake<'s, 'm, 'a, M> {
         self.fill_blocks(0..self.blocks.len());
     }
 
-    /// Fills the blocks in `blocks` (indices of [`BAKE_BLOCK`]-bin blocks, clipped to
-    /// [`blocks_len`]) not yet filled: threads given disjoint ranges bake in parallel, and the
+    /// Fills the blocks in `blocks` (indices of 256-bin blocks, clipped to
+    /// [`lazy_blocks_len`]) not yet filled: threads given disjoint ranges bake in parallel, and the
     /// result is the same bits whoever fills a block.
     pub fn fill_blocks(&self, blocks: core::ops::Range<usize>) {
         for k in blocks.start..blocks.end.min(self.blocks.len()) {
@@ -122,7 +122,7 @@ impl<'s, 'm, 'a, const M: usize> LazyBake<'s, 'm, 'a, M> {
                     .compare_exchange(EMPTY, FILLING, Ordering::Acquire, Ordering::Relaxed)
                     .is_ok() =>
             {
-                let bins = self.material.model().shape().bins();
+                let bins = self.material.model().table_shape().bins();
                 let start = k * BAKE_BLOCK;
                 let len = BAKE_BLOCK.min(bins - start);
                 let mut acc = [0.0f64; 3 * BAKE_BLOCK];
@@ -141,9 +141,10 @@ impl<'s, 'm, 'a, const M: usize> LazyBake<'s, 'm, 'a, M> {
         acc.map(|v| v as f32)
     }
 
-    /// The lookup at angles `hd`, as the full bake's [`crate::BakedMaterial`] gives it.
-    pub fn lookup(&self, hd: &HalfDiff) -> [f32; 3] {
-        let shape = self.material.model().shape();
+    /// The lookup at angles `hd`, as the full bake's [`BakedMaterial`](crate::BakedMaterial)
+    /// gives it.
+    fn lookup(&self, hd: &HalfDiff) -> [f32; 3] {
+        let shape = self.material.model().table_shape();
         match self.material.options().interpolation {
             Interpolation::Nearest => {
                 let v = self.bin(shape.bin_offset(shape.bin_of(hd)));
@@ -163,7 +164,7 @@ impl<'s, 'm, 'a, const M: usize> LazyBake<'s, 'm, 'a, M> {
     /// below the horizon, zero-length or non-finite directions give 0.
     pub fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3] {
         if self.material.options().interpolation == Interpolation::Nearest {
-            let shape = self.material.model().shape();
+            let shape = self.material.model().table_shape();
             return match shape.nearest_offset(wi, wo) {
                 Some(b) => self.bin(b).map(|x| if x > 0.0 { x } else { 0.0 }),
                 None => [0.0; 3],

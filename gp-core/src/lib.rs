@@ -3,26 +3,35 @@
 //! This crate is what a renderer links. It never allocates, never panics on bad input, and holds
 //! no locks: every type here is `Sync` and can be shared by any number of shading threads.
 //!
-//! Which module to use:
-//! - [`geometry`] turns a direction pair (ωi, ωo) into Rusinkiewicz half/difference angles
-//!   ([`HalfDiff`]) exactly as the MERL reference reader does, and back.
-//! - [`table`] is a borrowed view of a tabulated BRDF ([`MerlTable`]) with nearest-bin lookup (the
-//!   reference behaviour) and trilinear lookup.
-//! - [`brdf`] is the one lookup interface ([`Brdf`]) of tables, materials and closures.
-//! - [`material`] makes a [`Material`] at a latent point (top-M rows, error bounds) and
-//!   evaluates or bakes it; [`kernel`] computes the kriging weights; [`dense`] is the lookup
-//!   kernel that blends one bin's block of all rows.
-//! - [`attachment`]: per-material vectors (albedo, images, coefficients) a model carries,
-//!   interpolated with a material's weights.
-//! - [`lazy`] bakes a material block by block on first touch, lock-free ([`lazy::LazyBake`]).
-//! - [`sampling`] draws ωi in proportion to `f cos θi` for any [`Brdf`] ([`Sampler`]), from a
-//!   table in caller-provided storage, and gives its pdf.
-//! - [`space`] maps values between physical units and a model's data space.
-//! - [`model`] is a validated, zero-copy view of a `.gpb` model file ([`Model`]); [`format`]
-//!   describes the file's bytes.
-//! - [`merl`] is the MERL `.binary` byte layout (parse and encode over byte slices).
-//! - `atomic` (feature `std`, off by default) writes files atomically, for the host tools.
-//! - [`error`] holds the one error enum, [`Error`].
+//! Everything a renderer needs is at the crate root. Two public modules hold the rest:
+//! [`merl`], the MERL `.binary` byte layout (parse and encode over byte slices), and [`host`],
+//! what only the trainer and the file writers need (the `.gpb` header types and constants,
+//! checksums, kriging weights as the trainer computes them, atomic file writes).
+//!
+//! Which type to use:
+//! - [`Model`] is a validated, zero-copy view of a `.gpb` model file (memory-mapped,
+//!   `include_bytes!`, in flash): open it once with [`Model::from_bytes`].
+//! - [`Material`] is one point of the material manifold, made once per latent point, then
+//!   evaluated with [`Material::eval`] (or [`Material::eval_batch`]). [`ExactMaterial`] keeps
+//!   every row of any model with up to [`EXACT_CAPACITY`] materials: the type to start with.
+//!   [`MaterialOptions`] chooses truncation, interpolation and clamping; the error bounds
+//!   ([`Material::error_bound_max`], [`Material::error_bound_rms`]) say what a truncation cost.
+//! - [`Material::bake`] tabulates a material into a caller's buffer as a [`BakedMaterial`], whose
+//!   lookups cost what a plain MERL table lookup costs; [`LazyBake`] fills that table on first
+//!   touch, lock-free, over caller-provided atomics ([`lazy_values_len`], [`lazy_blocks_len`]).
+//! - [`Material::attachment`] interpolates the per-material vectors a model carries (albedo,
+//!   images, coefficients) with the material's own weights; [`Model::attachment_index`] finds one
+//!   by name and [`Material::attachment_error_bound`] bounds what a truncation changed.
+//! - [`Brdf`] is the one lookup interface of materials, tables ([`TableBrdf`]) and closures
+//!   ([`FnBrdf`]); [`Sampler`] draws ωi in proportion to `f cos θi` for any of them from a table
+//!   in caller storage ([`SamplerOptions::storage_len`]), and gives its pdf ([`BrdfSample`]).
+//! - [`MerlTable`] is a borrowed view of a tabulated BRDF in MERL layout ([`TableShape`],
+//!   [`MERL_SHAPE`], [`MERL_SCALES`]) with nearest-bin (the reference) or trilinear lookup
+//!   ([`Interpolation`]).
+//! - [`HalfDiff`] turns a direction pair into Rusinkiewicz half/difference angles exactly as the
+//!   MERL reference reader does, and back.
+//! - [`DataSpace`] is the space a model interpolates in (linear, softplus, power, log).
+//! - [`Error`] is the one error type.
 //!
 //! ```
 //! use gp_core::{Interpolation, MerlTable, TableShape, MERL_SCALES};
@@ -37,6 +46,19 @@
 //! // Below the horizon the BRDF is zero.
 //! assert_eq!(table.eval([0.0, 0.0, -1.0], [0.0, 0.0, 1.0], Interpolation::Nearest), [0.0; 3]);
 //! ```
+//!
+//! A material of a model, evaluated and baked:
+//!
+//! ```no_run
+//! use gp_core::{ExactMaterial, MaterialOptions, Model};
+//! # fn demo(bytes: &[u8]) -> Result<(), gp_core::Error> {
+//! let model = Model::from_bytes(bytes)?;
+//! let m = ExactMaterial::new(&model, &[0.1, -0.4], MaterialOptions::default())?;
+//! let rgb = m.eval([0.0, 0.3, 0.95], [0.2, -0.1, 0.97]);
+//! let mut table = vec![0.0f32; m.baked_len()];
+//! let baked = m.bake(&mut table)?;
+//! # let _ = (rgb, baked); Ok(()) }
+//! ```
 #![no_std]
 // One audited exception, `dense::prefetch` (a cache hint); everything else is safe code.
 #![deny(unsafe_code)]
@@ -45,27 +67,30 @@
 extern crate std;
 
 #[cfg(feature = "std")]
-pub mod atomic;
-pub mod attachment;
-
-pub mod brdf;
-pub mod dense;
-pub mod error;
-pub mod format;
-pub mod geometry;
-pub mod kernel;
-pub mod lazy;
-pub mod material;
+mod atomic;
+mod attachment;
+mod brdf;
+mod dense;
+mod error;
+mod format;
+mod geometry;
+pub mod host;
+mod kernel;
+mod lazy;
+mod material;
 pub mod merl;
-pub mod model;
-pub mod sampling;
-pub mod space;
-pub mod table;
+mod model;
+mod sampling;
+mod space;
+mod table;
 
 pub use brdf::{Brdf, FnBrdf, TableBrdf};
 pub use error::Error;
 pub use geometry::{HalfDiff, Vec3};
-pub use material::{BakedMaterial, Material, MaterialOptions};
+pub use lazy::{lazy_blocks_len, lazy_values_len, LazyBake};
+pub use material::{
+    BakedMaterial, ExactMaterial, Material, MaterialOptions, WeightedRow, EXACT_CAPACITY,
+};
 pub use model::{LatentPoint, Model};
 pub use sampling::{BrdfSample, Sampler, SamplerOptions};
 pub use space::{DataSpace, ScaleScope};

@@ -42,9 +42,6 @@ pub const HEADER_BYTES: usize = 12;
 /// The stored value written for a bin without data ("not measured").
 pub const MISSING: f64 = -1.0;
 
-/// The header's three dimensions, in order.
-pub const AXES: [&str; 3] = ["theta_h", "theta_d", "phi_d"];
-
 /// The header of a table of `shape`.
 pub fn encode_header(shape: TableShape) -> [u8; HEADER_BYTES] {
     let mut h = [0u8; HEADER_BYTES];

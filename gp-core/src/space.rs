@@ -21,7 +21,8 @@
 //! A value of `scale` (τ or ε) is the model's `space_scales` entry for that value.
 //!
 //! ```
-//! use gp_core::space::{DataSpace, ScaleScope};
+//! use gp_core::host::DataSpaceExt; // the forward map, T(ρ)
+//! use gp_core::{DataSpace, ScaleScope};
 //! let s = DataSpace::Softplus { fraction: 0.1, scope: ScaleScope::Value };
 //! let tau = 0.02;
 //! for rho in [0.0, 1e-6, 0.01, 0.5, 300.0] {
@@ -50,7 +51,7 @@ pub enum DataSpace {
     /// Physical values, as the paper does.
     #[default]
     Linear,
-    /// `y = τ ln(e^{max(ρ, ε)/τ} − 1)` with τ = `fraction` × median, ε = τ · [`SOFTPLUS_FLOOR`].
+    /// `y = τ ln(e^{max(ρ, ε)/τ} − 1)` with τ = `fraction` × median, ε = 2⁻²⁰ τ.
     Softplus {
         /// τ as a fraction of the median.
         fraction: f64,
@@ -75,10 +76,10 @@ pub enum DataSpace {
 /// finite, and the inverse returns 0 for anything within 2⁻¹⁰ of ε (what f32 storage of `T(ε)`
 /// can blur), so that a zero input comes back as exactly zero and no value is ever negative.
 /// Values below about 1e-6 τ are the price: they come back as 0.
-pub const SOFTPLUS_FLOOR: f64 = 1.0 / (1u64 << 20) as f64;
+pub(crate) const SOFTPLUS_FLOOR: f64 = 1.0 / (1u64 << 20) as f64;
 
 /// Smallest scale (τ or ε, sr⁻¹) a value gets, where the median of its value is 0.
-pub const MIN_SCALE: f64 = 1e-9;
+pub(crate) const MIN_SCALE: f64 = 1e-9;
 
 /// ln(1 + e^z), without overflow.
 #[inline]
@@ -113,31 +114,6 @@ impl DataSpace {
         }
     }
 
-    /// The scale of a value whose median over the materials is `median`.
-    pub fn scale_for(&self, median: f64) -> f64 {
-        match *self {
-            DataSpace::Softplus { fraction, .. } | DataSpace::Log { fraction, .. } => {
-                libm::fmax(fraction * median, MIN_SCALE)
-            }
-            _ => 1.0,
-        }
-    }
-
-    /// `T(ρ)`: a physical value (sr⁻¹, ≥ 0) in this space, with the value's `scale`.
-    pub fn from_physical(&self, rho: f64, scale: f64) -> f64 {
-        let rho = rho.max(0.0);
-        match *self {
-            DataSpace::Linear => rho,
-            DataSpace::Softplus { .. } => {
-                // τ ln(e^{r/τ} − 1) = r + τ ln(1 − e^{−r/τ}), exact for small and large r.
-                let r = rho.max(scale * SOFTPLUS_FLOOR);
-                r + scale * libm::log(-libm::expm1(-r / scale))
-            }
-            DataSpace::Power { exponent } => libm::pow(rho, exponent),
-            DataSpace::Log { .. } => libm::log1p(rho / scale),
-        }
-    }
-
     /// `T⁻¹(y)`: an interpolated value back in physical units (sr⁻¹). Softplus and power give
     /// values ≥ 0; log gives values ≥ −ε; linear any value.
     #[inline]
@@ -154,6 +130,43 @@ impl DataSpace {
             }
             DataSpace::Power { exponent } => libm::pow(y.max(0.0), 1.0 / exponent),
             DataSpace::Log { .. } => scale * libm::expm1(y),
+        }
+    }
+}
+
+/// The forward map into a data space and the choice of its scales: what a writer needs to store
+/// a model's values (lookups only map back, with [`DataSpace::to_physical`]).
+pub trait DataSpaceExt {
+    /// The scale of a value whose median over the materials is `median`.
+    fn scale_for(&self, median: f64) -> f64;
+
+    /// `T(ρ)`: a physical value (sr⁻¹, ≥ 0) in this space, with the value's `scale`.
+    // The pair of `DataSpace::to_physical`: a map of the space, so it takes the space as `self`.
+    #[allow(clippy::wrong_self_convention)]
+    fn from_physical(&self, rho: f64, scale: f64) -> f64;
+}
+
+impl DataSpaceExt for DataSpace {
+    fn scale_for(&self, median: f64) -> f64 {
+        match *self {
+            DataSpace::Softplus { fraction, .. } | DataSpace::Log { fraction, .. } => {
+                libm::fmax(fraction * median, MIN_SCALE)
+            }
+            _ => 1.0,
+        }
+    }
+
+    fn from_physical(&self, rho: f64, scale: f64) -> f64 {
+        let rho = rho.max(0.0);
+        match *self {
+            DataSpace::Linear => rho,
+            DataSpace::Softplus { .. } => {
+                // τ ln(e^{r/τ} − 1) = r + τ ln(1 − e^{−r/τ}), exact for small and large r.
+                let r = rho.max(scale * SOFTPLUS_FLOOR);
+                r + scale * libm::log(-libm::expm1(-r / scale))
+            }
+            DataSpace::Power { exponent } => libm::pow(rho, exponent),
+            DataSpace::Log { .. } => libm::log1p(rho / scale),
         }
     }
 }

@@ -13,7 +13,7 @@
 //!   (θ clamps at the table ends, φd wraps around since φd and φd + π are the same by reciprocity).
 //!
 //! Sample `i` along an axis stands for the angle at the *lower edge* of bin `i`
-//! ([`TableShape::theta_h_angle`] and friends): the reference lookup floors, so a bin holds the
+//! ([`TableShape::bin_angles`]): the reference lookup floors, so a bin holds the
 //! value measured at its lower edge, and tabulation writes the value of that angle.
 //!
 //! Any dimensions are accepted (reduced-resolution tables for tests); [`MERL_SHAPE`] is the
@@ -138,18 +138,18 @@ impl TableShape {
     }
 
     /// θh of sample `ith`: `(ith / nθh)² · π/2`.
-    pub fn theta_h_angle(&self, ith: u32) -> f64 {
+    pub(crate) fn theta_h_angle(&self, ith: u32) -> f64 {
         let u = ith as f64 / self.theta_h as f64;
         u * u * FRAC_PI_2
     }
 
     /// θd of sample `itd`: `itd / nθd · π/2`.
-    pub fn theta_d_angle(&self, itd: u32) -> f64 {
+    pub(crate) fn theta_d_angle(&self, itd: u32) -> f64 {
         itd as f64 / self.theta_d as f64 * FRAC_PI_2
     }
 
     /// φd of sample `ipd`: `ipd / nφd · π`.
-    pub fn phi_d_angle(&self, ipd: u32) -> f64 {
+    pub(crate) fn phi_d_angle(&self, ipd: u32) -> f64 {
         ipd as f64 / self.phi_d as f64 * PI
     }
 
@@ -188,7 +188,7 @@ impl TableShape {
     }
 
     /// The offset of the bin a renderer's f32 direction pair falls in, through the cheaper
-    /// angles of [`IsotropicAngles::from_directions`]: what every nearest f32 lookup uses.
+    /// angles of `IsotropicAngles::from_directions` (f32 arc tangents): what every nearest f32 lookup uses.
     /// `None` below the horizon and for zero or non-finite directions.
     #[inline]
     pub fn nearest_offset(&self, wi: [f32; 3], wo: [f32; 3]) -> Option<usize> {
@@ -197,7 +197,7 @@ impl TableShape {
     }
 
     /// [`bin_of`](Self::bin_of) from the three angles alone.
-    pub fn bin_of_angles(&self, angles: &IsotropicAngles) -> BinIndex {
+    pub(crate) fn bin_of_angles(&self, angles: &IsotropicAngles) -> BinIndex {
         let [u, v, w] = self.coordinates(angles);
         BinIndex {
             theta_h: clamp_index(u, self.theta_h),
@@ -307,7 +307,7 @@ impl<'a, S: Sample> MerlTable<'a, S> {
 
     /// [`bin_value`](Self::bin_value) at a flat within-channel offset (`< bins`).
     #[inline]
-    pub fn offset_value(&self, off: usize) -> [f64; 3] {
+    pub(crate) fn offset_value(&self, off: usize) -> [f64; 3] {
         let mut rgb = [0.0; 3];
         for (c, out) in rgb.iter_mut().enumerate() {
             let plane = if self.shape.channels == 1 { 0 } else { c };
@@ -340,7 +340,7 @@ impl<'a, S: Sample> MerlTable<'a, S> {
     }
 
     /// Physical RGB at the given angles with the chosen interpolation.
-    pub fn lookup(&self, hd: &HalfDiff, interp: Interpolation) -> [f64; 3] {
+    pub(crate) fn lookup(&self, hd: &HalfDiff, interp: Interpolation) -> [f64; 3] {
         match interp {
             Interpolation::Nearest => self.nearest(hd),
             Interpolation::Trilinear => self.trilinear(hd),

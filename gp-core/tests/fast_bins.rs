@@ -6,7 +6,7 @@
 //! θd is, at θd = 0, where φd is undefined); the test counts those pairs.
 
 use core::f64::consts::{FRAC_PI_2, PI};
-use gp_core::table::MERL_SHAPE;
+use gp_core::MERL_SHAPE;
 
 /// The reference (θh, θd, φd) of a direction pair.
 fn reference_angles(wi: [f64; 3], wo: [f64; 3]) -> [f64; 3] {
