@@ -5,9 +5,9 @@ use std::io::Write;
 use std::sync::atomic::{AtomicU32, AtomicU8};
 use std::sync::{Arc, OnceLock};
 
-use gp_core::lazy::{blocks_len, values_len, LazyBake};
-use gp_core::sampling::{Sampler, SamplerOptions};
+use gp_core::{lazy_blocks_len, lazy_values_len, LazyBake};
 use gp_core::{Brdf, Interpolation, Material, MaterialOptions};
+use gp_core::{Sampler, SamplerOptions};
 
 use crate::error::{
     fail, fail_core, GpbStatus, GPB_CAPACITY, GPB_DIMENSION, GPB_INVALID_ARGUMENT, GPB_IO,
@@ -82,8 +82,12 @@ struct BakeStorage {
 impl BakeStorage {
     fn new(bins: usize) -> Self {
         BakeStorage {
-            values: (0..values_len(bins)).map(|_| AtomicU32::new(0)).collect(),
-            blocks: (0..blocks_len(bins)).map(|_| AtomicU8::new(0)).collect(),
+            values: (0..lazy_values_len(bins))
+                .map(|_| AtomicU32::new(0))
+                .collect(),
+            blocks: (0..lazy_blocks_len(bins))
+                .map(|_| AtomicU8::new(0))
+                .collect(),
         }
     }
 }
@@ -274,7 +278,7 @@ pub unsafe extern "C" fn gpb_material_new(
             Ok(mat) => mat,
             Err(e) => return fail_core("gpb_material_new", &e),
         };
-        let bins = material.model().shape().bins();
+        let bins = material.model().table_shape().bins();
         let baked = match bake {
             GPB_BAKE_FULL => {
                 let storage = BakeStorage::new(bins);
@@ -513,7 +517,7 @@ pub unsafe extern "C" fn gpb_material_bake(
         }
         match write_merl(
             std::path::Path::new(path),
-            m.material.model().shape(),
+            m.material.model().table_shape(),
             &values,
         ) {
             Ok(()) => GPB_OK,
@@ -529,7 +533,7 @@ fn write_merl(
     shape: gp_core::TableShape,
     values: &[f32],
 ) -> std::io::Result<()> {
-    gp_core::atomic::write_atomically(path, |out| {
+    gp_core::host::write_atomically(path, |out| {
         gp_core::merl::encode(
             shape,
             gp_core::merl::stored_from_physical(shape, values),

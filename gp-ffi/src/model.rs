@@ -319,7 +319,7 @@ pub unsafe extern "C" fn gpb_model_table_shape(model: *const GpbModel, out: *mut
         if out.is_null() {
             return fail(GPB_NULL_POINTER, "gpb_model_table_shape: out is NULL");
         }
-        let t = m.model.shape();
+        let t = m.model.table_shape();
         // SAFETY: non-null and writable for 3 values by the contract.
         let out = unsafe { std::slice::from_raw_parts_mut(out, 3) };
         out.copy_from_slice(&[t.theta_h, t.theta_d, t.phi_d]);

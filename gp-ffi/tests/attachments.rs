@@ -32,7 +32,7 @@ fn dense_weights(model: &Model<'_>, q: &[f64]) -> Vec<f64> {
         }
         a[i * (n + 1) + n] = (-0.5 * r2(&x(i), q)).exp();
     }
-    // The nugget's bump at the nearest point (gp_core::kernel::nugget_bump, a closed form of r²
+    // The nugget's bump at the nearest point (gp_core::host::nugget_bump, a closed form of r²
     // and the nearest-neighbour distance), which makes the weights eᵢ at xᵢ.
     let nearest = (0..n)
         .min_by(|&p, &s| r2(&x(p), q).total_cmp(&r2(&x(s), q)))
@@ -41,7 +41,7 @@ fn dense_weights(model: &Model<'_>, q: &[f64]) -> Vec<f64> {
         .filter(|&j| j != nearest)
         .map(|j| r2(&x(nearest), &x(j)))
         .fold(f64::INFINITY, f64::min);
-    a[nearest * (n + 1) + n] += diagonal * gp_core::kernel::nugget_bump(r2(&x(nearest), q), nn2);
+    a[nearest * (n + 1) + n] += diagonal * gp_core::host::nugget_bump(r2(&x(nearest), q), nn2);
     for c in 0..n {
         let p = (c..n)
             .max_by(|&i, &j| {

@@ -16,7 +16,7 @@ use gp_train::progress::Progress;
 fn write_vectors(model_path: &std::path::Path, tables: &[PathBuf], out: &std::path::Path) {
     let bytes = std::fs::read(model_path).unwrap();
     let model = Model::from_bytes(&bytes).unwrap();
-    let shape = model.shape();
+    let shape = model.table_shape();
     let mut file = (tables.len() as u32).to_le_bytes().to_vec();
     for path in tables {
         let table = MerlFile::read(path).unwrap();
@@ -66,7 +66,7 @@ fn c_program_exercises_every_entry_point() {
     std::fs::write(&truncated, &good[..good.len() - 100]).unwrap();
     let wrong_version = dir.join("version.gpb");
     let mut v = good.clone();
-    v[8..12].copy_from_slice(&(gp_core::format::FORMAT_VERSION + 1).to_le_bytes());
+    v[8..12].copy_from_slice(&(gp_core::host::format::FORMAT_VERSION + 1).to_le_bytes());
     std::fs::write(&wrong_version, v).unwrap();
     let vectors = dir.join("vectors.bin");
     write_vectors(&model, &tables, &vectors);

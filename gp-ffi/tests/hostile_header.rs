@@ -12,12 +12,12 @@ mod common;
 
 use std::collections::BTreeMap;
 
-use gp_core::format::{
+use gp_core::host::format::{
     align_up, header_checksum, ArrayRef, DType, Header, Layout, Precision, MAX_HEADER_BYTES,
     PREAMBLE_BYTES,
 };
-use gp_core::sampling::{Sampler, SamplerOptions};
 use gp_core::{Brdf, Interpolation, Material, MaterialOptions, Model};
+use gp_core::{Sampler, SamplerOptions};
 use gp_train::fit::{fit_to_file, FitOptions};
 use gp_train::progress::Progress;
 use gpbrdf::error::*;

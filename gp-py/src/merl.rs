@@ -74,7 +74,7 @@ pub fn write_merl(path: PathBuf, table: PyArrayLikeDyn<'_, f64, AllowTypeChange>
         .iter()
         .enumerate()
         .map(|(k, v)| gp_core::merl::stored_value(*v, k / bins));
-    gp_core::atomic::write_atomically(&path, |out| {
+    gp_core::host::write_atomically(&path, |out| {
         gp_core::merl::encode(shape, stored, |b| out.write_all(b))
     })
     .map_err(|e| os_error(&path, e))

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use gp_core::format::{Layout, Optimizer};
+use gp_core::host::format::{Layout, Optimizer};
 use gp_core::{Brdf, HalfDiff, Interpolation, Material, MaterialOptions, Model, MERL_SHAPE};
 use gp_train::fit::{fit_to_file, FitOptions};
 use gp_train::io::merl::MerlFile;
@@ -294,7 +294,7 @@ fn pareto(c: &mut Criterion) {
         gp_train::model_file::convert::write_converted(
             &f16_path,
             &model,
-            gp_core::format::Precision::F16,
+            gp_core::host::format::Precision::F16,
             Layout::BinMajor,
         )
         .unwrap();

@@ -29,7 +29,7 @@ fn a_failing_writer_leaves_the_target_and_nothing_else() {
     let dir = scratch("failing");
     let target = dir.join("m.gpb");
     std::fs::write(&target, b"old contents").unwrap();
-    let err = gp_core::atomic::write_atomically(&target, |out| {
+    let err = gp_core::host::write_atomically(&target, |out| {
         use std::io::Write;
         out.write_all(&[7u8; 3 << 20])?;
         Err(std::io::Error::other("the writer gives up"))

@@ -67,7 +67,7 @@ pub fn raw_pass(
     let set = gp_train::io::inputs::InputSet::open(&[db.to_path_buf()]).unwrap();
     let pass = gp_train::fit::gram::gram_pass(
         &set,
-        gp_core::format::PlacementWeight::None,
+        gp_core::host::format::PlacementWeight::None,
         gp_core::DataSpace::Linear,
         false,
         &Progress::hidden(),

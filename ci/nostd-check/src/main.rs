@@ -7,7 +7,7 @@ use core::panic::PanicInfo;
 
 use core::sync::atomic::{AtomicU32, AtomicU8};
 
-use gp_core::lazy::LazyBake;
+use gp_core::LazyBake;
 use gp_core::{
     FnBrdf, HalfDiff, Interpolation, Material, MaterialOptions, MerlTable, Model, Sampler, SamplerOptions, TableShape,
     MERL_SCALES,

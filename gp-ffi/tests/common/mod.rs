@@ -6,7 +6,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use gp_core::format::Optimizer;
+use gp_core::host::format::Optimizer;
 use gp_core::{BinIndex, HalfDiff, TableShape};
 use gp_train::fit::{fit_to_file, FitOptions};
 use gp_train::progress::Progress;

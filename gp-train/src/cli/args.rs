@@ -2,7 +2,7 @@
 //! and the parsers of directions, latent points and resolutions.
 
 use clap::ValueEnum;
-use gp_core::format::{Layout, Optimizer, PlacementWeight, Precision};
+use gp_core::host::format::{Layout, Optimizer, PlacementWeight, Precision};
 use gp_core::{DataSpace, Interpolation, ScaleScope, TableShape, Vec3};
 
 use crate::error::{Error, Result};

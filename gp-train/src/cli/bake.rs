@@ -3,8 +3,8 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use gp_core::material::EXACT_CAPACITY;
 use gp_core::MaterialOptions;
+use gp_core::EXACT_CAPACITY;
 
 use crate::cli::open::with_material;
 use crate::cli::output::report;
@@ -54,7 +54,7 @@ pub fn bake(
         let mut values = vec![0.0f32; m.baked_len()];
         m.bake(&mut values)
             .map_err(|e| Error::core(path.display(), e))?;
-        MerlFile::from_physical(m.model().shape(), &values)?.write(out_path)?;
+        MerlFile::from_physical(m.model().table_shape(), &values)?.write(out_path)?;
         report(
             out,
             format_args!(

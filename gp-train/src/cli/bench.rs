@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use gp_core::format::Precision;
+use gp_core::host::format::Precision;
 use gp_core::Interpolation;
 
 use crate::cli::open::with_model;
@@ -201,8 +201,8 @@ fn pareto_chart(r: &ParetoReport) -> Chart {
         let name = format!(
             "{} {}{}",
             match p {
-                gp_core::format::Precision::F32 => "f32",
-                gp_core::format::Precision::F16 => "f16",
+                gp_core::host::format::Precision::F32 => "f32",
+                gp_core::host::format::Precision::F16 => "f16",
             },
             match i {
                 Interpolation::Nearest => "nearest",

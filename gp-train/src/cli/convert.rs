@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use gp_core::format::{Layout, Precision};
+use gp_core::host::format::{Layout, Precision};
 
 use crate::cli::args::{LayoutArg, PrecisionArg};
 use crate::cli::open::with_model;

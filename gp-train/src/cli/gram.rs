@@ -4,7 +4,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use gp_core::format::PlacementWeight;
+use gp_core::host::format::PlacementWeight;
 use gp_core::DataSpace;
 
 use crate::cli::output::report;

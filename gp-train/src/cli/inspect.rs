@@ -48,7 +48,7 @@ fn print(
         })
         .collect();
     let value = serde_json::json!({
-        "format_version": gp_core::format::FORMAT_VERSION,
+        "format_version": gp_core::host::format::FORMAT_VERSION,
         "latent_dim": h.latent_dim,
         "material_count": h.materials,
         "nugget": h.nugget,
@@ -94,7 +94,7 @@ fn print(
              log-likelihood {:.9e} (PCA start {:.9e}), optimizer {:?}, {} evaluations, placement {:?}, seed {}\n\
              cond(K) {:.3e}\nmaterials:\n",
             path.display(),
-            gp_core::format::FORMAT_VERSION,
+            gp_core::host::format::FORMAT_VERSION,
             bytes.len(),
             if verify { ", payload checksum verified" } else { "" },
             h.latent_dim,

@@ -10,9 +10,10 @@
 
 use std::ops::Range;
 
-use gp_core::format::PlacementWeight;
-use gp_core::space::{DataSpace, ScaleScope};
+use gp_core::host::format::PlacementWeight;
+use gp_core::host::DataSpaceExt;
 use gp_core::TableShape;
+use gp_core::{DataSpace, ScaleScope};
 use rayon::prelude::*;
 
 use crate::error::Result;

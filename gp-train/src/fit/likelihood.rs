@@ -155,7 +155,7 @@ pub fn weights(x: &[f64], dim: usize, diagonal: f64, q: &[f64]) -> Result<Vec<f6
 }
 
 /// [`weights`] from a factor of `K + diagonal·I`: `k(x)ᵢ = exp(−|x − xᵢ|²/2)` plus `diagonal` ×
-/// [`gp_core::kernel::nugget_bump`] of the nearest point, so the weights are eᵢ at xᵢ and
+/// [`gp_core::host::nugget_bump`] of the nearest point, so the weights are eᵢ at xᵢ and
 /// continuous around it (not snapped: a query equal to xᵢ goes through the solve).
 pub fn weights_with(
     chol: &nalgebra::Cholesky<f64, nalgebra::Dyn>,
@@ -175,7 +175,7 @@ pub fn weights_with(
             .filter(|&j| j != i)
             .map(|j| dist2(point(i), point(j)))
             .fold(f64::INFINITY, f64::min);
-        k[i] += diagonal * gp_core::kernel::nugget_bump(r2[i], nearest2);
+        k[i] += diagonal * gp_core::host::nugget_bump(r2[i], nearest2);
     }
     chol.solve(&k)
 }

@@ -1,6 +1,6 @@
 //! What a fit can be told, and the checks that keep it in range.
 
-use gp_core::format::{Layout, Optimizer, PlacementWeight, Precision};
+use gp_core::host::format::{Layout, Optimizer, PlacementWeight, Precision};
 use gp_core::{DataSpace, ScaleScope};
 
 use crate::error::{Error, Result};
@@ -67,7 +67,7 @@ impl FitOptions {
     }
 
     pub(crate) fn check(&self) -> Result<()> {
-        if !(1..=gp_core::format::MAX_LATENT_DIM as usize).contains(&self.dim) {
+        if !(1..=gp_core::host::format::MAX_LATENT_DIM as usize).contains(&self.dim) {
             return Err(Error::InvalidArgument(format!(
                 "--dim {} is not in 1..=16",
                 self.dim

@@ -2,7 +2,7 @@
 //! placement Gram matrix, then the Cholesky factor (with the jitter ladder) and the fit report
 //! on the raw data.
 
-use gp_core::format::{FitReport, Optimizer};
+use gp_core::host::format::{FitReport, Optimizer};
 
 use crate::error::{Error, Result};
 use crate::fit::gram::GramPass;

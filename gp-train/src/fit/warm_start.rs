@@ -47,7 +47,7 @@ pub fn warm_start(
             model.latent_dim()
         )));
     }
-    if model.shape() != pass.shape {
+    if model.table_shape() != pass.shape {
         return Err(Error::InvalidArgument(
             "--init: the model's table shape is not the inputs'".into(),
         ));

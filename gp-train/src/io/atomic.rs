@@ -1,4 +1,4 @@
-//! Atomic file writes ([`gp_core::atomic`]) with gp-train's errors: a failure of the output is an
+//! Atomic file writes ([`gp_core::host::write_atomically`]) with gp-train's errors: a failure of the output is an
 //! [`Error::Write`] naming it, and an error that the writing closure carried out of an input
 //! (see [`Error::into_io`]) comes back as it was, with the input's path and offset.
 
@@ -13,7 +13,7 @@ pub fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>,
 ) -> Result<()> {
-    gp_core::atomic::write_atomically(path, write)
+    gp_core::host::write_atomically(path, write)
         .map_err(|e| Error::from_io(e, |e| Error::write(path, e)))
 }
 

@@ -73,10 +73,10 @@ impl InputSet {
                 paths.len()
             )));
         }
-        if paths.len() > gp_core::format::MAX_MATERIALS as usize {
+        if paths.len() > gp_core::host::format::MAX_MATERIALS as usize {
             return Err(Error::InvalidArgument(format!(
                 "at most {} materials",
-                gp_core::format::MAX_MATERIALS
+                gp_core::host::format::MAX_MATERIALS
             )));
         }
         let mut shape = None;

@@ -4,7 +4,8 @@
 use std::borrow::Cow;
 use std::ops::Range;
 
-use gp_core::format::FitReport;
+use gp_core::host::format::FitReport;
+use gp_core::host::DataSpaceExt;
 use gp_core::{DataSpace, Model, TableShape};
 
 use crate::error::{Error, Result};
@@ -42,7 +43,7 @@ pub struct ModelContents<'a> {
     pub space: DataSpace,
     /// Its scale per value, channel-interleaved (3 · bins), or empty when it has none.
     pub space_scales: &'a [f32],
-    /// Per-material vectors stored with the model ([`gp_core::attachment`]).
+    /// Per-material vectors stored with the model ([`gp_core::Material::attachment`]).
     pub attachments: &'a [Attachment],
 }
 
@@ -146,10 +147,10 @@ impl ModelContents<'_> {
                 )));
             }
         }
-        if self.attachments.len() > gp_core::format::MAX_ATTACHMENTS as usize {
+        if self.attachments.len() > gp_core::host::format::MAX_ATTACHMENTS as usize {
             return Err(Error::InvalidArgument(format!(
                 "a model holds at most {} attachments",
-                gp_core::format::MAX_ATTACHMENTS
+                gp_core::host::format::MAX_ATTACHMENTS
             )));
         }
         for (k, a) in self.attachments.iter().enumerate() {

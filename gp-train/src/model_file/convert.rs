@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use gp_core::format::{Layout, Precision};
+use gp_core::host::format::{Layout, Precision};
 use gp_core::Model;
 
 use crate::error::Result;
@@ -28,7 +28,7 @@ struct Owned {
 fn owned(model: &Model<'_>) -> Owned {
     let (n, bins, dim) = (
         model.material_count(),
-        model.shape().bins(),
+        model.table_shape().bins(),
         model.latent_dim(),
     );
     let abs_max = |i: usize| {
@@ -67,7 +67,7 @@ fn owned(model: &Model<'_>) -> Owned {
 fn contents<'a>(model: &Model<'_>, o: &'a Owned) -> ModelContents<'a> {
     ModelContents {
         names: &o.names,
-        shape: model.shape(),
+        shape: model.table_shape(),
         latent_dim: model.latent_dim(),
         latent: &o.latent,
         factor: &o.factor,

@@ -5,7 +5,7 @@
 use std::io::{self, Cursor, Seek, SeekFrom, Write};
 use std::path::Path;
 
-use gp_core::format::{
+use gp_core::host::format::{
     align_up, header_checksum, ArrayRef, DType, Header, Kernel, Layout, PayloadHasher, Precision,
     FORMAT_VERSION, MAGIC, MAX_HEADER_BYTES, PREAMBLE_BYTES,
 };

@@ -8,7 +8,7 @@
 //!
 //! Images are linear radiance (before tone mapping), `[pixel · 3 + channel]`, rows top first.
 
-use gp_core::material::EXACT_CAPACITY;
+use gp_core::EXACT_CAPACITY;
 use gp_core::{Material, MaterialOptions, Model};
 
 use crate::error::{Error, Result};

@@ -415,7 +415,7 @@ pub fn write_png(path: &Path, width: usize, height: usize, rgb: &[u8]) -> Result
 }
 
 /// Renders the model's material at `latent` (every row up to
-/// [`gp_core::material::EXACT_CAPACITY`], trilinear lookups: what the map and the path show).
+/// [`gp_core::EXACT_CAPACITY`], trilinear lookups: what the map and the path show).
 /// `scratch` holds N f64 (one per material) so no allocation depends on N inside the material.
 pub fn render_latent(
     view: &View,
@@ -427,7 +427,7 @@ pub fn render_latent(
         interpolation: gp_core::Interpolation::Trilinear,
         ..Default::default()
     };
-    let m: gp_core::Material<'_, { gp_core::material::EXACT_CAPACITY }> =
+    let m: gp_core::Material<'_, { gp_core::EXACT_CAPACITY }> =
         gp_core::Material::new_with_scratch(model, latent, options, scratch)?;
     Ok(render(view, &m))
 }

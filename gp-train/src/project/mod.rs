@@ -14,6 +14,7 @@
 
 use std::path::PathBuf;
 
+use gp_core::host::{DataSpaceExt, ModelExt};
 use gp_core::Model;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -79,7 +80,7 @@ fn chunk_gram(
     let n = model.material_count();
     let p = inputs.len();
     let len = bins.len();
-    let shape = model.shape();
+    let shape = model.table_shape();
     let space = model.space();
     let physical = inputs.read_chunk(bins.clone())?;
     let root_w: Vec<f64> = bins
@@ -169,7 +170,7 @@ pub fn project(
     evals: usize,
     progress: &Progress,
 ) -> Result<Vec<ProjectedInput>> {
-    let shape = model.shape();
+    let shape = model.table_shape();
     if inputs.shape != shape {
         return Err(Error::format(
             &inputs.paths[0],

@@ -18,8 +18,8 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use gp_core::format::Precision;
-use gp_core::table::trilinear_blend;
+use gp_core::host::format::Precision;
+use gp_core::host::trilinear_blend;
 use gp_core::{Brdf, HalfDiff, Interpolation, Material, MaterialOptions, Model, TableBrdf};
 use serde::Serialize;
 
@@ -54,7 +54,7 @@ impl Default for BenchOptions {
 pub const CAPACITIES: [usize; 6] = [4, 8, 16, 32, 64, 0];
 
 /// Largest N measured as "all rows" (the stack scratch of [`gp_core::Material::new`]).
-const ALL_ROWS: usize = gp_core::material::STACK_SCRATCH;
+const ALL_ROWS: usize = gp_core::host::STACK_SCRATCH;
 
 /// One lookup setting.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -150,9 +150,9 @@ pub fn reference(
 ) -> Result<Vec<[f64; 3]>, gp_core::Error> {
     let n = model.material_count();
     let mut w = vec![0.0; n];
-    gp_core::kernel::kriging_weights(model, latent, &mut w)?;
+    gp_core::host::kriging_weights(model, latent, &mut w)?;
     let mean_weight = 1.0 - w.iter().sum::<f64>();
-    let shape = model.shape();
+    let shape = model.table_shape();
     let value = |b: usize| -> [Option<f64>; 3] {
         if !model.is_valid_bin(b) {
             return [None; 3];
@@ -267,7 +267,7 @@ pub fn measure(
 ) -> Result<ParetoReport, gp_core::Error> {
     let base = models[0];
     let n = base.material_count();
-    let shape = base.shape();
+    let shape = base.table_shape();
     let pairs = direction_pairs(options.pairs.max(1), options.seed);
     let latents = latent_points(base, options.latents.max(1), options.seed);
     let mut scratch = vec![0.0; n];

@@ -9,7 +9,7 @@
 //! training material with |wᵢ| ≥ 0.05 at the point, and whether it lies within
 //! [0.9 × the darker, 1.1 × the brighter] of the two endpoints' albedos.
 
-use gp_core::material::EXACT_CAPACITY;
+use gp_core::EXACT_CAPACITY;
 use gp_core::{Interpolation, Material, MaterialOptions, MerlTable, Model, TableBrdf};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -74,7 +74,7 @@ pub fn measure(
     let latent: Vec<f64> = (0..n)
         .flat_map(|i| model.latent_point(i).unwrap_or_default())
         .collect();
-    let shape = model.shape();
+    let shape = model.table_shape();
     let bins = shape.bins();
     let cc: Vec<f64> = (0..bins).map(|b| cosine_weight(shape, b)).collect();
     let options = MaterialOptions {
@@ -87,7 +87,7 @@ pub fn measure(
     let mut points = Vec::with_capacity(pairs.len());
     for &(from, to, t) in pairs {
         let x = point_between(&latent, dim, from, to, t);
-        gp_core::kernel::kriging_weights(model, &x, &mut scratch)?;
+        gp_core::host::kriging_weights(model, &x, &mut scratch)?;
         // Where no material reaches the weight (spread weights at low d), the brighter endpoint.
         let brightest_contributing = scratch
             .iter()

@@ -10,9 +10,9 @@ use std::hint::black_box;
 use std::sync::atomic::{AtomicU32, AtomicU8};
 use std::time::Instant;
 
-use gp_core::lazy::{blocks_len, values_len, LazyBake};
+use gp_core::{lazy_blocks_len, lazy_values_len, LazyBake};
 // Every row of any model a material on the stack can hold.
-use gp_core::material::STACK_SCRATCH as ALL_ROWS;
+use gp_core::host::STACK_SCRATCH as ALL_ROWS;
 use gp_core::{Brdf, Material, MaterialOptions, Model, Sampler, SamplerOptions, TableBrdf};
 use serde::Serialize;
 
@@ -156,16 +156,20 @@ pub fn measure(
     let table = table?;
     let (image, _) = time(|| black_box(render(&view, &table)));
     c.full_bake_and_image_ms = (bake + image) * 1e3;
-    let bins = model.shape().bins();
+    let bins = model.table_shape().bins();
     let (lazy, filled) = time(|| -> Result<usize, gp_core::Error> {
-        let v: Vec<AtomicU32> = (0..values_len(bins)).map(|_| AtomicU32::new(0)).collect();
-        let b: Vec<AtomicU8> = (0..blocks_len(bins)).map(|_| AtomicU8::new(0)).collect();
+        let v: Vec<AtomicU32> = (0..lazy_values_len(bins))
+            .map(|_| AtomicU32::new(0))
+            .collect();
+        let b: Vec<AtomicU8> = (0..lazy_blocks_len(bins))
+            .map(|_| AtomicU8::new(0))
+            .collect();
         let lazy = LazyBake::new(&material, &v, &b)?;
         black_box(render(&view, &lazy));
         Ok(lazy.ready_blocks())
     });
     c.lazy_image_ms = lazy * 1e3;
-    c.lazy_blocks_filled = [filled?, blocks_len(bins)];
+    c.lazy_blocks_filled = [filled?, lazy_blocks_len(bins)];
 
     // Bandwidth: summing the row bytes, the least a bake reads.
     // The rows are nearly all of the file.

@@ -3,7 +3,7 @@
 //! lookups (between them, in the linear space), and an image stack of the training materials,
 //! attached, interpolates to the direct render of the material at interior latent points.
 
-use gp_core::material::EXACT_CAPACITY;
+use gp_core::EXACT_CAPACITY;
 use gp_core::{Interpolation, Material, MaterialOptions, Model, TableBrdf};
 use gp_train::brdf::albedo::{directional_albedo, Quadrature};
 use gp_train::fit::FitOptions;

@@ -3,7 +3,7 @@
 //! rounding, f16 errors sit at f16 rounding, and converted models are the bytes a direct fit
 //! writes.
 
-use gp_core::format::{Layout, Precision};
+use gp_core::host::format::{Layout, Precision};
 use gp_core::{Interpolation, Model};
 use gp_train::cli::bench::bench;
 use gp_train::cli::convert::convert;

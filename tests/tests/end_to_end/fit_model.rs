@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use gp_core::format::{Layout, Optimizer, PlacementWeight, Precision};
+use gp_core::host::format::{Layout, Optimizer, PlacementWeight, Precision};
 use gp_core::Model;
 use gp_train::fit::{fit_to_file, place, FitOptions};
 use gp_train::progress::Progress;

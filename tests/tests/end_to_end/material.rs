@@ -67,7 +67,7 @@ fn weights_match_a_dense_solve() {
         let k = kernel_vector(&x, &q, diag);
         let (_, want) = lu_logdet_solve(&k_matrix, &k, n, 1);
         let mut got = vec![0.0; n];
-        gp_core::kernel::kriging_weights(&model, &q, &mut got).unwrap();
+        gp_core::host::kriging_weights(&model, &q, &mut got).unwrap();
         let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1.0);
         for i in 0..n {
             assert!(
@@ -83,7 +83,7 @@ fn weights_match_a_dense_solve() {
     for i in 0..n {
         let gap = |s: f64| {
             let mut w = vec![0.0; n];
-            gp_core::kernel::kriging_weights(&model, &step(i, s * radius(i)), &mut w).unwrap();
+            gp_core::host::kriging_weights(&model, &step(i, s * radius(i)), &mut w).unwrap();
             (0..n)
                 .map(|j| (w[j] - f64::from(u8::from(i == j))).abs())
                 .fold(0.0, f64::max)
@@ -174,7 +174,7 @@ fn truncation_bounds_hold_at_random_latent_points() {
         },
     );
     let model = Model::from_bytes(&bytes).unwrap();
-    let bins = model.shape().bins();
+    let bins = model.table_shape().bins();
     let n = model.material_count();
     // Largest stored magnitude per row (and the mean, last): for the f32 rounding slack.
     let row_max: Vec<f64> = (0..=n)
@@ -206,7 +206,7 @@ fn truncation_bounds_hold_at_random_latent_points() {
         .unwrap();
         assert_eq!(full.dropped_mass(), 0.0);
         let mut w = vec![0.0; n];
-        gp_core::kernel::kriging_weights(&model, &q, &mut w).unwrap();
+        gp_core::host::kriging_weights(&model, &q, &mut w).unwrap();
         // Each evaluation sums f32-stored values (relative rounding ≤ 2⁻²⁴) with these weights.
         let storage = (0..n).map(|i| w[i].abs() * row_max[i]).sum::<f64>()
             + (1.0 - w.iter().sum::<f64>()).abs() * row_max[n];
@@ -366,7 +366,7 @@ fn bake_concurrency_and_bad_input() {
 fn f16_models_keep_their_relative_precision_beyond_the_f16_range() {
     // Tables whose values reach 1e6 sr⁻¹ (f16's largest finite value is 65504): the per-row
     // power-of-two scales must keep every value at f16's relative precision, in both layouts.
-    use gp_core::format::{Layout, Precision};
+    use gp_core::host::format::{Layout, Precision};
     use gp_core::TableShape;
     let dir = gpbrdf_tests::scratch_dir("mat-f16");
     let shape = TableShape::new(24, 24, 48, 3).unwrap(); // two streaming chunks
@@ -555,7 +555,7 @@ fn explicit_weights_mix_the_input_files() {
         .map(|(a, b)| 0.5 * (a + b))
         .collect();
     let mut w = vec![0.0; n];
-    gp_core::kernel::kriging_weights(&model, &q, &mut w).unwrap();
+    gp_core::host::kriging_weights(&model, &q, &mut w).unwrap();
     let by_weights: Material<'_, 8> = Material::from_weights(&model, &w, options).unwrap();
     let by_point: Material<'_, 8> = Material::new(&model, &q, options).unwrap();
     for &bin in &bins {
@@ -584,7 +584,7 @@ fn explicit_weights_mix_the_input_files() {
 /// point.
 #[test]
 fn interior_materials_match_a_dense_recomputation_in_every_precision_and_layout() {
-    use gp_core::format::{Layout, Precision};
+    use gp_core::host::format::{Layout, Precision};
     use gp_core::MerlTable;
     use gpbrdf_tests::dense::dense_z_and_bins;
     let (dir, paths) = gpbrdf_tests::database("mat-dense-interior", 8, "8x8x16");

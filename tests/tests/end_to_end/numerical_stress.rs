@@ -38,7 +38,7 @@ fn fit_and_check(
     n: usize,
     nugget: f64,
     value: impl Fn(usize, usize, usize) -> f64,
-) -> gp_core::format::FitReport {
+) -> gp_core::host::format::FitReport {
     let opts = FitOptions {
         dim: 2,
         nugget,
@@ -54,7 +54,7 @@ fn fit_with_and_check(
     n: usize,
     opts: FitOptions,
     value: impl Fn(usize, usize, usize) -> f64,
-) -> gp_core::format::FitReport {
+) -> gp_core::host::format::FitReport {
     let dir = scratch_dir(tag);
     let db = dir.join("db");
     std::fs::create_dir_all(&db).unwrap();
@@ -69,7 +69,7 @@ fn fit_with_and_check(
         "{tag}: {:?}",
         h.fit
     );
-    let bins = model.shape().bins();
+    let bins = model.table_shape().bins();
     for i in 0..n {
         let m: Material<'_, 4> = Material::new(
             &model,
@@ -129,7 +129,7 @@ fn fit_with_and_check(
         let kq = kernel_vector(&x, &query, diag);
         let (_, want) = lu_logdet_solve(&k, &kq, n, 1);
         let mut got = vec![0.0; n];
-        gp_core::kernel::kriging_weights(&model, &query, &mut got).unwrap();
+        gp_core::host::kriging_weights(&model, &query, &mut got).unwrap();
         let scale = want.iter().fold(1.0f64, |m, v| m.max(v.abs()));
         let bound = 1e-12 * cond * scale;
         for i in 0..n {
@@ -202,7 +202,7 @@ fn duplicates_and_near_duplicates() {
     let opts = FitOptions {
         dim: 2,
         nugget: 1e-17,
-        optimizer: gp_core::format::Optimizer::None,
+        optimizer: gp_core::host::format::Optimizer::None,
         seed: 0,
         ..FitOptions::paper()
     };

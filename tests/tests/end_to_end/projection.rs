@@ -6,6 +6,7 @@
 
 use std::path::{Path, PathBuf};
 
+use gp_core::host::DataSpaceExt;
 use gp_core::Model;
 use gp_train::fit::gram::cosine_weight;
 use gp_train::fit::{fit_to_file, FitOptions};
@@ -17,13 +18,13 @@ use gpbrdf_tests::{database, fitted, latent_of, nbrdf_dir, scratch_dir};
 /// `‖m(x) − z‖_W / ‖z‖_W` in the model's space, from the file and the model's stored values in
 /// f64: `μ (1 − Σ wᵢ) + Σ wᵢ Zᵢ` with gp-core's f64 kriging weights, nothing dropped.
 fn dense_error(model: &Model<'_>, file: &Path, latent: &[f64]) -> f64 {
-    let shape = model.shape();
+    let shape = model.table_shape();
     let bins = shape.bins();
     let n = model.material_count();
     let set = InputSet::open_at_least(&[file.to_path_buf()], 1).unwrap();
     let z = &set.read_chunk(0..bins).unwrap()[0];
     let mut w = vec![0.0; n];
-    gp_core::kernel::kriging_weights(model, latent, &mut w).unwrap();
+    gp_core::host::kriging_weights(model, latent, &mut w).unwrap();
     let mean_weight = 1.0 - w.iter().sum::<f64>();
     let space = model.space();
     let (mut num, mut den) = (0.0, 0.0);
@@ -149,7 +150,7 @@ fn synthetic_outsiders_beat_their_nearest_training_material() {
         },
     );
     let model = Model::from_bytes(&bytes).unwrap();
-    let shape = model.shape();
+    let shape = model.table_shape();
     let out = dir.join("outsiders");
     std::fs::create_dir_all(&out).unwrap();
     let files: Vec<PathBuf> = (0..30u64)
@@ -202,7 +203,7 @@ fn unmeasured_bins_are_left_out_of_the_error() {
     let (dir, paths, bytes) = fitted("project-gaps", 8, "8x8x16", FitOptions::default());
     let model = Model::from_bytes(&bytes).unwrap();
     let mut table = gp_train::io::merl::MerlFile::read(&paths[3]).unwrap();
-    let bins = model.shape().bins();
+    let bins = model.table_shape().bins();
     let valid: Vec<usize> = (0..bins).filter(|&b| model.is_valid_bin(b)).collect();
     let gaps: Vec<usize> = valid.iter().copied().step_by(7).collect();
     for &b in &gaps {
@@ -223,7 +224,7 @@ fn unmeasured_bins_are_left_out_of_the_error() {
     }
     // A material the model never saw, with the same gaps: its error, with the gaps' Gram taken
     // out, is the dense error over the bins it measured.
-    let mut outsider = gp_train::synth::material(99, 1, model.shape()).table;
+    let mut outsider = gp_train::synth::material(99, 1, model.table_shape()).table;
     for &b in &gaps {
         outsider.values[bins + b] = -1.0;
     }

@@ -1,4 +1,4 @@
-//! Importance sampling (`gp_core::sampling`) as the pbrt and Mitsuba test suites check it: a
+//! Importance sampling (`gp_core::Sampler`) as the pbrt and Mitsuba test suites check it: a
 //! Pearson χ² test of the sampled directions against the pdf integrated over each histogram
 //! cell, ∫ pdf = 1, the weight against eval · cos θi / pdf, and no bad weight for any u.
 //!
@@ -6,8 +6,8 @@
 //! tabulated at 45 × 45 × 90, fitted into one model, and sampled as the model's material at
 //! their training point (unbaked) and as its baked table.
 
-use gp_core::sampling::{Sampler, SamplerOptions};
 use gp_core::{Brdf, Material, MaterialOptions, Model, TableShape};
+use gp_core::{Sampler, SamplerOptions};
 use gp_train::brdf::tabulate::tabulate;
 use gp_train::fit::{fit_to_file, FitOptions};
 use gp_train::progress::Progress;

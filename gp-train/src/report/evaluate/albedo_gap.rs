@@ -5,7 +5,7 @@
 //! |attachment − albedo of the material's own unclamped nearest lookups| over angles and
 //! channels, relative to that albedo's largest value.
 
-use gp_core::material::EXACT_CAPACITY;
+use gp_core::EXACT_CAPACITY;
 use gp_core::{Interpolation, Material, MaterialOptions, Model};
 use rayon::prelude::*;
 

@@ -9,7 +9,7 @@
 
 use std::sync::Arc;
 
-use gp_core::material::EXACT_CAPACITY;
+use gp_core::EXACT_CAPACITY;
 use gp_core::{Interpolation, Material, MaterialOptions, Model, TableBrdf};
 use rayon::prelude::*;
 

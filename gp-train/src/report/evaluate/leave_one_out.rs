@@ -161,7 +161,8 @@ mod tests {
     use crate::fit::{place, FitOptions};
     use crate::io::inputs::InputSet;
     use crate::progress::Progress;
-    use gp_core::format::PlacementWeight;
+    use gp_core::host::format::PlacementWeight;
+    use gp_core::host::DataSpaceExt;
     use gp_core::DataSpace;
 
     /// `count` synthetic materials of `seed` at 8x8x16 in a fresh folder named after `tag`.
@@ -296,7 +297,7 @@ mod tests {
                 )
                 .unwrap();
                 let keep = FitOptions {
-                    optimizer: gp_core::format::Optimizer::None,
+                    optimizer: gp_core::host::format::Optimizer::None,
                     nugget: options.nugget,
                     ..fit_options
                 };

@@ -10,7 +10,7 @@
 //!   to eᵢ, which gp-core does), against the stored input: the largest per-value relative error
 //!   `|m − Z| / max(|Z|, 1e-4 sr⁻¹)`. Also the *limit*: the model a step of [`LIMIT_STEP`] away
 //!   from xᵢ against the material, the jump a user would see next to it. The nugget's bump
-//!   (`gp_core::kernel::nugget_bump`) makes the interpolant continuous, so it is of the order
+//!   (`gp_core::host::nugget_bump`) makes the interpolant continuous, so it is of the order
 //!   of the step; the paper's `δ·[x = x']` would leave `(δ + jitter) K⁻¹ eᵢ`.
 //! - **Placement**: on the raw data by default, as `fit` does, or on the cosine-weighted data.
 //! - **Leave-one-out**: for each material j, the fit without j (warm-started from the full fit's
@@ -38,7 +38,7 @@ pub use options::EvaluateOptions;
 
 use std::time::Instant;
 
-use gp_core::format::{Layout, Optimizer, PlacementWeight, Precision};
+use gp_core::host::format::{Layout, Optimizer, PlacementWeight, Precision};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use serde::Serialize;

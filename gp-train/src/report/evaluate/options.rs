@@ -1,6 +1,6 @@
 //! What `evaluate` can be told.
 
-use gp_core::format::PlacementWeight;
+use gp_core::host::format::PlacementWeight;
 use gp_core::DataSpace;
 
 /// What to evaluate.

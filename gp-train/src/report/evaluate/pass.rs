@@ -1,6 +1,7 @@
 //! The streaming passes of `evaluate` over the inputs: the evaluation pass (every dimension's
 //! training and random points over every bin) and the inputs' directional albedos.
 
+use gp_core::host::DataSpaceExt;
 use gp_core::TableBrdf;
 
 use crate::brdf::albedo::{check_angles, directional_albedo, Quadrature};
