@@ -1,4 +1,4 @@
-//! Writing a `.gpb` model (the format is [`gp_core::format`]): preamble, postcard header, then
+//! Writing a `.gpb` model (the format is [`gp_core::host::format`]): preamble, postcard header, then
 //! the arrays at 64-byte-aligned offsets, written sequentially (into a temporary file renamed
 //! into place, or into memory). Same contents and options ⇒ the same bytes.
 
