@@ -49,7 +49,7 @@ pub const FORMAT_VERSION: u32 = 4;
 /// Bytes before the header.
 pub const PREAMBLE_BYTES: usize = 32;
 /// Alignment of every array.
-pub const ALIGN: usize = 64;
+pub(crate) const ALIGN: usize = 64;
 /// Largest accepted header (the real one is a few hundred bytes).
 pub const MAX_HEADER_BYTES: usize = 4096;
 /// Largest latent dimension.
@@ -57,11 +57,11 @@ pub const MAX_LATENT_DIM: u32 = 16;
 /// Largest number of materials in a model.
 pub const MAX_MATERIALS: u32 = 1 << 16;
 /// Largest total size of the material names.
-pub const MAX_NAME_BYTES: u64 = 1 << 24;
+pub(crate) const MAX_NAME_BYTES: u64 = 1 << 24;
 /// Largest number of attachments in a model.
 pub const MAX_ATTACHMENTS: u32 = 256;
 /// Largest total size of the attachment names.
-pub const MAX_ATTACHMENT_NAME_BYTES: u64 = 1 << 16;
+pub(crate) const MAX_ATTACHMENT_NAME_BYTES: u64 = 1 << 16;
 
 /// Element type of an array.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -93,7 +93,7 @@ impl DType {
 /// Where an array lies in the file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct ArrayRef {
-    /// Byte offset from the start of the file (a multiple of [`ALIGN`]).
+    /// Byte offset from the start of the file (a multiple of 64).
     pub offset: u64,
     /// Number of elements.
     pub len: u64,
@@ -253,7 +253,7 @@ pub struct Header {
 }
 
 /// FNV-1a, 64-bit: a small, fully specified hash for corruption checks (not for security).
-pub const fn fnv1a64(bytes: &[u8]) -> u64 {
+pub(crate) const fn fnv1a64(bytes: &[u8]) -> u64 {
     fnv1a64_continue(0xcbf2_9ce4_8422_2325, bytes)
 }
 
@@ -346,7 +346,7 @@ pub const fn header_checksum(preamble: &[u8; PREAMBLE_BYTES], header: &[u8]) -> 
     fnv1a64_continue(fnv1a64(&head), header)
 }
 
-/// Rounds `x` up to a multiple of [`ALIGN`].
+/// Rounds `x` up to a multiple of 64, the alignment of every array.
 pub const fn align_up(x: u64) -> u64 {
     x.div_ceil(ALIGN as u64) * ALIGN as u64
 }

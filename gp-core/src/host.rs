@@ -40,7 +40,7 @@
 /// docs/FORMATS.md is the one spec of `.gpb`; this module is its code.
 ///
 /// ```
-/// use gp_core::host::format::{fnv1a64, PayloadHasher};
+/// use gp_core::host::format::PayloadHasher;
 /// // The payload checksum hashes 8-byte words; fed in pieces, it gives the same value.
 /// let mut a = PayloadHasher::new();
 /// a.update(b"0123456789abcdef");
@@ -48,7 +48,6 @@
 /// b.update(b"01234");
 /// b.update(b"56789abcdef");
 /// assert_eq!(a.finish(), b.finish());
-/// assert_ne!(fnv1a64(b"a"), fnv1a64(b"b"));
 /// ```
 pub mod format {
     pub use crate::format::*;

@@ -43,7 +43,7 @@ pub const HEADER_BYTES: usize = 12;
 pub const MISSING: f64 = -1.0;
 
 /// The header of a table of `shape`.
-pub fn encode_header(shape: TableShape) -> [u8; HEADER_BYTES] {
+fn encode_header(shape: TableShape) -> [u8; HEADER_BYTES] {
     let mut h = [0u8; HEADER_BYTES];
     for (k, d) in [shape.theta_h, shape.theta_d, shape.phi_d]
         .into_iter()
