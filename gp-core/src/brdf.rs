@@ -1,29 +1,7 @@
 //! [`Brdf`]: the one lookup interface of everything that has a BRDF, so that renderers, reports
 //! and tests are written once for tables, materials, baked materials and analytic functions.
 //!
-//! When to use what:
-//! - [`Brdf::eval`] (single precision, what renderers pass) for point queries and timing;
-//! - [`Brdf::eval_f64`] where a reference needs double precision (an f64 table, an analytic
-//!   function); its default widens `eval`, so it is never *less* exact than `eval`.
-//! - [`TableBrdf`] gives a [`MerlTable`] its lookup mode, [`FnBrdf`] makes a closure a BRDF.
-//!
-//! Implemented by [`crate::Material`], [`TableBrdf`] (and so [`crate::BakedMaterial`]) and
-//! [`FnBrdf`]. [`Sampler`](crate::Sampler) samples any of them.
-//!
-//! ```
-//! use gp_core::{Brdf, FnBrdf, Interpolation, MerlTable, TableBrdf, TableShape, MERL_SCALES};
-//!
-//! fn albedo_at_normal(b: &impl Brdf) -> f64 {
-//!     b.eval_f64([0.0, 0.0, 1.0], [0.0, 0.0, 1.0])[0] * core::f64::consts::PI
-//! }
-//! let lambert = FnBrdf(|_wi, _wo| [0.5 / core::f64::consts::PI; 3]);
-//! assert!((albedo_at_normal(&lambert) - 0.5).abs() < 1e-12);
-//! let shape = TableShape::new(2, 2, 2, 3).unwrap();
-//! let data = [750.0f64; 24];
-//! let table = TableBrdf::new(MerlTable::new(shape, MERL_SCALES, &data).unwrap(), Interpolation::Nearest);
-//! assert!((table.eval_f64([0.0, 0.0, 1.0], [0.0, 0.0, 1.0])[0] - 0.5).abs() < 1e-12);
-//! assert_eq!(table.eval([0.0, 0.0, 1.0], [0.0, 0.0, 1.0])[0], 0.5);
-//! ```
+//! [`Brdf`]'s documentation has the details and the examples.
 
 use crate::geometry::Vec3;
 use crate::table::{Interpolation, MerlTable, Sample};
@@ -31,6 +9,33 @@ use crate::table::{Interpolation, MerlTable, Sample};
 /// Something with a BRDF: linear RGB in sr⁻¹ for ωi towards the light and ωo towards the
 /// viewer, both in the local frame (z = normal). Below the horizon, and for zero-length or
 /// non-finite directions, the value is 0.
+///
+/// The one lookup interface of everything that has a BRDF, so that renderers, reports
+/// and tests are written once for tables, materials, baked materials and analytic functions.
+///
+/// When to use what:
+/// - [`Brdf::eval`] (single precision, what renderers pass) for point queries and timing;
+/// - [`Brdf::eval_f64`] where a reference needs double precision (an f64 table, an analytic
+///   function); its default widens `eval`, so it is never *less* exact than `eval`.
+/// - [`TableBrdf`] gives a [`MerlTable`] its lookup mode, [`FnBrdf`] makes a closure a BRDF.
+///
+/// Implemented by [`crate::Material`], [`TableBrdf`] (and so [`crate::BakedMaterial`]) and
+/// [`FnBrdf`]. [`Sampler`](crate::Sampler) samples any of them.
+///
+/// ```
+/// use gp_core::{Brdf, FnBrdf, Interpolation, MerlTable, TableBrdf, TableShape, MERL_SCALES};
+///
+/// fn albedo_at_normal(b: &impl Brdf) -> f64 {
+///     b.eval_f64([0.0, 0.0, 1.0], [0.0, 0.0, 1.0])[0] * core::f64::consts::PI
+/// }
+/// let lambert = FnBrdf(|_wi, _wo| [0.5 / core::f64::consts::PI; 3]);
+/// assert!((albedo_at_normal(&lambert) - 0.5).abs() < 1e-12);
+/// let shape = TableShape::new(2, 2, 2, 3).unwrap();
+/// let data = [750.0f64; 24];
+/// let table = TableBrdf::new(MerlTable::new(shape, MERL_SCALES, &data).unwrap(), Interpolation::Nearest);
+/// assert!((table.eval_f64([0.0, 0.0, 1.0], [0.0, 0.0, 1.0])[0] - 0.5).abs() < 1e-12);
+/// assert_eq!(table.eval([0.0, 0.0, 1.0], [0.0, 0.0, 1.0])[0], 0.5);
+/// ```
 pub trait Brdf {
     /// The BRDF in single precision.
     fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3];

@@ -1,26 +1,6 @@
 //! Rusinkiewicz half/difference angles, as the MERL reference reader computes them.
 //!
-//! Use [`HalfDiff::from_directions`] to go from a direction pair to angles (what every lookup
-//! does), and [`HalfDiff::to_directions`] to go back (what tabulation does: it visits bins and
-//! needs the directions they stand for).
-//!
-//! Conventions (docs/DESIGN.md §3): ωi points towards the light, ωo towards the viewer, both away from
-//! the surface, in the local frame with z = normal. Directions need not be unit length: they are
-//! normalised here, since a renderer's interpolated vectors rarely are exactly. Either direction on
-//! or below the horizon (z ≤ 0) gives [`Error::BelowHorizon`].
-//!
-//! The angles are computed with `atan2` of a sine and a cosine rather than the reference's
-//! `acos`: mathematically the same, but exact to rounding near the poles where `acos` loses half
-//! its digits (θh ≈ 0 is the specular peak, where MERL's θh bins are finest).
-//!
-//! ```
-//! use gp_core::HalfDiff;
-//! let s = core::f64::consts::FRAC_1_SQRT_2;
-//! // Mirror configuration at 45°: the half vector is the normal.
-//! let hd = HalfDiff::from_directions([s, 0.0, s], [-s, 0.0, s]).unwrap();
-//! assert!(hd.theta_h.abs() < 1e-15);
-//! assert!((hd.theta_d - core::f64::consts::FRAC_PI_4).abs() < 1e-15);
-//! ```
+//! [`HalfDiff`]'s documentation has the details and the examples.
 
 use crate::error::Error;
 
@@ -28,6 +8,28 @@ use crate::error::Error;
 pub type Vec3 = [f64; 3];
 
 /// Half/difference angles of a direction pair (Rusinkiewicz 1998), in radians.
+///
+/// Use [`HalfDiff::from_directions`] to go from a direction pair to angles (what every lookup
+/// does), and [`HalfDiff::to_directions`] to go back (what tabulation does: it visits bins and
+/// needs the directions they stand for).
+///
+/// Conventions (docs/DESIGN.md §3): ωi points towards the light, ωo towards the viewer, both away from
+/// the surface, in the local frame with z = normal. Directions need not be unit length: they are
+/// normalised here, since a renderer's interpolated vectors rarely are exactly. Either direction on
+/// or below the horizon (z ≤ 0) gives [`Error::BelowHorizon`].
+///
+/// The angles are computed with `atan2` of a sine and a cosine rather than the reference's
+/// `acos`: mathematically the same, but exact to rounding near the poles where `acos` loses half
+/// its digits (θh ≈ 0 is the specular peak, where MERL's θh bins are finest).
+///
+/// ```
+/// use gp_core::HalfDiff;
+/// let s = core::f64::consts::FRAC_1_SQRT_2;
+/// // Mirror configuration at 45°: the half vector is the normal.
+/// let hd = HalfDiff::from_directions([s, 0.0, s], [-s, 0.0, s]).unwrap();
+/// assert!(hd.theta_h.abs() < 1e-15);
+/// assert!((hd.theta_d - core::f64::consts::FRAC_PI_4).abs() < 1e-15);
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HalfDiff {
     /// Polar angle of the half vector, in [0, π/2].

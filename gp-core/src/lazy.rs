@@ -1,29 +1,6 @@
 //! A bake filled on first touch: a scene pays only for the bins it looks at, lock-free.
 //!
-//! When to use what: [`Material::bake`] when the whole table will be read (a render of many
-//! views) or must be written out; [`LazyBake`] when a scene reads a material from few directions
-//! or it is not known which; the unbaked [`Material`] when memory matters more than speed.
-//!
-//! The table is bin-interleaved f32 (`3 × bins` [`AtomicU32`] holding f32 bits), in blocks of
-//! [`BAKE_BLOCK`] bins with one [`AtomicU8`] state each: empty, being filled, ready. The first
-//! thread to touch an empty block claims it with a compare-and-swap, fills it with
-//! [`Material::bake_block`] and publishes it (release); a thread that meets a block being filled
-//! does not wait but computes its one bin the same way, which gives the same bits. So a lookup
-//! never blocks and always returns what the full bake holds. The caller provides both arrays
-//! (zeroed: [`lazy_values_len`] and [`lazy_blocks_len`] elements).
-//!
-//! ```
-//! # use gp_core::{lazy_blocks_len, lazy_values_len, LazyBake};
-//! # use core::sync::atomic::{AtomicU32, AtomicU8};
-//! # fn demo<const M: usize>(material: &gp_core::Material<'_, M>) {
-//! let bins = material.model().table_shape().bins();
-//! let values: Vec<AtomicU32> = (0..lazy_values_len(bins)).map(|_| AtomicU32::new(0)).collect();
-//! let blocks: Vec<AtomicU8> = (0..lazy_blocks_len(bins)).map(|_| AtomicU8::new(0)).collect();
-//! let lazy = LazyBake::new(material, &values, &blocks).unwrap();
-//! let rgb = lazy.eval([0.0, 0.6, 0.8], [0.0, -0.6, 0.8]);
-//! # let _ = rgb;
-//! # }
-//! ```
+//! [`LazyBake`]'s documentation has the details and the examples.
 
 use core::sync::atomic::{AtomicU32, AtomicU8, Ordering};
 
@@ -38,6 +15,33 @@ const FILLING: u8 = 1;
 const READY: u8 = 2;
 
 /// A lazily baked view of a material over caller-provided atomics.
+///
+/// A bake filled on first touch: a scene pays only for the bins it looks at, lock-free.
+///
+/// When to use what: [`Material::bake`] when the whole table will be read (a render of many
+/// views) or must be written out; [`LazyBake`] when a scene reads a material from few directions
+/// or it is not known which; the unbaked [`Material`] when memory matters more than speed.
+///
+/// The table is bin-interleaved f32 (`3 × bins` [`AtomicU32`] holding f32 bits), in blocks of
+/// 256 bins with one [`AtomicU8`] state each: empty, being filled, ready. The first
+/// thread to touch an empty block claims it with a compare-and-swap, fills it with the same code
+/// as [`Material::bake`] and publishes it (release); a thread that meets a block being filled does
+/// not wait but computes its one bin the same way, which gives the same bits. So a lookup
+/// never blocks and always returns what the full bake holds. The caller provides both arrays
+/// (zeroed: [`lazy_values_len`] and [`lazy_blocks_len`] elements).
+///
+/// ```
+/// # use gp_core::{lazy_blocks_len, lazy_values_len, LazyBake};
+/// # use core::sync::atomic::{AtomicU32, AtomicU8};
+/// # fn demo<const M: usize>(material: &gp_core::Material<'_, M>) {
+/// let bins = material.model().table_shape().bins();
+/// let values: Vec<AtomicU32> = (0..lazy_values_len(bins)).map(|_| AtomicU32::new(0)).collect();
+/// let blocks: Vec<AtomicU8> = (0..lazy_blocks_len(bins)).map(|_| AtomicU8::new(0)).collect();
+/// let lazy = LazyBake::new(material, &values, &blocks).unwrap();
+/// let rgb = lazy.eval([0.0, 0.6, 0.8], [0.0, -0.6, 0.8]);
+/// # let _ = rgb;
+/// # }
+/// ```
 #[derive(Clone, Copy)]
 pub struct LazyBake<'s, 'm, 'a, const M: usize> {
     material: &'m Material<'a, M>,

@@ -1,37 +1,7 @@
 //! Data spaces: the values a model interpolates, `y = T(ρ)`, and the map back, `ρ = T⁻¹(m_y(x))`
 //! (`docs/DESIGN.md` §2, "Data spaces").
 //!
-//! A model stores its mean and rows in its space; every lookup and bake maps each interpolated
-//! value back to physical units with [`DataSpace::to_physical`], before clamping and before
-//! trilinear blending. Every space is exact at the inputs (`T⁻¹(T(ρ)) = ρ` to rounding); only
-//! the linear space keeps the BRDF linear in the data.
-//!
-//! Which to use:
-//! - [`DataSpace::Linear`]: the paper's; values can go negative between materials.
-//! - [`DataSpace::Softplus`]: `y = τ ln(e^{ρ/τ} − 1)`, `ρ = τ ln(1 + e^{y/τ})`: linear for
-//!   ρ ≫ τ, logarithmic near 0, and never negative. τ is `fraction` × the median over the
-//!   materials of the value (or of the bin's values, see [`ScaleScope`]), stored per value.
-//! - [`DataSpace::Power`]: `y = ρ^p`, `ρ = max(y, 0)^{1/p}`.
-//! - [`DataSpace::Log`]: `y = ln(1 + ρ/ε)`, `ρ = ε (e^y − 1)`, ε = `fraction` × the median,
-//!   stored per value. That is `ln(ρ + ε)` shifted by the per-value constant `ln ε` (Nielsen et
-//!   al. 2015 divide by one as well), which changes no interpolant: the shift moves the mean and
-//!   the rows alike, and centring removes it from the Gram matrix. Stored in f32, this form
-//!   keeps ρ's relative precision where ρ ≪ ε, so the space is exact there too (format 3).
-//!
-//! A value of `scale` (τ or ε) is the model's `space_scales` entry for that value.
-//!
-//! ```
-//! use gp_core::host::DataSpaceExt; // the forward map, T(ρ)
-//! use gp_core::{DataSpace, ScaleScope};
-//! let s = DataSpace::Softplus { fraction: 0.1, scope: ScaleScope::Value };
-//! let tau = 0.02;
-//! for rho in [0.0, 1e-6, 0.01, 0.5, 300.0] {
-//!     let y = s.from_physical(rho, tau);
-//!     assert!((s.to_physical(y, tau) - rho).abs() <= 1e-12 * rho);
-//! }
-//! // However far below the data an interpolated y falls, the BRDF value is not negative.
-//! assert!(s.to_physical(-5.0, tau) >= 0.0 && s.to_physical(-1e300, tau) == 0.0);
-//! ```
+//! [`DataSpace`]'s documentation has the details and the examples.
 
 use serde::{Deserialize, Serialize};
 
@@ -46,6 +16,41 @@ pub enum ScaleScope {
 }
 
 /// The space a model's values are interpolated in.
+///
+/// Data spaces: the values a model interpolates, `y = T(ρ)`, and the map back, `ρ = T⁻¹(m_y(x))`
+/// (`docs/DESIGN.md` §2, "Data spaces").
+///
+/// A model stores its mean and rows in its space; every lookup and bake maps each interpolated
+/// value back to physical units with [`DataSpace::to_physical`], before clamping and before
+/// trilinear blending. Every space is exact at the inputs (`T⁻¹(T(ρ)) = ρ` to rounding); only
+/// the linear space keeps the BRDF linear in the data.
+///
+/// Which to use:
+/// - [`DataSpace::Linear`]: the paper's; values can go negative between materials.
+/// - [`DataSpace::Softplus`]: `y = τ ln(e^{ρ/τ} − 1)`, `ρ = τ ln(1 + e^{y/τ})`: linear for
+///   ρ ≫ τ, logarithmic near 0, and never negative. τ is `fraction` × the median over the
+///   materials of the value (or of the bin's values, see [`ScaleScope`]), stored per value.
+/// - [`DataSpace::Power`]: `y = ρ^p`, `ρ = max(y, 0)^{1/p}`.
+/// - [`DataSpace::Log`]: `y = ln(1 + ρ/ε)`, `ρ = ε (e^y − 1)`, ε = `fraction` × the median,
+///   stored per value. That is `ln(ρ + ε)` shifted by the per-value constant `ln ε` (Nielsen et
+///   al. 2015 divide by one as well), which changes no interpolant: the shift moves the mean and
+///   the rows alike, and centring removes it from the Gram matrix. Stored in f32, this form
+///   keeps ρ's relative precision where ρ ≪ ε, so the space is exact there too (format 3).
+///
+/// A value of `scale` (τ or ε) is the model's `space_scales` entry for that value.
+///
+/// ```
+/// use gp_core::host::DataSpaceExt; // the forward map, T(ρ)
+/// use gp_core::{DataSpace, ScaleScope};
+/// let s = DataSpace::Softplus { fraction: 0.1, scope: ScaleScope::Value };
+/// let tau = 0.02;
+/// for rho in [0.0, 1e-6, 0.01, 0.5, 300.0] {
+///     let y = s.from_physical(rho, tau);
+///     assert!((s.to_physical(y, tau) - rho).abs() <= 1e-12 * rho);
+/// }
+/// // However far below the data an interpolated y falls, the BRDF value is not negative.
+/// assert!(s.to_physical(-5.0, tau) >= 0.0 && s.to_physical(-1e300, tau) == 0.0);
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
 pub enum DataSpace {
     /// Physical values, as the paper does.

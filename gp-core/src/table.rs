@@ -1,23 +1,6 @@
 //! [`MerlTable`]: a borrowed view of a tabulated isotropic BRDF in MERL layout.
 //!
-//! The data is channel-planar (all red, then all green, then all blue), and within a channel
-//! `index = (ith · nθd + itd) · nφd + ipd` (φd fastest), exactly as in a MERL `.binary` file.
-//! Stored values are multiplied by the channel scales to give physical BRDF values in sr⁻¹.
-//! Negative stored values mean "not measured": lookups never return them (nearest gives 0,
-//! trilinear leaves them out of the blend).
-//!
-//! When to use which lookup:
-//! - [`Interpolation::Nearest`] is what the MERL reference reader and every renderer built on it
-//!   do; use it to reproduce published images and for exactness tests.
-//! - [`Interpolation::Trilinear`] removes the banding of nearest-bin lookup on smooth materials
-//!   (θ clamps at the table ends, φd wraps around since φd and φd + π are the same by reciprocity).
-//!
-//! Sample `i` along an axis stands for the angle at the *lower edge* of bin `i`
-//! ([`TableShape::bin_angles`]): the reference lookup floors, so a bin holds the
-//! value measured at its lower edge, and tabulation writes the value of that angle.
-//!
-//! Any dimensions are accepted (reduced-resolution tables for tests); [`MERL_SHAPE`] is the
-//! standard 90 × 90 × 180.
+//! [`MerlTable`]'s documentation has the details and the examples.
 
 use core::f64::consts::{FRAC_PI_2, PI};
 
@@ -187,8 +170,9 @@ impl TableShape {
         self.bin_of_angles(&hd.isotropic())
     }
 
-    /// The offset of the bin a renderer's f32 direction pair falls in, through the cheaper
-    /// angles of `IsotropicAngles::from_directions` (f32 arc tangents): what every nearest f32 lookup uses.
+    /// The offset of the bin a renderer's f32 direction pair falls in, through cheaper angles
+    /// (`IsotropicAngles::from_directions`, f32 arc tangents): what every nearest f32 lookup
+    /// uses.
     /// `None` below the horizon and for zero or non-finite directions.
     #[inline]
     pub fn nearest_offset(&self, wi: [f32; 3], wo: [f32; 3]) -> Option<usize> {
@@ -253,6 +237,25 @@ mod private {
 }
 
 /// A borrowed, validated MERL-layout table. Cheap to copy; `Sync`.
+///
+/// The data is channel-planar (all red, then all green, then all blue), and within a channel
+/// `index = (ith · nθd + itd) · nφd + ipd` (φd fastest), exactly as in a MERL `.binary` file.
+/// Stored values are multiplied by the channel scales to give physical BRDF values in sr⁻¹.
+/// Negative stored values mean "not measured": lookups never return them (nearest gives 0,
+/// trilinear leaves them out of the blend).
+///
+/// When to use which lookup:
+/// - [`Interpolation::Nearest`] is what the MERL reference reader and every renderer built on it
+///   do; use it to reproduce published images and for exactness tests.
+/// - [`Interpolation::Trilinear`] removes the banding of nearest-bin lookup on smooth materials
+///   (θ clamps at the table ends, φd wraps around since φd and φd + π are the same by reciprocity).
+///
+/// Sample `i` along an axis stands for the angle at the *lower edge* of bin `i`
+/// ([`TableShape::bin_angles`]): the reference lookup floors, so a bin holds the
+/// value measured at its lower edge, and tabulation writes the value of that angle.
+///
+/// Any dimensions are accepted (reduced-resolution tables for tests); [`MERL_SHAPE`] is the
+/// standard 90 × 90 × 180.
 #[derive(Clone, Copy, Debug)]
 pub struct MerlTable<'a, S: Sample = f64> {
     shape: TableShape,

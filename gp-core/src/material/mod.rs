@@ -1,30 +1,6 @@
 //! [`Material`]: one point of the material manifold, ready for lookups (docs/DESIGN.md §5).
 //!
-//! A scene uses a few latent points. For each, make a `Material` once: the kriging weights are
-//! computed in f64 from the model's Cholesky factor, then only the rows whose |wᵢ| matter are
-//! kept: at most `capacity` (≤ the const generic `M`) rows, and none with |wᵢ| ≤ `threshold`.
-//! The weight mass that was dropped and the error bounds it implies are reported. Lookups then
-//! cost O(kept rows), read only those rows of the model, and never allocate.
-//!
-//! When to use what:
-//! - [`Material::eval`] for point queries (shaders, CPU callbacks); `Material` is `Sync`, so any
-//!   number of threads can share one.
-//! - [`Material::bake`] into a caller's buffer, then [`Brdf::eval`] on the [`BakedMaterial`], for heavy use: a
-//!   baked lookup costs the same as a plain MERL table lookup.
-//!
-//! [`ExactMaterial`] keeps every row of any model with up to [`EXACT_CAPACITY`] materials, so it
-//! is exact; a smaller `M` (or [`MaterialOptions::capacity`]) truncates, and the bounds say what
-//! that cost.
-//!
-//! ```no_run
-//! use gp_core::{ExactMaterial, MaterialOptions, Model};
-//! # fn demo(bytes: &[u8]) -> Result<(), gp_core::Error> {
-//! let model = Model::from_bytes(bytes)?;
-//! let m = ExactMaterial::new(&model, &[0.1, -0.4], MaterialOptions::default())?;
-//! assert_eq!(m.error_bound_max(), 0.0); // nothing dropped
-//! let rgb = m.eval([0.0, 0.3, 0.95], [0.2, -0.1, 0.97]);
-//! # let _ = rgb; Ok(()) }
-//! ```
+//! [`Material`]'s documentation has the details and the examples.
 
 use heapless::Vec;
 
@@ -80,6 +56,35 @@ pub struct WeightedRow {
 }
 
 /// A material at a latent point, holding at most `M` weighted rows of the model.
+///
+/// One point of the material manifold, ready for lookups (docs/DESIGN.md §5).
+///
+/// A scene uses a few latent points. For each, make a `Material` once: the kriging weights are
+/// computed in f64 from the model's Cholesky factor, then only the rows whose |wᵢ| matter are
+/// kept: at most `capacity` (≤ the const generic `M`) rows, and none with |wᵢ| ≤ `threshold`.
+/// The weight mass that was dropped and the error bounds it implies are reported. Lookups then
+/// cost O(kept rows), read only those rows of the model, and never allocate.
+///
+/// When to use what:
+/// - [`Material::eval`] for point queries (shaders, CPU callbacks); `Material` is `Sync`, so any
+///   number of threads can share one.
+/// - [`Material::bake`] into a caller's buffer, then [`Brdf::eval`](crate::Brdf::eval) on the
+///   [`BakedMaterial`], for heavy use: a baked lookup costs the same as a plain MERL table
+///   lookup.
+///
+/// [`ExactMaterial`] keeps every row of any model with up to [`EXACT_CAPACITY`] materials, so it
+/// is exact; a smaller `M` (or [`MaterialOptions::capacity`]) truncates, and the bounds say what
+/// that cost.
+///
+/// ```no_run
+/// use gp_core::{ExactMaterial, MaterialOptions, Model};
+/// # fn demo(bytes: &[u8]) -> Result<(), gp_core::Error> {
+/// let model = Model::from_bytes(bytes)?;
+/// let m = ExactMaterial::new(&model, &[0.1, -0.4], MaterialOptions::default())?;
+/// assert_eq!(m.error_bound_max(), 0.0); // nothing dropped
+/// let rgb = m.eval([0.0, 0.3, 0.95], [0.2, -0.1, 0.97]);
+/// # let _ = rgb; Ok(()) }
+/// ```
 #[derive(Clone, Debug)]
 pub struct Material<'a, const M: usize> {
     model: Model<'a>,

@@ -1,21 +1,6 @@
-//! [`Model`]: a validated, zero-copy view of a `.gpb` model file ([`crate::format`]).
+//! [`Model`]: a validated, zero-copy view of a `.gpb` model file (`crate::format`).
 //!
-//! Hand it the file's bytes however they are held — memory-mapped, `include_bytes!`, read into a
-//! buffer, in flash — and it validates the whole structure (preamble, header checksum, every
-//! header field, every array's type, length, alignment and bounds, names, latent points, the
-//! kernel factor and the valid-bin mask) without copying the payload and without allocating.
-//! The large mean and row arrays are *not* scanned on open, so memory-mapped rows that a scene
-//! never uses are never paged in; [`Model::verify_payload`] checks them against the payload
-//! checksum when wanted. A corrupt or hostile file gives an [`Error`], never a panic.
-//!
-//! ```
-//! # fn demo(bytes: &[u8]) -> Result<(), gp_core::Error> {
-//! let model = gp_core::Model::from_bytes(bytes)?;
-//! for i in 0..model.material_count() {
-//!     let _name = model.material_name(i).unwrap_or("?");
-//! }
-//! # Ok(()) }
-//! ```
+//! [`Model`]'s documentation has the details and the examples.
 
 use crate::error::Error;
 use crate::format::{
@@ -31,6 +16,23 @@ mod validate;
 pub type LatentPoint = heapless::Vec<f64, { MAX_LATENT_DIM as usize }>;
 
 /// A validated model over borrowed bytes. Cheap to copy; `Sync`.
+///
+/// Hand it the file's bytes however they are held — memory-mapped, `include_bytes!`, read into a
+/// buffer, in flash — and it validates the whole structure (preamble, header checksum, every
+/// header field, every array's type, length, alignment and bounds, names, latent points, the
+/// kernel factor and the valid-bin mask) without copying the payload and without allocating.
+/// The large mean and row arrays are *not* scanned on open, so memory-mapped rows that a scene
+/// never uses are never paged in; [`Model::verify_payload`] checks them against the payload
+/// checksum when wanted. A corrupt or hostile file gives an [`Error`], never a panic.
+///
+/// ```
+/// # fn demo(bytes: &[u8]) -> Result<(), gp_core::Error> {
+/// let model = gp_core::Model::from_bytes(bytes)?;
+/// for i in 0..model.material_count() {
+///     let _name = model.material_name(i).unwrap_or("?");
+/// }
+/// # Ok(()) }
+/// ```
 #[derive(Clone, Copy, Debug)]
 pub struct Model<'a> {
     bytes: &'a [u8],

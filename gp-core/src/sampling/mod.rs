@@ -1,42 +1,7 @@
 //! Importance sampling of any [`Brdf`]: directions ωi drawn in proportion to the luminance of
 //! `f(ωi, ωo) cos θi`, from a table built from the BRDF's own values, with no allocation.
 //!
-//! When to use what:
-//! - [`SamplerOptions::storage_len`] says how many `f32` the table needs (the caller owns them);
-//! - [`Sampler::build`] fills the table from a material, baked or not, once;
-//! - [`Sampler::sample`] draws ωi for ωo from two uniform numbers and returns the BRDF weight
-//!   `f cos θi / pdf` a path tracer multiplies by; [`Sampler::pdf`] is the density of the same
-//!   scheme (for multiple importance sampling).
-//!
-//! # The scheme
-//! Isotropic BRDFs depend on ωo only through θo, so the table holds `slices` distributions, one
-//! per θo at the slice centres `(s + ½)/slices · 90°`. Each is a piecewise-constant density of the
-//! half vector h over `theta_cells × phi_cells` cells: θh = 90° · t², t uniform per cell (fine
-//! near the specular peak, where MERL's θh bins are too), φh uniform over 360°. A cell's
-//! probability is the luminance of `f(ωi, ωo) cos θi · 4 |ωo·h|` (the Jacobian of ωi = reflect(ωo,
-//! h)) times its solid angle, summed over 2 × 2 sub-cells; within a cell, h is uniform in solid
-//! angle. A sample reflects ωo about h and folds ωi into the upper hemisphere when it falls
-//! below (mirroring z), so no sample is lost and the density integrates to exactly 1: the pdf of
-//! ωi sums both preimages, `p(h⁺(ωi + ωo)) / 4|ωo·h|` and the same for ωi mirrored. Between slice
-//! centres the two neighbours are mixed linearly (stochastically when sampling). A fraction
-//! `cosine_fraction` of the samples is cosine-distributed, which keeps the pdf positive wherever
-//! `cos θi > 0` and bounds the weight by `π f / cosine_fraction`.
-//!
-//! Memory: `slices × (theta_cells × (phi_cells + 1) + 1) + theta_cells + 1` f32 (the defaults,
-//! 32 × (64 × 33 + 1) + 65: 270 KB); building evaluates the BRDF `4 × slices × theta_cells ×
-//! phi_cells` times.
-//!
-//! ```
-//! use gp_core::{FnBrdf, Sampler, SamplerOptions};
-//! let lambert = FnBrdf::new(|_wi, _wo| [0.5 / core::f64::consts::PI; 3]);
-//! let options = SamplerOptions::default();
-//! let mut storage = vec![0.0f32; options.storage_len()];
-//! let sampler = Sampler::build(&lambert, options, &mut storage).unwrap();
-//! let s = sampler.sample(&lambert, [0.0, 0.6, 0.8], [0.3, 0.7]);
-//! assert!(s.wi[2] > 0.0 && s.pdf > 0.0);
-//! // f cos θi / pdf: the albedo, 0.5, for a cosine-proportional density.
-//! assert!((s.weight[0] - 0.5).abs() < 0.05);
-//! ```
+//! [`Sampler`]'s documentation has the details and the examples.
 
 use crate::geometry::Vec3;
 
@@ -78,6 +43,46 @@ struct Frame {
 }
 
 /// A built sampling table over caller-provided storage.
+///
+/// Importance sampling of any [`Brdf`](crate::Brdf): directions ωi drawn in proportion to the
+/// luminance of `f(ωi, ωo) cos θi`, from a table built from the BRDF's own values, with no allocation.
+///
+/// When to use what:
+/// - [`SamplerOptions::storage_len`] says how many `f32` the table needs (the caller owns them);
+/// - [`Sampler::build`] fills the table from a material, baked or not, once;
+/// - [`Sampler::sample`] draws ωi for ωo from two uniform numbers and returns the BRDF weight
+///   `f cos θi / pdf` a path tracer multiplies by; [`Sampler::pdf`] is the density of the same
+///   scheme (for multiple importance sampling).
+///
+/// # The scheme
+/// Isotropic BRDFs depend on ωo only through θo, so the table holds `slices` distributions, one
+/// per θo at the slice centres `(s + ½)/slices · 90°`. Each is a piecewise-constant density of the
+/// half vector h over `theta_cells × phi_cells` cells: θh = 90° · t², t uniform per cell (fine
+/// near the specular peak, where MERL's θh bins are too), φh uniform over 360°. A cell's
+/// probability is the luminance of `f(ωi, ωo) cos θi · 4 |ωo·h|` (the Jacobian of ωi = reflect(ωo,
+/// h)) times its solid angle, summed over 2 × 2 sub-cells; within a cell, h is uniform in solid
+/// angle. A sample reflects ωo about h and folds ωi into the upper hemisphere when it falls
+/// below (mirroring z), so no sample is lost and the density integrates to exactly 1: the pdf of
+/// ωi sums both preimages, `p(h⁺(ωi + ωo)) / 4|ωo·h|` and the same for ωi mirrored. Between slice
+/// centres the two neighbours are mixed linearly (stochastically when sampling). A fraction
+/// `cosine_fraction` of the samples is cosine-distributed, which keeps the pdf positive wherever
+/// `cos θi > 0` and bounds the weight by `π f / cosine_fraction`.
+///
+/// Memory: `slices × (theta_cells × (phi_cells + 1) + 1) + theta_cells + 1` f32 (the defaults,
+/// 32 × (64 × 33 + 1) + 65: 270 KB); building evaluates the BRDF `4 × slices × theta_cells ×
+/// phi_cells` times.
+///
+/// ```
+/// use gp_core::{FnBrdf, Sampler, SamplerOptions};
+/// let lambert = FnBrdf::new(|_wi, _wo| [0.5 / core::f64::consts::PI; 3]);
+/// let options = SamplerOptions::default();
+/// let mut storage = vec![0.0f32; options.storage_len()];
+/// let sampler = Sampler::build(&lambert, options, &mut storage).unwrap();
+/// let s = sampler.sample(&lambert, [0.0, 0.6, 0.8], [0.3, 0.7]);
+/// assert!(s.wi[2] > 0.0 && s.pdf > 0.0);
+/// // f cos θi / pdf: the albedo, 0.5, for a cosine-proportional density.
+/// assert!((s.weight[0] - 0.5).abs() < 0.05);
+/// ```
 #[derive(Clone, Copy, Debug)]
 pub struct Sampler<'a> {
     options: SamplerOptions,
