@@ -1,26 +1,6 @@
 //! Rusinkiewicz half/difference angles, as the MERL reference reader computes them.
 //!
-//! Use [`HalfDiff::from_directions`] to go from a direction pair to angles (what every lookup
-//! does), and [`HalfDiff::to_directions`] to go back (what tabulation does: it visits bins and
-//! needs the directions they stand for).
-//!
-//! Conventions (docs/DESIGN.md §3): ωi points towards the light, ωo towards the viewer, both away from
-//! the surface, in the local frame with z = normal. Directions need not be unit length: they are
-//! normalised here, since a renderer's interpolated vectors rarely are exactly. Either direction on
-//! or below the horizon (z ≤ 0) gives [`Error::BelowHorizon`].
-//!
-//! The angles are computed with `atan2` of a sine and a cosine rather than the reference's
-//! `acos`: mathematically the same, but exact to rounding near the poles where `acos` loses half
-//! its digits (θh ≈ 0 is the specular peak, where MERL's θh bins are finest).
-//!
-//! ```
-//! use gp_core::HalfDiff;
-//! let s = core::f64::consts::FRAC_1_SQRT_2;
-//! // Mirror configuration at 45°: the half vector is the normal.
-//! let hd = HalfDiff::from_directions([s, 0.0, s], [-s, 0.0, s]).unwrap();
-//! assert!(hd.theta_h.abs() < 1e-15);
-//! assert!((hd.theta_d - core::f64::consts::FRAC_PI_4).abs() < 1e-15);
-//! ```
+//! [`HalfDiff`]'s documentation has the details and the examples.
 
 use crate::error::Error;
 
@@ -28,6 +8,28 @@ use crate::error::Error;
 pub type Vec3 = [f64; 3];
 
 /// Half/difference angles of a direction pair (Rusinkiewicz 1998), in radians.
+///
+/// Use [`HalfDiff::from_directions`] to go from a direction pair to angles (what every lookup
+/// does), and [`HalfDiff::to_directions`] to go back (what tabulation does: it visits bins and
+/// needs the directions they stand for).
+///
+/// Conventions (docs/DESIGN.md §3): ωi points towards the light, ωo towards the viewer, both away from
+/// the surface, in the local frame with z = normal. Directions need not be unit length: they are
+/// normalised here, since a renderer's interpolated vectors rarely are exactly. Either direction on
+/// or below the horizon (z ≤ 0) gives [`Error::BelowHorizon`].
+///
+/// The angles are computed with `atan2` of a sine and a cosine rather than the reference's
+/// `acos`: mathematically the same, but exact to rounding near the poles where `acos` loses half
+/// its digits (θh ≈ 0 is the specular peak, where MERL's θh bins are finest).
+///
+/// ```
+/// use gp_core::HalfDiff;
+/// let s = core::f64::consts::FRAC_1_SQRT_2;
+/// // Mirror configuration at 45°: the half vector is the normal.
+/// let hd = HalfDiff::from_directions([s, 0.0, s], [-s, 0.0, s]).unwrap();
+/// assert!(hd.theta_h.abs() < 1e-15);
+/// assert!((hd.theta_d - core::f64::consts::FRAC_PI_4).abs() < 1e-15);
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HalfDiff {
     /// Polar angle of the half vector, in [0, π/2].
@@ -42,13 +44,13 @@ pub struct HalfDiff {
 
 /// (θh, θd, φd): what an isotropic table is indexed by, as [`HalfDiff`] has them.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct IsotropicAngles {
+pub(crate) struct IsotropicAngles {
     /// Polar angle of the half vector, in [0, π/2].
-    pub theta_h: f64,
+    pub(crate) theta_h: f64,
     /// Polar angle of ωi in the half-vector frame.
-    pub theta_d: f64,
+    pub(crate) theta_d: f64,
     /// Azimuth of ωi in the half-vector frame, in [-π, π].
-    pub phi_d: f64,
+    pub(crate) phi_d: f64,
 }
 
 impl IsotropicAngles {
@@ -58,7 +60,7 @@ impl IsotropicAngles {
     /// within 1e-6 rad of the f64 one). A lookup's bin then differs from the MERL reference's
     /// only for angles that close to a bin edge (`tests::fast_bins_match_the_reference`
     /// counts them). Same errors as [`HalfDiff::from_directions`].
-    pub fn from_directions(wi: [f32; 3], wo: [f32; 3]) -> Result<Self, Error> {
+    pub(crate) fn from_directions(wi: [f32; 3], wo: [f32; 3]) -> Result<Self, Error> {
         let f = HalfFrame::of(wi.map(f64::from), wo.map(f64::from))?;
         let [dx, dy, dz] = f.d;
         let atan2 = |y: f64, x: f64| libm::atan2f(y as f32, x as f32) as f64;
@@ -109,7 +111,7 @@ fn dot(a: Vec3, b: Vec3) -> f64 {
 }
 
 /// Normalises `v`, rejecting non-finite and zero-length vectors.
-pub fn normalize(v: Vec3) -> Result<Vec3, Error> {
+fn normalize(v: Vec3) -> Result<Vec3, Error> {
     if !(v[0].is_finite() && v[1].is_finite() && v[2].is_finite()) {
         return Err(Error::NonFiniteDirection);
     }
@@ -139,7 +141,7 @@ impl HalfDiff {
     }
 
     /// The three angles an isotropic table is indexed by.
-    pub fn isotropic(&self) -> IsotropicAngles {
+    pub(crate) fn isotropic(&self) -> IsotropicAngles {
         IsotropicAngles {
             theta_h: self.theta_h,
             theta_d: self.theta_d,

@@ -1,36 +1,7 @@
 //! Data spaces: the values a model interpolates, `y = T(ρ)`, and the map back, `ρ = T⁻¹(m_y(x))`
 //! (`docs/DESIGN.md` §2, "Data spaces").
 //!
-//! A model stores its mean and rows in its space; every lookup and bake maps each interpolated
-//! value back to physical units with [`DataSpace::to_physical`], before clamping and before
-//! trilinear blending. Every space is exact at the inputs (`T⁻¹(T(ρ)) = ρ` to rounding); only
-//! the linear space keeps the BRDF linear in the data.
-//!
-//! Which to use:
-//! - [`DataSpace::Linear`]: the paper's; values can go negative between materials.
-//! - [`DataSpace::Softplus`]: `y = τ ln(e^{ρ/τ} − 1)`, `ρ = τ ln(1 + e^{y/τ})`: linear for
-//!   ρ ≫ τ, logarithmic near 0, and never negative. τ is `fraction` × the median over the
-//!   materials of the value (or of the bin's values, see [`ScaleScope`]), stored per value.
-//! - [`DataSpace::Power`]: `y = ρ^p`, `ρ = max(y, 0)^{1/p}`.
-//! - [`DataSpace::Log`]: `y = ln(1 + ρ/ε)`, `ρ = ε (e^y − 1)`, ε = `fraction` × the median,
-//!   stored per value. That is `ln(ρ + ε)` shifted by the per-value constant `ln ε` (Nielsen et
-//!   al. 2015 divide by one as well), which changes no interpolant: the shift moves the mean and
-//!   the rows alike, and centring removes it from the Gram matrix. Stored in f32, this form
-//!   keeps ρ's relative precision where ρ ≪ ε, so the space is exact there too (format 3).
-//!
-//! A value of `scale` (τ or ε) is the model's `space_scales` entry for that value.
-//!
-//! ```
-//! use gp_core::space::{DataSpace, ScaleScope};
-//! let s = DataSpace::Softplus { fraction: 0.1, scope: ScaleScope::Value };
-//! let tau = 0.02;
-//! for rho in [0.0, 1e-6, 0.01, 0.5, 300.0] {
-//!     let y = s.from_physical(rho, tau);
-//!     assert!((s.to_physical(y, tau) - rho).abs() <= 1e-12 * rho);
-//! }
-//! // However far below the data an interpolated y falls, the BRDF value is not negative.
-//! assert!(s.to_physical(-5.0, tau) >= 0.0 && s.to_physical(-1e300, tau) == 0.0);
-//! ```
+//! [`DataSpace`]'s documentation has the details and the examples.
 
 use serde::{Deserialize, Serialize};
 
@@ -45,12 +16,47 @@ pub enum ScaleScope {
 }
 
 /// The space a model's values are interpolated in.
+///
+/// Data spaces: the values a model interpolates, `y = T(ρ)`, and the map back, `ρ = T⁻¹(m_y(x))`
+/// (`docs/DESIGN.md` §2, "Data spaces").
+///
+/// A model stores its mean and rows in its space; every lookup and bake maps each interpolated
+/// value back to physical units with [`DataSpace::to_physical`], before clamping and before
+/// trilinear blending. Every space is exact at the inputs (`T⁻¹(T(ρ)) = ρ` to rounding); only
+/// the linear space keeps the BRDF linear in the data.
+///
+/// Which to use:
+/// - [`DataSpace::Linear`]: the paper's; values can go negative between materials.
+/// - [`DataSpace::Softplus`]: `y = τ ln(e^{ρ/τ} − 1)`, `ρ = τ ln(1 + e^{y/τ})`: linear for
+///   ρ ≫ τ, logarithmic near 0, and never negative. τ is `fraction` × the median over the
+///   materials of the value (or of the bin's values, see [`ScaleScope`]), stored per value.
+/// - [`DataSpace::Power`]: `y = ρ^p`, `ρ = max(y, 0)^{1/p}`.
+/// - [`DataSpace::Log`]: `y = ln(1 + ρ/ε)`, `ρ = ε (e^y − 1)`, ε = `fraction` × the median,
+///   stored per value. That is `ln(ρ + ε)` shifted by the per-value constant `ln ε` (Nielsen et
+///   al. 2015 divide by one as well), which changes no interpolant: the shift moves the mean and
+///   the rows alike, and centring removes it from the Gram matrix. Stored in f32, this form
+///   keeps ρ's relative precision where ρ ≪ ε, so the space is exact there too (format 3).
+///
+/// A value of `scale` (τ or ε) is the model's `space_scales` entry for that value.
+///
+/// ```
+/// use gp_core::host::DataSpaceExt; // the forward map, T(ρ)
+/// use gp_core::{DataSpace, ScaleScope};
+/// let s = DataSpace::Softplus { fraction: 0.1, scope: ScaleScope::Value };
+/// let tau = 0.02;
+/// for rho in [0.0, 1e-6, 0.01, 0.5, 300.0] {
+///     let y = s.from_physical(rho, tau);
+///     assert!((s.to_physical(y, tau) - rho).abs() <= 1e-12 * rho);
+/// }
+/// // However far below the data an interpolated y falls, the BRDF value is not negative.
+/// assert!(s.to_physical(-5.0, tau) >= 0.0 && s.to_physical(-1e300, tau) == 0.0);
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
 pub enum DataSpace {
     /// Physical values, as the paper does.
     #[default]
     Linear,
-    /// `y = τ ln(e^{max(ρ, ε)/τ} − 1)` with τ = `fraction` × median, ε = τ · [`SOFTPLUS_FLOOR`].
+    /// `y = τ ln(e^{max(ρ, ε)/τ} − 1)` with τ = `fraction` × median, ε = 2⁻²⁰ τ.
     Softplus {
         /// τ as a fraction of the median.
         fraction: f64,
@@ -75,10 +81,10 @@ pub enum DataSpace {
 /// finite, and the inverse returns 0 for anything within 2⁻¹⁰ of ε (what f32 storage of `T(ε)`
 /// can blur), so that a zero input comes back as exactly zero and no value is ever negative.
 /// Values below about 1e-6 τ are the price: they come back as 0.
-pub const SOFTPLUS_FLOOR: f64 = 1.0 / (1u64 << 20) as f64;
+pub(crate) const SOFTPLUS_FLOOR: f64 = 1.0 / (1u64 << 20) as f64;
 
 /// Smallest scale (τ or ε, sr⁻¹) a value gets, where the median of its value is 0.
-pub const MIN_SCALE: f64 = 1e-9;
+pub(crate) const MIN_SCALE: f64 = 1e-9;
 
 /// ln(1 + e^z), without overflow.
 #[inline]
@@ -113,31 +119,6 @@ impl DataSpace {
         }
     }
 
-    /// The scale of a value whose median over the materials is `median`.
-    pub fn scale_for(&self, median: f64) -> f64 {
-        match *self {
-            DataSpace::Softplus { fraction, .. } | DataSpace::Log { fraction, .. } => {
-                libm::fmax(fraction * median, MIN_SCALE)
-            }
-            _ => 1.0,
-        }
-    }
-
-    /// `T(ρ)`: a physical value (sr⁻¹, ≥ 0) in this space, with the value's `scale`.
-    pub fn from_physical(&self, rho: f64, scale: f64) -> f64 {
-        let rho = rho.max(0.0);
-        match *self {
-            DataSpace::Linear => rho,
-            DataSpace::Softplus { .. } => {
-                // τ ln(e^{r/τ} − 1) = r + τ ln(1 − e^{−r/τ}), exact for small and large r.
-                let r = rho.max(scale * SOFTPLUS_FLOOR);
-                r + scale * libm::log(-libm::expm1(-r / scale))
-            }
-            DataSpace::Power { exponent } => libm::pow(rho, exponent),
-            DataSpace::Log { .. } => libm::log1p(rho / scale),
-        }
-    }
-
     /// `T⁻¹(y)`: an interpolated value back in physical units (sr⁻¹). Softplus and power give
     /// values ≥ 0; log gives values ≥ −ε; linear any value.
     #[inline]
@@ -154,6 +135,43 @@ impl DataSpace {
             }
             DataSpace::Power { exponent } => libm::pow(y.max(0.0), 1.0 / exponent),
             DataSpace::Log { .. } => scale * libm::expm1(y),
+        }
+    }
+}
+
+/// The forward map into a data space and the choice of its scales: what a writer needs to store
+/// a model's values (lookups only map back, with [`DataSpace::to_physical`]).
+pub trait DataSpaceExt {
+    /// The scale of a value whose median over the materials is `median`.
+    fn scale_for(&self, median: f64) -> f64;
+
+    /// `T(ρ)`: a physical value (sr⁻¹, ≥ 0) in this space, with the value's `scale`.
+    // The pair of `DataSpace::to_physical`: a map of the space, so it takes the space as `self`.
+    #[allow(clippy::wrong_self_convention)]
+    fn from_physical(&self, rho: f64, scale: f64) -> f64;
+}
+
+impl DataSpaceExt for DataSpace {
+    fn scale_for(&self, median: f64) -> f64 {
+        match *self {
+            DataSpace::Softplus { fraction, .. } | DataSpace::Log { fraction, .. } => {
+                libm::fmax(fraction * median, MIN_SCALE)
+            }
+            _ => 1.0,
+        }
+    }
+
+    fn from_physical(&self, rho: f64, scale: f64) -> f64 {
+        let rho = rho.max(0.0);
+        match *self {
+            DataSpace::Linear => rho,
+            DataSpace::Softplus { .. } => {
+                // τ ln(e^{r/τ} − 1) = r + τ ln(1 − e^{−r/τ}), exact for small and large r.
+                let r = rho.max(scale * SOFTPLUS_FLOOR);
+                r + scale * libm::log(-libm::expm1(-r / scale))
+            }
+            DataSpace::Power { exponent } => libm::pow(rho, exponent),
+            DataSpace::Log { .. } => libm::log1p(rho / scale),
         }
     }
 }

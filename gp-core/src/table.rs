@@ -1,23 +1,6 @@
 //! [`MerlTable`]: a borrowed view of a tabulated isotropic BRDF in MERL layout.
 //!
-//! The data is channel-planar (all red, then all green, then all blue), and within a channel
-//! `index = (ith · nθd + itd) · nφd + ipd` (φd fastest), exactly as in a MERL `.binary` file.
-//! Stored values are multiplied by the channel scales to give physical BRDF values in sr⁻¹.
-//! Negative stored values mean "not measured": lookups never return them (nearest gives 0,
-//! trilinear leaves them out of the blend).
-//!
-//! When to use which lookup:
-//! - [`Interpolation::Nearest`] is what the MERL reference reader and every renderer built on it
-//!   do; use it to reproduce published images and for exactness tests.
-//! - [`Interpolation::Trilinear`] removes the banding of nearest-bin lookup on smooth materials
-//!   (θ clamps at the table ends, φd wraps around since φd and φd + π are the same by reciprocity).
-//!
-//! Sample `i` along an axis stands for the angle at the *lower edge* of bin `i`
-//! ([`TableShape::theta_h_angle`] and friends): the reference lookup floors, so a bin holds the
-//! value measured at its lower edge, and tabulation writes the value of that angle.
-//!
-//! Any dimensions are accepted (reduced-resolution tables for tests); [`MERL_SHAPE`] is the
-//! standard 90 × 90 × 180.
+//! [`MerlTable`]'s documentation has the details and the examples.
 
 use core::f64::consts::{FRAC_PI_2, PI};
 
@@ -138,18 +121,18 @@ impl TableShape {
     }
 
     /// θh of sample `ith`: `(ith / nθh)² · π/2`.
-    pub fn theta_h_angle(&self, ith: u32) -> f64 {
+    pub(crate) fn theta_h_angle(&self, ith: u32) -> f64 {
         let u = ith as f64 / self.theta_h as f64;
         u * u * FRAC_PI_2
     }
 
     /// θd of sample `itd`: `itd / nθd · π/2`.
-    pub fn theta_d_angle(&self, itd: u32) -> f64 {
+    pub(crate) fn theta_d_angle(&self, itd: u32) -> f64 {
         itd as f64 / self.theta_d as f64 * FRAC_PI_2
     }
 
     /// φd of sample `ipd`: `ipd / nφd · π`.
-    pub fn phi_d_angle(&self, ipd: u32) -> f64 {
+    pub(crate) fn phi_d_angle(&self, ipd: u32) -> f64 {
         ipd as f64 / self.phi_d as f64 * PI
     }
 
@@ -187,8 +170,9 @@ impl TableShape {
         self.bin_of_angles(&hd.isotropic())
     }
 
-    /// The offset of the bin a renderer's f32 direction pair falls in, through the cheaper
-    /// angles of [`IsotropicAngles::from_directions`]: what every nearest f32 lookup uses.
+    /// The offset of the bin a renderer's f32 direction pair falls in, through cheaper angles
+    /// (`IsotropicAngles::from_directions`, f32 arc tangents): what every nearest f32 lookup
+    /// uses.
     /// `None` below the horizon and for zero or non-finite directions.
     #[inline]
     pub fn nearest_offset(&self, wi: [f32; 3], wo: [f32; 3]) -> Option<usize> {
@@ -197,7 +181,7 @@ impl TableShape {
     }
 
     /// [`bin_of`](Self::bin_of) from the three angles alone.
-    pub fn bin_of_angles(&self, angles: &IsotropicAngles) -> BinIndex {
+    pub(crate) fn bin_of_angles(&self, angles: &IsotropicAngles) -> BinIndex {
         let [u, v, w] = self.coordinates(angles);
         BinIndex {
             theta_h: clamp_index(u, self.theta_h),
@@ -253,6 +237,25 @@ mod private {
 }
 
 /// A borrowed, validated MERL-layout table. Cheap to copy; `Sync`.
+///
+/// The data is channel-planar (all red, then all green, then all blue), and within a channel
+/// `index = (ith · nθd + itd) · nφd + ipd` (φd fastest), exactly as in a MERL `.binary` file.
+/// Stored values are multiplied by the channel scales to give physical BRDF values in sr⁻¹.
+/// Negative stored values mean "not measured": lookups never return them (nearest gives 0,
+/// trilinear leaves them out of the blend).
+///
+/// When to use which lookup:
+/// - [`Interpolation::Nearest`] is what the MERL reference reader and every renderer built on it
+///   do; use it to reproduce published images and for exactness tests.
+/// - [`Interpolation::Trilinear`] removes the banding of nearest-bin lookup on smooth materials
+///   (θ clamps at the table ends, φd wraps around since φd and φd + π are the same by reciprocity).
+///
+/// Sample `i` along an axis stands for the angle at the *lower edge* of bin `i`
+/// ([`TableShape::bin_angles`]): the reference lookup floors, so a bin holds the
+/// value measured at its lower edge, and tabulation writes the value of that angle.
+///
+/// Any dimensions are accepted (reduced-resolution tables for tests); [`MERL_SHAPE`] is the
+/// standard 90 × 90 × 180.
 #[derive(Clone, Copy, Debug)]
 pub struct MerlTable<'a, S: Sample = f64> {
     shape: TableShape,
@@ -307,7 +310,7 @@ impl<'a, S: Sample> MerlTable<'a, S> {
 
     /// [`bin_value`](Self::bin_value) at a flat within-channel offset (`< bins`).
     #[inline]
-    pub fn offset_value(&self, off: usize) -> [f64; 3] {
+    pub(crate) fn offset_value(&self, off: usize) -> [f64; 3] {
         let mut rgb = [0.0; 3];
         for (c, out) in rgb.iter_mut().enumerate() {
             let plane = if self.shape.channels == 1 { 0 } else { c };
@@ -340,7 +343,7 @@ impl<'a, S: Sample> MerlTable<'a, S> {
     }
 
     /// Physical RGB at the given angles with the chosen interpolation.
-    pub fn lookup(&self, hd: &HalfDiff, interp: Interpolation) -> [f64; 3] {
+    pub(crate) fn lookup(&self, hd: &HalfDiff, interp: Interpolation) -> [f64; 3] {
         match interp {
             Interpolation::Nearest => self.nearest(hd),
             Interpolation::Trilinear => self.trilinear(hd),

@@ -315,7 +315,7 @@ pub unsafe extern "C" fn gpb_model_table_shape(
         if out.is_null() {
             return fail(GPB_NULL_POINTER, "gpb_model_table_shape: out is NULL");
         }
-        let t = m.model.shape();
+        let t = m.model.table_shape();
         let dims = [t.theta_h, t.theta_d, t.phi_d].map(|v| v as usize);
         // SAFETY: non-null and writable for 3 values by the contract.
         unsafe { ptr::slice_mut(out, 3) }.copy_from_slice(&dims);

@@ -81,7 +81,7 @@ pub unsafe extern "C" fn gpb_material_write_merl(
         }
         match write_merl(
             std::path::Path::new(path),
-            m.material.model().shape(),
+            m.material.model().table_shape(),
             &values,
         ) {
             Ok(()) => GPB_OK,
@@ -97,7 +97,7 @@ fn write_merl(
     shape: gp_core::TableShape,
     values: &[f32],
 ) -> std::io::Result<()> {
-    gp_core::atomic::write_atomically(path, |out| {
+    gp_core::host::write_atomically(path, |out| {
         gp_core::merl::encode(
             shape,
             gp_core::merl::stored_from_physical(shape, values),

@@ -18,7 +18,7 @@ pub use sampling::*;
 use std::sync::atomic::{AtomicU32, AtomicU8};
 use std::sync::{Arc, OnceLock};
 
-use gp_core::lazy::{blocks_len, values_len, LazyBake};
+use gp_core::{lazy_blocks_len, lazy_values_len, LazyBake};
 use gp_core::{Brdf, Material};
 
 use crate::error::{
@@ -53,8 +53,12 @@ struct BakeStorage {
 impl BakeStorage {
     fn new(bins: usize) -> Self {
         BakeStorage {
-            values: (0..values_len(bins)).map(|_| AtomicU32::new(0)).collect(),
-            blocks: (0..blocks_len(bins)).map(|_| AtomicU8::new(0)).collect(),
+            values: (0..lazy_values_len(bins))
+                .map(|_| AtomicU32::new(0))
+                .collect(),
+            blocks: (0..lazy_blocks_len(bins))
+                .map(|_| AtomicU8::new(0))
+                .collect(),
         }
     }
 }
@@ -172,7 +176,7 @@ pub unsafe extern "C" fn gpb_material_new(
             Ok(mat) => mat,
             Err(e) => return fail_core(call, &e),
         };
-        let bins = material.model().shape().bins();
+        let bins = material.model().table_shape().bins();
         let baked = match bake {
             GPB_BAKE_FULL => {
                 let storage = BakeStorage::new(bins);

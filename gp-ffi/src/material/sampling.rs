@@ -1,7 +1,7 @@
 //! Importance sampling a material: one direction or a batch, and the pdf of either. The single
 //! calls are the batch code at n = 1, so both give the same bits.
 
-use gp_core::sampling::{Sampler, SamplerOptions};
+use gp_core::{Sampler, SamplerOptions};
 
 use super::{Baked, GpbMaterial};
 use crate::error::{fail, GpbStatus, GPB_INVALID_ARGUMENT, GPB_NULL_POINTER, GPB_NUMERIC, GPB_OK};

@@ -58,7 +58,7 @@ fn as_json(model: &gp_core::Model<'_>, verify: bool) -> serde_json::Value {
         })
         .collect();
     serde_json::json!({
-        "format_version": gp_core::format::FORMAT_VERSION,
+        "format_version": gp_core::host::format::FORMAT_VERSION,
         "latent_dim": h.latent_dim,
         "material_count": h.materials,
         "nugget": h.nugget,
@@ -110,7 +110,7 @@ fn print_text(
              log-likelihood {:.9e} (PCA start {:.9e}), optimizer {:?}, {} evaluations, placement {:?}, seed {}\n\
              cond(K) {:.3e}\nmaterials:\n",
             path.display(),
-            gp_core::format::FORMAT_VERSION,
+            gp_core::host::format::FORMAT_VERSION,
             bytes.len(),
             if verify { ", payload checksum verified" } else { "" },
             h.latent_dim,

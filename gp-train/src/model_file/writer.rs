@@ -1,11 +1,11 @@
-//! Writing a `.gpb` model (the format is [`gp_core::format`]): preamble, postcard header, then
+//! Writing a `.gpb` model (the format is [`gp_core::host::format`]): preamble, postcard header, then
 //! the arrays at 64-byte-aligned offsets, written sequentially (into a temporary file renamed
 //! into place, or into memory). Same contents and options ⇒ the same bytes.
 
 use std::io::{self, Cursor, Seek, SeekFrom, Write};
 use std::path::Path;
 
-use gp_core::format::{
+use gp_core::host::format::{
     align_up, header_checksum, ArrayRef, DType, Header, Kernel, Layout, PayloadHasher, Precision,
     FORMAT_VERSION, MAGIC, MAX_HEADER_BYTES, PREAMBLE_BYTES,
 };

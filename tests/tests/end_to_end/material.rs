@@ -62,7 +62,7 @@ fn weights_match_a_dense_solve() {
         let k = kernel_vector(&x, &q, diag);
         let (_, want) = lu_logdet_solve(&k_matrix, &k, n, 1);
         let mut got = vec![0.0; n];
-        gp_core::kernel::kriging_weights(&model, &q, &mut got).unwrap();
+        gp_core::host::kriging_weights(&model, &q, &mut got).unwrap();
         let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1.0);
         for i in 0..n {
             assert!(
@@ -78,7 +78,7 @@ fn weights_match_a_dense_solve() {
     for i in 0..n {
         let gap = |s: f64| {
             let mut w = vec![0.0; n];
-            gp_core::kernel::kriging_weights(&model, &step(i, s * radius(i)), &mut w).unwrap();
+            gp_core::host::kriging_weights(&model, &step(i, s * radius(i)), &mut w).unwrap();
             (0..n)
                 .map(|j| (w[j] - f64::from(u8::from(i == j))).abs())
                 .fold(0.0, f64::max)
@@ -169,7 +169,7 @@ fn truncation_bounds_hold_at_random_latent_points() {
         },
     );
     let model = Model::from_bytes(&bytes).unwrap();
-    let bins = model.shape().bins();
+    let bins = model.table_shape().bins();
     let n = model.material_count();
     // Largest stored magnitude per row (and the mean, last): for the f32 rounding slack.
     let row_max: Vec<f64> = (0..=n)
@@ -201,7 +201,7 @@ fn truncation_bounds_hold_at_random_latent_points() {
         .unwrap();
         assert_eq!(full.dropped_mass(), 0.0);
         let mut w = vec![0.0; n];
-        gp_core::kernel::kriging_weights(&model, &q, &mut w).unwrap();
+        gp_core::host::kriging_weights(&model, &q, &mut w).unwrap();
         // Each evaluation sums f32-stored values (relative rounding ≤ 2⁻²⁴) with these weights.
         let storage = (0..n).map(|i| w[i].abs() * row_max[i]).sum::<f64>()
             + (1.0 - w.iter().sum::<f64>()).abs() * row_max[n];

@@ -18,7 +18,7 @@ fn between(p: &[f64], r: &[f64], t: f64) -> Vec<f64> {
 fn f16_models_keep_their_relative_precision_beyond_the_f16_range() {
     // Tables whose values reach 1e6 sr⁻¹ (f16's largest finite value is 65504): the per-row
     // power-of-two scales must keep every value at f16's relative precision, in both layouts.
-    use gp_core::format::{Layout, Precision};
+    use gp_core::host::format::{Layout, Precision};
     use gp_core::TableShape;
     let dir = gpbrdf_tests::scratch_dir("mat-f16");
     let shape = TableShape::new(24, 24, 48, 3).unwrap(); // two streaming chunks
@@ -207,7 +207,7 @@ fn explicit_weights_mix_the_input_files() {
         .map(|(a, b)| 0.5 * (a + b))
         .collect();
     let mut w = vec![0.0; n];
-    gp_core::kernel::kriging_weights(&model, &q, &mut w).unwrap();
+    gp_core::host::kriging_weights(&model, &q, &mut w).unwrap();
     let by_weights: Material<'_, 8> = Material::from_weights(&model, &w, options).unwrap();
     let by_point: Material<'_, 8> = Material::new(&model, &q, options).unwrap();
     for &bin in &bins {
@@ -236,7 +236,7 @@ fn explicit_weights_mix_the_input_files() {
 /// point.
 #[test]
 fn interior_materials_match_a_dense_recomputation_in_every_precision_and_layout() {
-    use gp_core::format::{Layout, Precision};
+    use gp_core::host::format::{Layout, Precision};
     use gp_core::MerlTable;
     use gpbrdf_tests::dense::dense_z_and_bins;
     let (dir, paths) = gpbrdf_tests::database("mat-dense-interior", 8, "8x8x16");

@@ -22,8 +22,8 @@ pub use settings::{Setting, CAPACITIES};
 use std::hint::black_box;
 use std::time::Instant;
 
-use gp_core::format::Precision;
-use gp_core::table::trilinear_blend;
+use gp_core::host::format::Precision;
+use gp_core::host::trilinear_blend;
 use gp_core::{HalfDiff, Interpolation, Material, MaterialOptions, Model, TableBrdf};
 use serde::Serialize;
 
@@ -120,9 +120,9 @@ pub fn reference(
 ) -> Result<Vec<[f64; 3]>, gp_core::Error> {
     let n = model.material_count();
     let mut w = vec![0.0; n];
-    gp_core::kernel::kriging_weights(model, latent, &mut w)?;
+    gp_core::host::kriging_weights(model, latent, &mut w)?;
     let mean_weight = 1.0 - w.iter().sum::<f64>();
-    let shape = model.shape();
+    let shape = model.table_shape();
     let value = |b: usize| -> [Option<f64>; 3] {
         if !model.is_valid_bin(b) {
             return [None; 3];
@@ -165,7 +165,7 @@ pub fn measure(
 ) -> Result<ParetoReport, gp_core::Error> {
     let base = models[0];
     let n = base.material_count();
-    let shape = base.shape();
+    let shape = base.table_shape();
     let pairs = direction_pairs(options.pairs.max(1), options.seed);
     let latents = latent_points(base, options.latents.max(1), options.seed);
     let mut scratch = vec![0.0; n];

@@ -4,7 +4,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use gp_core::format::Precision;
+use gp_core::host::format::Precision;
 use gp_core::{Brdf, Interpolation, Material, MaterialOptions, Model, TableBrdf};
 use serde::Serialize;
 
@@ -18,7 +18,7 @@ pub(super) const INTERPOLATIONS: [Interpolation; 2] =
 pub const CAPACITIES: [usize; 6] = [4, 8, 16, 32, 64, 0];
 
 /// Largest N measured as "all rows" (the stack scratch of [`gp_core::Material::new`]).
-pub(super) const ALL_ROWS: usize = gp_core::material::STACK_SCRATCH;
+pub(super) const ALL_ROWS: usize = gp_core::host::STACK_SCRATCH;
 
 /// One lookup setting.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -138,7 +138,7 @@ pub(super) fn lookup_settings<'a>(
     scratch: &mut [f64],
 ) -> Result<Vec<(Setting, Lookups<'a>)>, gp_core::Error> {
     let n = models[0].material_count();
-    let shape = models[0].shape();
+    let shape = models[0].table_shape();
     let mut settings: Vec<(Setting, Lookups<'_>)> = Vec::new();
     for (model, tables) in models.iter().zip(baked) {
         let precision = model.precision();

@@ -2,7 +2,7 @@
 //! (training points, next to them, random points between materials), then its leave-one-out,
 //! plausibility and image errors.
 
-use gp_core::format::{Layout, Precision};
+use gp_core::host::format::{Layout, Precision};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use serde::Serialize;
