@@ -5,6 +5,7 @@
 //! - [`model`]: `gpbrdf.Model`, a memory-mapped model file.
 //! - [`material`]: `gpbrdf.Material`, batch `eval`, `sample` and `pdf` on numpy arrays (the
 //!   GIL released), bakes and attachments.
+//! - [`options`]: `Model.material`'s keyword options as the C API's options struct.
 //! - [`merl`]: `gpbrdf.read_merl` and `gpbrdf.write_merl`.
 //! - [`error`]: libgpbrdf's status codes as Python exceptions; [`arrays`]: numpy inputs checked
 //!   and viewed as f32.
@@ -17,6 +18,7 @@ pub mod error;
 pub mod material;
 pub mod merl;
 pub mod model;
+pub mod options;
 
 use pyo3::prelude::*;
 

@@ -13,7 +13,6 @@ use pyo3::prelude::*;
 
 use crate::arrays::row_pairs;
 use crate::error::{check, value_error};
-use crate::model::attachments_of;
 
 /// A libgpbrdf material pointer. Its calls are thread-safe (no locks, no allocation per lookup;
 /// the sampling table is built once behind a `OnceLock`), so it may be used from any thread.
@@ -39,47 +38,21 @@ pub struct Material {
     attachments: Vec<(String, usize)>,
 }
 
-/// The material at `latent` of the live model `m`.
+/// The material at `latent` of the live model `m`, made with `options`; `attachments` are the
+/// model's, as (name, length) in its order.
 pub(crate) fn new_material(
     m: *mut GpbModel,
     latent: &[f32],
-    capacity: Option<u32>,
-    bake: Option<&str>,
-    interpolation: Option<&str>,
+    options: &GpbMaterialOptions,
+    attachments: Vec<(String, usize)>,
 ) -> PyResult<Material> {
-    let mut options = gpb_material_options_default();
-    if let Some(c) = capacity {
-        options.capacity = c;
-    }
-    options.bake = match bake.unwrap_or("none") {
-        "none" => GPB_BAKE_NONE,
-        "full" => GPB_BAKE_FULL,
-        "lazy" => GPB_BAKE_LAZY,
-        other => {
-            return Err(value_error(format!(
-                "bake={other:?}: one of \"none\", \"full\", \"lazy\""
-            )))
-        }
-    };
-    options.interpolation = match interpolation.unwrap_or("nearest") {
-        "nearest" => GPB_INTERP_NEAREST,
-        "trilinear" => GPB_INTERP_TRILINEAR,
-        other => {
-            return Err(value_error(format!(
-                "interpolation={other:?}: one of \"nearest\", \"trilinear\""
-            )))
-        }
-    };
     let mut raw: *mut GpbMaterial = std::ptr::null_mut();
     // SAFETY: a live model, `latent.len()` readable floats, valid options and out-pointer.
-    check(unsafe {
-        gpb_material_new(m, latent.as_ptr(), latent.len() as u32, &options, &mut raw)
-    })?;
+    check(unsafe { gpb_material_new(m, latent.as_ptr(), latent.len() as u32, options, &mut raw) })?;
     let handle = MaterialHandle(raw);
     let mut shape = [0u32; 3];
     // SAFETY: a live model, 3 writable values.
     check(unsafe { gpb_model_table_shape(m, shape.as_mut_ptr()) })?;
-    let attachments = attachments_of(m);
     Ok(Material {
         handle,
         shape,
@@ -112,6 +85,23 @@ fn shaped<'py>(
         .into_pyarray(py)
         .reshape(dims)
         .map_err(|e| value_error(e.to_string()))
+}
+
+impl Material {
+    /// The C API's index and the length of attachment `name`, or a `ValueError` naming those
+    /// the model has.
+    fn attachment_index(&self, name: &str) -> PyResult<(usize, usize)> {
+        self.attachments
+            .iter()
+            .position(|(n, _)| n == name)
+            .map(|i| (i, self.attachments[i].1))
+            .ok_or_else(|| {
+                let names: Vec<&str> = self.attachments.iter().map(|(n, _)| n.as_str()).collect();
+                value_error(format!(
+                    "no attachment named {name:?} (the model has {names:?})"
+                ))
+            })
+    }
 }
 
 #[pymethods]
@@ -226,24 +216,21 @@ impl Material {
 
     /// Attachment `name` at this material's point, (K,) float32: the material's own weights.
     fn attachment<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray1<f32>>> {
-        let (index, len) = self
-            .attachments
-            .iter()
-            .enumerate()
-            .find(|(_, (n, _))| n == name)
-            .map(|(i, (_, len))| (i, *len))
-            .ok_or_else(|| {
-                let names: Vec<&str> = self.attachments.iter().map(|(n, _)| n.as_str()).collect();
-                value_error(format!(
-                    "no attachment named {name:?} (the model has {names:?})"
-                ))
-            })?;
+        let (index, len) = self.attachment_index(name)?;
         let mut values = vec![0.0f32; len];
         // SAFETY: a live material, `len` writable floats.
         check(unsafe {
             gpb_material_attachment(self.handle.0, index as u32, values.as_mut_ptr(), len)
         })?;
         Ok(values.into_pyarray(py))
+    }
+
+    /// Bound on the error the dropped rows cause at any value of attachment `name` (0 when the
+    /// material kept every row).
+    fn attachment_error_bound(&self, name: &str) -> PyResult<f64> {
+        let (index, _) = self.attachment_index(name)?;
+        // SAFETY: a live material; an index below the model's attachment count.
+        Ok(unsafe { gpb_material_attachment_error_bound(self.handle.0, index as u32) })
     }
 
     /// Rows of the model the material kept.
@@ -253,9 +240,9 @@ impl Material {
         unsafe { gpb_material_row_count(self.handle.0) }
     }
 
-    /// Bound on the error the dropped rows cause at any bin, sr⁻¹.
+    /// Bound on the error the dropped rows cause at any bin, sr⁻¹ (0 when every row is kept).
     #[getter]
-    fn error_bound(&self) -> f64 {
+    fn error_bound_max(&self) -> f64 {
         // SAFETY: a live material.
         unsafe { gpb_material_error_bound(self.handle.0) }
     }

@@ -10,6 +10,7 @@ use pyo3::prelude::*;
 
 use crate::error::{check, value_error};
 use crate::material::{new_material, Material};
+use crate::options::Options;
 
 /// A libgpbrdf model pointer. libgpbrdf's models are reference-counted and immutable, and every
 /// call on them is thread-safe, so the pointer may move between threads.
@@ -115,17 +116,40 @@ impl Model {
     }
 
     /// The material at `latent` (a sequence of d floats) or at the training material called
-    /// `name`. `capacity`: most model rows to keep (default: all, up to 256); `bake`: "none"
-    /// (default), "full" or "lazy"; `interpolation`: "nearest" (default) or "trilinear".
-    #[pyo3(signature = (latent=None, name=None, capacity=None, bake=None, interpolation=None))]
+    /// `name`, with the options of Rust's `MaterialOptions` and C's `GpbMaterialOptions` (each
+    /// `None` keeps the library's default): `capacity`, most model rows to keep (1 to 256;
+    /// default every row, up to 256); `threshold`, rows whose |weight| is at or below it are
+    /// dropped (finite, ≥ 0; default 1e-6); `interpolation`, "nearest" (default) or
+    /// "trilinear"; `clamp_negative`, clamp negative values to 0 (default true); `bake`, "none"
+    /// (default), "full" or "lazy" (a baked table always clamps).
+    #[pyo3(signature = (
+        latent=None,
+        name=None,
+        capacity=None,
+        threshold=None,
+        interpolation=None,
+        clamp_negative=None,
+        bake=None,
+    ))]
+    #[allow(clippy::too_many_arguments)]
     fn material(
         &self,
         latent: Option<Vec<f64>>,
         name: Option<&str>,
         capacity: Option<u32>,
-        bake: Option<&str>,
+        threshold: Option<f64>,
         interpolation: Option<&str>,
+        clamp_negative: Option<bool>,
+        bake: Option<&str>,
     ) -> PyResult<Material> {
+        let options = Options {
+            capacity,
+            threshold,
+            interpolation,
+            clamp_negative,
+            bake,
+        }
+        .to_c()?;
         self.with(|m| {
             let point: Vec<f32> = match (latent, name) {
                 (Some(x), None) => x.iter().map(|v| *v as f32).collect(),
@@ -145,7 +169,7 @@ impl Model {
                 }
                 _ => return Err(value_error("give exactly one of latent= and name=")),
             };
-            new_material(m, &point, capacity, bake, interpolation)
+            new_material(m, &point, &options, attachments_of(m))
         })
     }
 
@@ -198,7 +222,7 @@ fn names_of(m: *mut GpbModel) -> PyResult<Vec<String>> {
 
 /// The attachments of the live model `m` as (name, length), in the model's order (so a
 /// position is the C API's index).
-pub(crate) fn attachments_of(m: *mut GpbModel) -> Vec<(String, usize)> {
+fn attachments_of(m: *mut GpbModel) -> Vec<(String, usize)> {
     // SAFETY: a live model.
     let count = unsafe { gpb_model_attachment_count(m) };
     (0..count)

@@ -53,6 +53,7 @@ class Options(ctypes.Structure):
 
 
 BAKES = {"none": 0, "full": 1, "lazy": 2}
+INTERPOLATIONS = {"nearest": 0, "trilinear": 1}
 
 
 class CApi:
@@ -75,18 +76,29 @@ class CApi:
         lib.gpb_material_sample.restype = ctypes.c_uint32
         lib.gpb_material_pdf.argtypes = [P, F, F]
         lib.gpb_material_pdf.restype = ctypes.c_float
+        lib.gpb_material_row_count.argtypes = [P]
+        lib.gpb_material_row_count.restype = ctypes.c_uint32
+        lib.gpb_material_error_bound.argtypes = [P]
+        lib.gpb_material_error_bound.restype = ctypes.c_double
+        lib.gpb_material_attachment_error_bound.argtypes = [P, ctypes.c_uint32]
+        lib.gpb_material_attachment_error_bound.restype = ctypes.c_double
         self.lib = lib
 
     @staticmethod
     def ptr(a):
         return a.ctypes.data_as(ctypes.POINTER(ctypes.c_float))
 
-    def material(self, model_path, latent, bake="none"):
+    def material(self, model_path, latent, bake="none", interpolation="nearest", **fields):
+        """The material at ``latent`` with the default options but those given (``fields``:
+        ``capacity``, ``threshold``, ``clamp_negative``, set as they are)."""
         model = ctypes.c_void_p()
         assert self.lib.gpb_model_open(str(model_path).encode(), ctypes.byref(model)) == 0
         latent = np.ascontiguousarray(latent, dtype=np.float32)
         options = self.lib.gpb_material_options_default()
         options.bake = BAKES[bake]
+        options.interpolation = INTERPOLATIONS[interpolation]
+        for field, value in fields.items():
+            setattr(options, field, value)
         m = ctypes.c_void_p()
         status = self.lib.gpb_material_new(model, self.ptr(latent), len(latent), ctypes.byref(options),
                                            ctypes.byref(m))

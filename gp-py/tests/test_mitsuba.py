@@ -178,6 +178,34 @@ def test_latent_points_and_bad_properties(database):
         render({"type": "gpbrdf", "model": str(model_path), "material": "unobtainium"}, 8, 1, 1)
 
 
+def test_material_options_are_properties(database):
+    """threshold, clamp_negative and the other options reach the material: the plugin's eval is
+    that material's f·cos θi, for the linear model outside its training points (where it has
+    negative values, which clamp_negative=False keeps)."""
+    _, _, linear_path = database
+    model = gpbrdf.Model(linear_path)
+    latent = 1.8 * model.latent[0] - 0.9 * model.latent[4]
+    options = {"threshold": 0.3, "clamp_negative": False, "capacity": 5, "interpolation": "trilinear"}
+    m = model.material(latent=latent, **options)
+    bsdf = mi.load_dict({"type": "gpbrdf", "model": str(linear_path),
+                         "latent": ",".join(repr(float(v)) for v in latent), **options})
+    rng = np.random.default_rng(4)
+    ctx, seen_negative = mi.BSDFContext(), False
+    for _ in range(200):
+        view, light = (v / np.linalg.norm(v) for v in np.abs(rng.normal(size=(2, 3))))
+        si = mi.SurfaceInteraction3f()
+        si.wi = mi.Vector3f(*view)
+        got = np.array(bsdf.eval(ctx, si, mi.Vector3f(*light)))
+        want = m.eval(light, view) * np.float32(light[2])
+        assert np.allclose(got, want, rtol=1e-6, atol=0.0)
+        seen_negative |= bool((want < 0).any())
+    assert seen_negative
+    assert m.row_count < model.material(latent=latent).row_count
+    with pytest.raises(Exception, match="boolean"):
+        mi.load_dict({"type": "gpbrdf", "model": str(linear_path), "material": model.names[0],
+                      "clamp_negative": "maybe"})
+
+
 JIT_SCRIPT = """
 import sys, numpy as np, mitsuba as mi
 mi.set_variant(sys.argv[1])

@@ -32,12 +32,18 @@ class Model:
         latent: Optional[Sequence[float]] = None,
         name: Optional[str] = None,
         capacity: Optional[int] = None,
-        bake: Optional[str] = None,
+        threshold: Optional[float] = None,
         interpolation: Optional[str] = None,
+        clamp_negative: Optional[bool] = None,
+        bake: Optional[str] = None,
     ) -> "Material":
-        """The material at ``latent`` or at training material ``name``. ``bake``: "none",
-        "full" or "lazy"; ``interpolation``: "nearest" or "trilinear". ValueError for a wrong
-        latent dimension, NaN, an unknown name or option."""
+        """The material at ``latent`` or at training material ``name`` (exactly one). Options,
+        None for the library's default: ``capacity`` most rows kept (1 to 256; default every
+        row, up to 256); ``threshold`` drops rows with |weight| at or below it (finite, ≥ 0;
+        default 1e-6); ``interpolation`` "nearest" (default) or "trilinear";
+        ``clamp_negative`` (default True); ``bake`` "none" (default), "full" or "lazy" (a baked
+        table always clamps). ValueError for a wrong latent dimension, NaN, an unknown name or
+        an option out of range."""
     def close(self) -> None:
         """Releases the model; its materials keep working."""
 
@@ -57,11 +63,16 @@ class Material:
         """(3, θh, θd, φd) physical table, −1 where the model has no data."""
     def attachment(self, name: str) -> npt.NDArray[np.float32]:
         """Attachment ``name`` at this point, (K,)."""
-    def write_merl(self, path: _Path) -> None: ...
+    def attachment_error_bound(self, name: str) -> float:
+        """Bound on the error the dropped rows cause at any value of attachment ``name``."""
+    def write_merl(self, path: _Path) -> None:
+        """Writes the baked table as a MERL .binary file, atomically."""
     @property
-    def row_count(self) -> int: ...
+    def row_count(self) -> int:
+        """Rows of the model the material kept."""
     @property
-    def error_bound(self) -> float: ...
+    def error_bound_max(self) -> float:
+        """Bound on the error the dropped rows cause at any bin, sr⁻¹."""
 
 def read_merl(path: _Path) -> npt.NDArray[np.float64]:
     """(3, θh, θd, φd) physical values of a MERL .binary file, negative where unmeasured."""

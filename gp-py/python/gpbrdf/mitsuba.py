@@ -7,9 +7,9 @@
     import gpbrdf.mitsuba
     gpbrdf.mitsuba.register()
     bsdf = {"type": "gpbrdf", "model": "model.gpb", "material": "gold-metallic-paint"}
-    # or "latent": "0.1,-0.4"; optional "capacity" (int), "bake" ("none", "full", "lazy"),
-    # "interpolation" ("nearest", "trilinear") and "sampling" ("gpbrdf", the default, or
-    # "cosine").
+    # or "latent": "0.1,-0.4"; optional, as Model.material takes them: "capacity" (int),
+    # "threshold" (float), "interpolation" ("nearest", "trilinear"), "clamp_negative" (bool)
+    # and "bake" ("none", "full", "lazy"); and "sampling" ("gpbrdf", the default, or "cosine").
 
 Mitsuba's conventions are translated: its ``si.wi`` points towards the viewer (gpbrdf's ωo),
 the direction it samples or evaluates points towards the light (gpbrdf's ωi), both in the
@@ -17,7 +17,8 @@ local frame, and its ``eval`` includes the cosine foreshortening, as its sample 
 
 Variants: in ``scalar_rgb`` every call is one direction pair. In the JIT variants
 (``llvm_ad_rgb``, ``cuda_ad_rgb``) the BSDF works in wavefront mode: it converts the whole
-wavefront to numpy and makes one batch call, which needs symbolic calls and loops off,
+wavefront to numpy and makes one batch call into libgpbrdf per method (``eval_pdf`` converts
+its directions once for both), which needs symbolic calls and loops off,
 ``dr.set_flag(dr.JitFlag.SymbolicCalls, False)`` and ``dr.set_flag(dr.JitFlag.SymbolicLoops,
 False)`` (``register`` sets both when the variant is a JIT one). gpbrdf's values are not
 differentiable.
@@ -45,6 +46,20 @@ def _cosine_pdf(light):
     return np.maximum(light[:, 2], 0.0) / np.pi
 
 
+def _bool(v):
+    """A boolean property: a bool, or the strings "true" and "false" (as XML writes them)."""
+    if isinstance(v, str):
+        if v.lower() not in ("true", "false"):
+            raise ValueError(f'gpbrdf BSDF: a boolean is "true" or "false", not {v!r}')
+        return v.lower() == "true"
+    return bool(v)
+
+
+# Model.material's options as BSDF properties, each with what converts Mitsuba's value.
+_OPTIONS = {"capacity": int, "threshold": float, "interpolation": str, "clamp_negative": _bool,
+            "bake": str}
+
+
 def register():
     """Registers the ``"gpbrdf"`` BSDF with Mitsuba (a variant must be set first)."""
     import drjit as dr
@@ -62,20 +77,14 @@ def register():
             mi.BSDF.__init__(self, props)
             path = str(props["model"])
             self._model = gpbrdf.Model(path)
-            capacity = int(props["capacity"]) if ("capacity" in props) else None
-            bake = str(props["bake"]) if ("bake" in props) else None
-            interpolation = (
-                str(props["interpolation"]) if ("interpolation" in props) else None
-            )
+            options = {k: kind(props[k]) for k, kind in _OPTIONS.items() if k in props}
             if ("material" in props) == ("latent" in props):
                 raise ValueError('gpbrdf BSDF: give exactly one of "material" and "latent"')
             if "material" in props:
                 point = {"name": str(props["material"])}
             else:
                 point = {"latent": [float(x) for x in str(props["latent"]).split(",")]}
-            self._material = self._model.material(
-                **point, capacity=capacity, bake=bake, interpolation=interpolation
-            )
+            self._material = self._model.material(**point, **options)
             self._sampling = str(props["sampling"]) if ("sampling" in props) else "gpbrdf"
             if self._sampling not in ("gpbrdf", "cosine"):
                 raise ValueError('gpbrdf BSDF: "sampling" is "gpbrdf" or "cosine"')
@@ -91,15 +100,14 @@ def register():
         def _scalar(self, v):
             return mi.Float(v) if self._jit else float(v[0])
 
-        def _f_cos(self, si_wi, wo):
-            """f(ωi = wo, ωo = si.wi) · cos θ(wo): Mitsuba's eval."""
-            view, light = _rows(si_wi, 3), _rows(wo, 3)
+        def _f_cos(self, view, light):
+            """f(ωi = light, ωo = view) · cos θ(light), (n, 3) rows: Mitsuba's eval."""
             rgb = self._material.eval(light, view)
             cos = np.maximum(light[:, 2], 0.0) * (view[:, 2] > 0)
             return rgb * cos[:, None]
 
-        def _pdf(self, si_wi, wo):
-            view, light = _rows(si_wi, 3), _rows(wo, 3)
+        def _pdf(self, view, light):
+            """The density of ``sample`` drawing ``light`` for ``view``, (n, 3) rows."""
             if self._sampling == "cosine":
                 return (_cosine_pdf(light) * (view[:, 2] > 0)).astype(np.float32)
             return self._material.pdf(view, light)
@@ -111,7 +119,7 @@ def register():
                 d = mi.warp.square_to_cosine_hemisphere(sample2)
                 light = _rows(d, 3)
                 pdf = _cosine_pdf(light)
-                f_cos = self._f_cos(si.wi, d)
+                f_cos = self._f_cos(view, light)
                 with np.errstate(divide="ignore", invalid="ignore"):
                     weight = np.where(pdf[:, None] > 0, f_cos / pdf[:, None], 0.0)
             else:
@@ -130,13 +138,15 @@ def register():
             return bs, self._out(weight.astype(np.float32))
 
         def eval(self, ctx, si, wo, active=True):
-            return self._out(self._f_cos(si.wi, wo).astype(np.float32))
+            return self._out(self._f_cos(_rows(si.wi, 3), _rows(wo, 3)).astype(np.float32))
 
         def pdf(self, ctx, si, wo, active=True):
-            return self._scalar(self._pdf(si.wi, wo))
+            return self._scalar(self._pdf(_rows(si.wi, 3), _rows(wo, 3)))
 
         def eval_pdf(self, ctx, si, wo, active=True):
-            return self.eval(ctx, si, wo, active), self.pdf(ctx, si, wo, active)
+            view, light = _rows(si.wi, 3), _rows(wo, 3)
+            f_cos = self._f_cos(view, light).astype(np.float32)
+            return self._out(f_cos), self._scalar(self._pdf(view, light))
 
         def to_string(self):
             return "GpbrdfBSDF[]"
