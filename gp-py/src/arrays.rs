@@ -18,7 +18,7 @@ pub struct Rows<'a> {
     pub single: bool,
 }
 
-/// Checks `array`'s shape and values (`what` names it in errors).
+/// Checks `array`'s shape and values (`what` names it in errors). Zero rows are a batch too.
 pub fn rows<'a>(
     array: &'a PyArrayLikeDyn<'_, f32, AllowTypeChange>,
     width: usize,
@@ -28,6 +28,8 @@ pub fn rows<'a>(
     let (n, single) = match shape {
         [w] if *w == width => (1, true),
         [n, w] if *w == width => (*n, false),
+        // An empty sequence (numpy makes `[]`, and a converted (0, width) array, 1-D).
+        [0] => (0, false),
         _ => {
             return Err(value_error(format!(
                 "{what} must have shape (n, {width}) or ({width},), not {shape:?}"

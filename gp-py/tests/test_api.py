@@ -172,6 +172,17 @@ def test_single_rows_and_lists(database):
     assert wi.shape == (3,) and pdf.shape == () and weight.shape == (3,)
 
 
+def test_empty_batches(database):
+    _, model_path, _ = database
+    m = gpbrdf.Model(model_path).material(latent=[0.0, 0.1])
+    for dtype in (np.float32, np.float64):
+        none3, none2 = np.zeros((0, 3), dtype), np.zeros((0, 2), dtype)
+        assert m.eval(none3, none3).shape == (0, 3)
+        assert [a.shape for a in m.sample(none3, none2)] == [(0, 3), (0,), (0, 3)]
+        assert m.pdf(none3, none3).shape == (0,)
+    assert m.eval([], []).shape == (0, 3)
+
+
 @pytest.mark.parametrize("bake", ["none", "lazy"])
 def test_many_python_threads_share_one_material(database, bake):
     """The batch calls release the GIL, so threads really run at once; a LAZY material fills its
