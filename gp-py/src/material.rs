@@ -34,7 +34,7 @@ impl Drop for MaterialHandle {
 #[pyclass(module = "gpbrdf", frozen)]
 pub struct Material {
     handle: MaterialHandle,
-    shape: [u32; 3],
+    shape: [usize; 3],
     attachments: Vec<(String, usize)>,
 }
 
@@ -42,15 +42,15 @@ pub struct Material {
 /// model's, as (name, length) in its order.
 pub(crate) fn new_material(
     m: *mut GpbModel,
-    latent: &[f32],
+    latent: &[f64],
     options: &GpbMaterialOptions,
     attachments: Vec<(String, usize)>,
 ) -> PyResult<Material> {
     let mut raw: *mut GpbMaterial = std::ptr::null_mut();
-    // SAFETY: a live model, `latent.len()` readable floats, valid options and out-pointer.
-    check(unsafe { gpb_material_new(m, latent.as_ptr(), latent.len() as u32, options, &mut raw) })?;
+    // SAFETY: a live model, `latent.len()` readable doubles, valid options and out-pointer.
+    check(unsafe { gpb_material_new(m, latent.as_ptr(), latent.len(), options, &mut raw) })?;
     let handle = MaterialHandle(raw);
-    let mut shape = [0u32; 3];
+    let mut shape = [0usize; 3];
     // SAFETY: a live model, 3 writable values.
     check(unsafe { gpb_model_table_shape(m, shape.as_mut_ptr()) })?;
     Ok(Material {
@@ -131,6 +131,7 @@ impl Material {
 
     /// Importance-samples ωi for each `wo` (n, 3) from `u` (n, 2) in [0, 1): returns
     /// `(wi (n, 3), pdf (n,), weight (n, 3))`, weight = f·cos θi / pdf; pdf 0 means no sample.
+    /// One `gpb_material_sample_batch` call.
     fn sample<'py>(
         &self,
         py: Python<'py>,
@@ -144,24 +145,20 @@ impl Material {
         let (status, wi, pdf, weight) = py.allow_threads(|| {
             let (mut wi, mut pdf, mut weight) =
                 (vec![0.0f32; 3 * n], vec![0.0f32; n], vec![0.0f32; 3 * n]);
-            for k in 0..n {
-                // SAFETY: a live material; wo and wi hold 3 floats at 3k, u 2 at 2k, pdf 1 at k,
-                // weight 3 at 3k, the outputs writable.
-                let status = unsafe {
-                    gpb_material_sample(
-                        handle.0,
-                        a.as_ptr().add(3 * k),
-                        b.as_ptr().add(2 * k),
-                        wi.as_mut_ptr().add(3 * k),
-                        pdf.as_mut_ptr().add(k),
-                        weight.as_mut_ptr().add(3 * k),
-                    )
-                };
-                if status != gpbrdf::error::GPB_OK {
-                    return (status, wi, pdf, weight);
-                }
-            }
-            (gpbrdf::error::GPB_OK, wi, pdf, weight)
+            // SAFETY: a live material; wo and wi hold n × 3 floats, u n × 2, pdf n, weight
+            // n × 3, the outputs writable and apart from the inputs.
+            let status = unsafe {
+                gpb_material_sample_batch(
+                    handle.0,
+                    n,
+                    a.as_ptr(),
+                    b.as_ptr(),
+                    wi.as_mut_ptr(),
+                    pdf.as_mut_ptr(),
+                    weight.as_mut_ptr(),
+                )
+            };
+            (status, wi, pdf, weight)
         });
         check(status)?;
         let single = wo.single && u.single;
@@ -172,7 +169,8 @@ impl Material {
         ))
     }
 
-    /// The density over solid angle with which `sample` draws `wi` for `wo`, (n,) f32.
+    /// The density over solid angle with which `sample` draws `wi` for `wo`, (n,) f32: one
+    /// `gpb_material_pdf_batch` call.
     fn pdf<'py>(
         &self,
         py: Python<'py>,
@@ -183,14 +181,15 @@ impl Material {
         let n = wo.n;
         let (a, b) = (&wo.values[..], &wi.values[..]);
         let handle = &self.handle;
-        let pdf = py.allow_threads(|| {
-            (0..n)
-                // SAFETY: a live material; wo and wi hold 3 floats at 3k.
-                .map(|k| unsafe {
-                    gpb_material_pdf(handle.0, a.as_ptr().add(3 * k), b.as_ptr().add(3 * k))
-                })
-                .collect::<Vec<f32>>()
+        let (status, pdf) = py.allow_threads(|| {
+            let mut pdf = vec![0.0f32; n];
+            // SAFETY: a live material; wo and wi hold n × 3 floats, pdf n writable ones.
+            let status = unsafe {
+                gpb_material_pdf_batch(handle.0, n, a.as_ptr(), b.as_ptr(), pdf.as_mut_ptr())
+            };
+            (status, pdf)
         });
+        check(status)?;
         shaped(py, pdf, n, 1, wo.single && wi.single)
     }
 
@@ -199,15 +198,15 @@ impl Material {
     fn bake<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
         let handle = &self.handle;
         // SAFETY: a live material.
-        let len = unsafe { gpb_material_baked_len(handle.0) } as usize;
+        let len = unsafe { gpb_material_baked_len(handle.0) };
         let (status, values) = py.allow_threads(|| {
             let mut values = vec![0.0f32; len];
             // SAFETY: a live material, `len` writable floats.
-            let status = unsafe { gpb_material_bake_values(handle.0, values.as_mut_ptr(), len) };
+            let status = unsafe { gpb_material_bake(handle.0, values.as_mut_ptr(), len) };
             (status, values)
         });
         check(status)?;
-        let [h, d, p] = self.shape.map(|v| v as usize);
+        let [h, d, p] = self.shape;
         values
             .into_pyarray(py)
             .reshape(vec![3, h, d, p])
@@ -219,9 +218,7 @@ impl Material {
         let (index, len) = self.attachment_index(name)?;
         let mut values = vec![0.0f32; len];
         // SAFETY: a live material, `len` writable floats.
-        check(unsafe {
-            gpb_material_attachment(self.handle.0, index as u32, values.as_mut_ptr(), len)
-        })?;
+        check(unsafe { gpb_material_attachment(self.handle.0, index, values.as_mut_ptr(), len) })?;
         Ok(values.into_pyarray(py))
     }
 
@@ -230,12 +227,12 @@ impl Material {
     fn attachment_error_bound(&self, name: &str) -> PyResult<f64> {
         let (index, _) = self.attachment_index(name)?;
         // SAFETY: a live material; an index below the model's attachment count.
-        Ok(unsafe { gpb_material_attachment_error_bound(self.handle.0, index as u32) })
+        Ok(unsafe { gpb_material_attachment_error_bound(self.handle.0, index) })
     }
 
     /// Rows of the model the material kept.
     #[getter]
-    fn row_count(&self) -> u32 {
+    fn row_count(&self) -> usize {
         // SAFETY: a live material.
         unsafe { gpb_material_row_count(self.handle.0) }
     }
@@ -244,7 +241,15 @@ impl Material {
     #[getter]
     fn error_bound_max(&self) -> f64 {
         // SAFETY: a live material.
-        unsafe { gpb_material_error_bound(self.handle.0) }
+        unsafe { gpb_material_error_bound_max(self.handle.0) }
+    }
+
+    /// Bound on the RMS over the bins of the error the dropped rows cause, sr⁻¹ (0 when every
+    /// row is kept).
+    #[getter]
+    fn error_bound_rms(&self) -> f64 {
+        // SAFETY: a live material.
+        unsafe { gpb_material_error_bound_rms(self.handle.0) }
     }
 
     /// Writes the baked table as a MERL `.binary` file (atomically).
@@ -252,6 +257,6 @@ impl Material {
         let c = CString::new(path.as_os_str().as_encoded_bytes())
             .map_err(|_| value_error("the path holds a NUL byte"))?;
         // SAFETY: a live material and a NUL-terminated path.
-        check(unsafe { gpb_material_bake(self.handle.0, c.as_ptr()) })
+        check(unsafe { gpb_material_write_merl(self.handle.0, c.as_ptr()) })
     }
 }

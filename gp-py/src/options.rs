@@ -12,7 +12,7 @@ use crate::error::value_error;
 #[derive(Default)]
 pub struct Options<'a> {
     /// Most model rows to keep (1 to `GPB_MAX_CAPACITY`; default every row, up to 256).
-    pub capacity: Option<u32>,
+    pub capacity: Option<usize>,
     /// Rows whose |weight| is at or below this are dropped (finite, ≥ 0; default 1e-6).
     pub threshold: Option<f64>,
     /// "nearest" (default) or "trilinear".

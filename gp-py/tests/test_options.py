@@ -18,7 +18,8 @@ def bits(a):
 def equal_to_c(m, c, c_api, n=3000, seed=0):
     """m (Python) and c (ctypes) agree on rows, bounds, eval, sample and pdf, bit for bit."""
     assert m.row_count == c_api.lib.gpb_material_row_count(c)
-    assert m.error_bound_max == c_api.lib.gpb_material_error_bound(c)
+    assert m.error_bound_max == c_api.lib.gpb_material_error_bound_max(c)
+    assert m.error_bound_rms == c_api.lib.gpb_material_error_bound_rms(c)
     assert m.attachment_error_bound("albedo") == c_api.lib.gpb_material_attachment_error_bound(c, 0)
     wi, wo = directions(n, seed + 1), directions(n, seed + 2)
     assert np.array_equal(bits(m.eval(wi, wo)), bits(c_api.eval(c, wi, wo)))
@@ -67,11 +68,12 @@ def test_the_options_change_what_they_say(database):
     # threshold: rows with small weights are dropped (the default, 1e-6, already drops the far
     # material's), and the bound says by how much.
     every = model.material(latent=latent, threshold=0.0)
-    assert every.row_count == 6 and every.error_bound_max == 0.0
+    assert every.row_count == 6 and every.error_bound_max == 0.0 and every.error_bound_rms == 0.0
     assert every.attachment_error_bound("albedo") == 0.0
     assert default.row_count == 5 and 0 < default.error_bound_max < 1e-3
     dropped = model.material(latent=latent, threshold=0.3)
     assert dropped.row_count == 4 and dropped.error_bound_max > default.error_bound_max
+    assert 0 < dropped.error_bound_rms <= dropped.error_bound_max
     assert dropped.attachment_error_bound("albedo") > 0
     unclamped_every = model.material(latent=latent, threshold=0.0, clamp_negative=False)
     err = np.abs(model.material(latent=latent, threshold=0.3, clamp_negative=False).eval(wi, wo)

@@ -56,9 +56,9 @@ class Material:
     def sample(
         self, wo: _Array, u: _Array
     ) -> Tuple[npt.NDArray[np.float32], npt.NDArray[np.float32], npt.NDArray[np.float32]]:
-        """(wi (n, 3), pdf (n,), weight (n, 3)) for u (n, 2) in [0, 1)."""
+        """(wi (n, 3), pdf (n,), weight (n, 3)) for u (n, 2) in [0, 1): one batch C call."""
     def pdf(self, wo: _Array, wi: _Array) -> npt.NDArray[np.float32]:
-        """(n,) density over solid angle of sampling wi for wo."""
+        """(n,) density over solid angle of sampling wi for wo: one batch C call."""
     def bake(self) -> npt.NDArray[np.float32]:
         """(3, θh, θd, φd) physical table, −1 where the model has no data."""
     def attachment(self, name: str) -> npt.NDArray[np.float32]:
@@ -73,6 +73,9 @@ class Material:
     @property
     def error_bound_max(self) -> float:
         """Bound on the error the dropped rows cause at any bin, sr⁻¹."""
+    @property
+    def error_bound_rms(self) -> float:
+        """Bound on the RMS over the bins of the error the dropped rows cause, sr⁻¹."""
 
 def read_merl(path: _Path) -> npt.NDArray[np.float64]:
     """(3, θh, θd, φd) physical values of a MERL .binary file, negative where unmeasured."""
