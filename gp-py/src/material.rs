@@ -13,7 +13,6 @@ use pyo3::prelude::*;
 
 use crate::arrays::row_pairs;
 use crate::error::{check, value_error};
-use crate::model::attachments_of;
 
 /// A libgpbrdf material pointer. Its calls are thread-safe (no locks, no allocation per lookup;
 /// the sampling table is built once behind a `OnceLock`), so it may be used from any thread.
@@ -39,45 +38,21 @@ pub struct Material {
     attachments: Vec<(String, usize)>,
 }
 
-/// The material at `latent` of the live model `m`.
+/// The material at `latent` of the live model `m`, made with `options`; `attachments` are the
+/// model's, as (name, length) in its order.
 pub(crate) fn new_material(
     m: *mut GpbModel,
     latent: &[f64],
-    capacity: Option<u32>,
-    bake: Option<&str>,
-    interpolation: Option<&str>,
+    options: &GpbMaterialOptions,
+    attachments: Vec<(String, usize)>,
 ) -> PyResult<Material> {
-    let mut options = gpb_material_options_default();
-    if let Some(c) = capacity {
-        options.capacity = c as usize;
-    }
-    options.bake = match bake.unwrap_or("none") {
-        "none" => GPB_BAKE_NONE,
-        "full" => GPB_BAKE_FULL,
-        "lazy" => GPB_BAKE_LAZY,
-        other => {
-            return Err(value_error(format!(
-                "bake={other:?}: one of \"none\", \"full\", \"lazy\""
-            )))
-        }
-    };
-    options.interpolation = match interpolation.unwrap_or("nearest") {
-        "nearest" => GPB_INTERP_NEAREST,
-        "trilinear" => GPB_INTERP_TRILINEAR,
-        other => {
-            return Err(value_error(format!(
-                "interpolation={other:?}: one of \"nearest\", \"trilinear\""
-            )))
-        }
-    };
     let mut raw: *mut GpbMaterial = std::ptr::null_mut();
-    // SAFETY: a live model, `latent.len()` readable floats, valid options and out-pointer.
-    check(unsafe { gpb_material_new(m, latent.as_ptr(), latent.len(), &options, &mut raw) })?;
+    // SAFETY: a live model, `latent.len()` readable doubles, valid options and out-pointer.
+    check(unsafe { gpb_material_new(m, latent.as_ptr(), latent.len(), options, &mut raw) })?;
     let handle = MaterialHandle(raw);
     let mut shape = [0usize; 3];
     // SAFETY: a live model, 3 writable values.
     check(unsafe { gpb_model_table_shape(m, shape.as_mut_ptr()) })?;
-    let attachments = attachments_of(m);
     Ok(Material {
         handle,
         shape,
@@ -112,6 +87,23 @@ fn shaped<'py>(
         .map_err(|e| value_error(e.to_string()))
 }
 
+impl Material {
+    /// The C API's index and the length of attachment `name`, or a `ValueError` naming those
+    /// the model has.
+    fn attachment_index(&self, name: &str) -> PyResult<(usize, usize)> {
+        self.attachments
+            .iter()
+            .position(|(n, _)| n == name)
+            .map(|i| (i, self.attachments[i].1))
+            .ok_or_else(|| {
+                let names: Vec<&str> = self.attachments.iter().map(|(n, _)| n.as_str()).collect();
+                value_error(format!(
+                    "no attachment named {name:?} (the model has {names:?})"
+                ))
+            })
+    }
+}
+
 #[pymethods]
 impl Material {
     /// RGB BRDF values (sr⁻¹), f32, for `wi`, `wo` of shape (n, 3): `gpb_material_eval_batch`.
@@ -139,6 +131,7 @@ impl Material {
 
     /// Importance-samples ωi for each `wo` (n, 3) from `u` (n, 2) in [0, 1): returns
     /// `(wi (n, 3), pdf (n,), weight (n, 3))`, weight = f·cos θi / pdf; pdf 0 means no sample.
+    /// One `gpb_material_sample_batch` call.
     fn sample<'py>(
         &self,
         py: Python<'py>,
@@ -152,24 +145,20 @@ impl Material {
         let (status, wi, pdf, weight) = py.allow_threads(|| {
             let (mut wi, mut pdf, mut weight) =
                 (vec![0.0f32; 3 * n], vec![0.0f32; n], vec![0.0f32; 3 * n]);
-            for k in 0..n {
-                // SAFETY: a live material; wo and wi hold 3 floats at 3k, u 2 at 2k, pdf 1 at k,
-                // weight 3 at 3k, the outputs writable.
-                let status = unsafe {
-                    gpb_material_sample(
-                        handle.0,
-                        a.as_ptr().add(3 * k),
-                        b.as_ptr().add(2 * k),
-                        wi.as_mut_ptr().add(3 * k),
-                        pdf.as_mut_ptr().add(k),
-                        weight.as_mut_ptr().add(3 * k),
-                    )
-                };
-                if status != gpbrdf::error::GPB_OK {
-                    return (status, wi, pdf, weight);
-                }
-            }
-            (gpbrdf::error::GPB_OK, wi, pdf, weight)
+            // SAFETY: a live material; wo and wi hold n × 3 floats, u n × 2, pdf n, weight
+            // n × 3, the outputs writable and apart from the inputs.
+            let status = unsafe {
+                gpb_material_sample_batch(
+                    handle.0,
+                    n,
+                    a.as_ptr(),
+                    b.as_ptr(),
+                    wi.as_mut_ptr(),
+                    pdf.as_mut_ptr(),
+                    weight.as_mut_ptr(),
+                )
+            };
+            (status, wi, pdf, weight)
         });
         check(status)?;
         let single = wo.single && u.single;
@@ -180,7 +169,8 @@ impl Material {
         ))
     }
 
-    /// The density over solid angle with which `sample` draws `wi` for `wo`, (n,) f32.
+    /// The density over solid angle with which `sample` draws `wi` for `wo`, (n,) f32: one
+    /// `gpb_material_pdf_batch` call.
     fn pdf<'py>(
         &self,
         py: Python<'py>,
@@ -191,14 +181,15 @@ impl Material {
         let n = wo.n;
         let (a, b) = (&wo.values[..], &wi.values[..]);
         let handle = &self.handle;
-        let pdf = py.allow_threads(|| {
-            (0..n)
-                // SAFETY: a live material; wo and wi hold 3 floats at 3k.
-                .map(|k| unsafe {
-                    gpb_material_pdf(handle.0, a.as_ptr().add(3 * k), b.as_ptr().add(3 * k))
-                })
-                .collect::<Vec<f32>>()
+        let (status, pdf) = py.allow_threads(|| {
+            let mut pdf = vec![0.0f32; n];
+            // SAFETY: a live material; wo and wi hold n × 3 floats, pdf n writable ones.
+            let status = unsafe {
+                gpb_material_pdf_batch(handle.0, n, a.as_ptr(), b.as_ptr(), pdf.as_mut_ptr())
+            };
+            (status, pdf)
         });
+        check(status)?;
         shaped(py, pdf, n, 1, wo.single && wi.single)
     }
 
@@ -224,22 +215,19 @@ impl Material {
 
     /// Attachment `name` at this material's point, (K,) float32: the material's own weights.
     fn attachment<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray1<f32>>> {
-        let (index, len) = self
-            .attachments
-            .iter()
-            .enumerate()
-            .find(|(_, (n, _))| n == name)
-            .map(|(i, (_, len))| (i, *len))
-            .ok_or_else(|| {
-                let names: Vec<&str> = self.attachments.iter().map(|(n, _)| n.as_str()).collect();
-                value_error(format!(
-                    "no attachment named {name:?} (the model has {names:?})"
-                ))
-            })?;
+        let (index, len) = self.attachment_index(name)?;
         let mut values = vec![0.0f32; len];
         // SAFETY: a live material, `len` writable floats.
         check(unsafe { gpb_material_attachment(self.handle.0, index, values.as_mut_ptr(), len) })?;
         Ok(values.into_pyarray(py))
+    }
+
+    /// Bound on the error the dropped rows cause at any value of attachment `name` (0 when the
+    /// material kept every row).
+    fn attachment_error_bound(&self, name: &str) -> PyResult<f64> {
+        let (index, _) = self.attachment_index(name)?;
+        // SAFETY: a live material; an index below the model's attachment count.
+        Ok(unsafe { gpb_material_attachment_error_bound(self.handle.0, index) })
     }
 
     /// Rows of the model the material kept.
@@ -249,11 +237,19 @@ impl Material {
         unsafe { gpb_material_row_count(self.handle.0) }
     }
 
-    /// Bound on the error the dropped rows cause at any bin, sr⁻¹.
+    /// Bound on the error the dropped rows cause at any bin, sr⁻¹ (0 when every row is kept).
     #[getter]
-    fn error_bound(&self) -> f64 {
+    fn error_bound_max(&self) -> f64 {
         // SAFETY: a live material.
         unsafe { gpb_material_error_bound_max(self.handle.0) }
+    }
+
+    /// Bound on the RMS over the bins of the error the dropped rows cause, sr⁻¹ (0 when every
+    /// row is kept).
+    #[getter]
+    fn error_bound_rms(&self) -> f64 {
+        // SAFETY: a live material.
+        unsafe { gpb_material_error_bound_rms(self.handle.0) }
     }
 
     /// Writes the baked table as a MERL `.binary` file (atomically).

@@ -47,12 +47,14 @@ def database(tmp_path_factory):
 class Options(ctypes.Structure):
     """GpbMaterialOptions, as include/gpbrdf.h declares it."""
 
-    _fields_ = [("struct_size", ctypes.c_size_t), ("capacity", ctypes.c_size_t), ("threshold", ctypes.c_double),
+    _fields_ = [("struct_size", ctypes.c_size_t), ("capacity", ctypes.c_size_t),
+                ("threshold", ctypes.c_double),
                 ("interpolation", ctypes.c_uint32), ("clamp_negative", ctypes.c_bool),
                 ("bake", ctypes.c_uint32)]
 
 
 BAKES = {"none": 0, "full": 1, "lazy": 2}
+INTERPOLATIONS = {"nearest": 0, "trilinear": 1}
 
 
 class CApi:
@@ -63,12 +65,13 @@ class CApi:
         P = ctypes.c_void_p
         F = ctypes.POINTER(ctypes.c_float)
         D = ctypes.POINTER(ctypes.c_double)
+        Z = ctypes.c_size_t
         lib.gpb_model_open.argtypes = [ctypes.c_char_p, ctypes.POINTER(P)]
         lib.gpb_model_open.restype = ctypes.c_uint32
         lib.gpb_model_free.argtypes = [P]
-        lib.gpb_material_options_init.argtypes = [ctypes.POINTER(Options), ctypes.c_size_t]
+        lib.gpb_material_options_init.argtypes = [ctypes.POINTER(Options), Z]
         lib.gpb_material_options_init.restype = ctypes.c_uint32
-        lib.gpb_material_new.argtypes = [P, D, ctypes.c_size_t, ctypes.POINTER(Options), ctypes.POINTER(P)]
+        lib.gpb_material_new.argtypes = [P, D, Z, ctypes.POINTER(Options), ctypes.POINTER(P)]
         lib.gpb_material_new.restype = ctypes.c_uint32
         lib.gpb_material_free.argtypes = [P]
         lib.gpb_material_eval_batch.argtypes = [P, ctypes.c_size_t, F, F, F]
@@ -77,19 +80,31 @@ class CApi:
         lib.gpb_material_sample.restype = ctypes.c_uint32
         lib.gpb_material_pdf.argtypes = [P, F, F]
         lib.gpb_material_pdf.restype = ctypes.c_float
+        lib.gpb_material_row_count.argtypes = [P]
+        lib.gpb_material_row_count.restype = Z
+        for bound in ("max", "rms"):
+            f = getattr(lib, f"gpb_material_error_bound_{bound}")
+            f.argtypes, f.restype = [P], ctypes.c_double
+        lib.gpb_material_attachment_error_bound.argtypes = [P, Z]
+        lib.gpb_material_attachment_error_bound.restype = ctypes.c_double
         self.lib = lib
 
     @staticmethod
     def ptr(a):
         return a.ctypes.data_as(ctypes.POINTER(ctypes.c_float))
 
-    def material(self, model_path, latent, bake="none"):
+    def material(self, model_path, latent, bake="none", interpolation="nearest", **fields):
+        """The material at ``latent`` with the default options but those given (``fields``:
+        ``capacity``, ``threshold``, ``clamp_negative``, set as they are)."""
         model = ctypes.c_void_p()
         assert self.lib.gpb_model_open(str(model_path).encode(), ctypes.byref(model)) == 0
         latent = np.ascontiguousarray(latent, dtype=np.float64)
         options = Options()
         assert self.lib.gpb_material_options_init(ctypes.byref(options), ctypes.sizeof(Options)) == 0
         options.bake = BAKES[bake]
+        options.interpolation = INTERPOLATIONS[interpolation]
+        for field, value in fields.items():
+            setattr(options, field, value)
         m = ctypes.c_void_p()
         status = self.lib.gpb_material_new(model, latent.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
                                            len(latent), ctypes.byref(options),
