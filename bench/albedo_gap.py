@@ -33,7 +33,7 @@ def albedo(material):
         oh = h @ wo
         wi = 2 * oh[:, None] * h - wo
         ok = (oh > 0) & (wi[:, 2] > 0)
-        f = material.eval(wi[ok], np.broadcast_to(wo, (int(ok.sum()), 3)))
+        f = material.eval(np.broadcast_to(wo, (int(ok.sum()), 3)), wi[ok])
         weight = 2 * jacobian[ok] * 4 * oh[ok] * wi[ok, 2]
         out.append((weight[:, None] * f).sum(axis=0))
     return np.concatenate(out)

@@ -52,7 +52,7 @@ def calls(ext, model_path, bake, wo, u):
     m = model.material(latent=0.5 * (model.latent[0] + model.latent[1]), bake=bake)
     wi = m.sample(wo, u)[0]  # also builds the sampling table before the clock starts
     return {"sample": lambda: m.sample(wo, u), "pdf": lambda: m.pdf(wo, wi),
-            "eval": lambda: m.eval(wi, wo)}
+            "eval": lambda: m.eval(wo, wi)}
 
 
 def main():
@@ -94,7 +94,7 @@ def main():
         wi = m.sample(wo, u)[0]
         loops = {"sample": lambda: [m.sample(wo[i], u[i]) for i in range(k)],
                  "pdf": lambda: [m.pdf(wo[i], wi[i]) for i in range(k)],
-                 "eval": lambda: [m.eval(wi[i], wo[i]) for i in range(k)]}
+                 "eval": lambda: [m.eval(wo[i], wi[i]) for i in range(k)]}
         print(f"  a Python loop of {k} one-row calls, ns per pair (medians of 5):")
         for name, f in loops.items():
             rounds = []

@@ -193,29 +193,31 @@ GpbStatus gpb_material_bake(const struct GpbMaterial *material, float *out, size
 // `material` is NULL or live; `merl_path` is NULL or NUL-terminated.
 GpbStatus gpb_material_write_merl(const struct GpbMaterial *material, const char *merl_path);
 
-// Evaluates the BRDF (linear RGB, sr⁻¹) for `wi` (towards the light) and `wo` (towards the
-// viewer), 3 floats each, in the local shading frame (z = normal), into `rgb` (3 floats).
-// Directions below the horizon, of zero length or with NaN give 0; NULL `material`, `wi` or
-// `wo` give 0; NULL `rgb` does nothing. Never allocates, never locks: call it from any thread.
+// Evaluates the BRDF (linear RGB, sr⁻¹) for `wo` (towards the viewer) and `wi` (towards the
+// light), in that order (as `gpb_material_sample(material, wo, u, ...)` and
+// `gpb_material_pdf(material, wo, wi)`), 3 floats each, in the local shading frame
+// (z = normal), into `rgb` (3 floats).
+// Directions below the horizon, of zero length or with NaN give 0; NULL `material`, `wo` or
+// `wi` give 0; NULL `rgb` does nothing. Never allocates, never locks: call it from any thread.
 //
 // # Safety
 // Each pointer is NULL or valid for 3 floats (`rgb` writable); `material` is NULL or live.
 void gpb_material_eval(const struct GpbMaterial *material,
-                       const float *wi,
                        const float *wo,
+                       const float *wi,
                        float *rgb);
 
-// Evaluates `n` direction pairs: `wi`, `wo` and `rgb` each hold `n` × 3 floats (row k is
-// floats 3k to 3k + 2); row k of `rgb` is what `gpb_material_eval` gives for row k of `wi`
-// and `wo`. `rgb` must not overlap the inputs. NULL arrays are GPB_NULL_POINTER, even for
-// n = 0.
+// Evaluates `n` direction pairs: `wo`, `wi` and `rgb` each hold `n` × 3 floats (row k is
+// floats 3k to 3k + 2), ωo first as in `gpb_material_eval`; row k of `rgb` is what
+// `gpb_material_eval` gives for row k of `wo` and `wi`. `rgb` must not overlap the inputs.
+// NULL arrays are GPB_NULL_POINTER, even for n = 0.
 //
 // # Safety
 // `material` is NULL or live; each array is NULL or valid for `n` × 3 floats (`rgb` writable).
 GpbStatus gpb_material_eval_batch(const struct GpbMaterial *material,
                                   size_t n,
-                                  const float *wi,
                                   const float *wo,
+                                  const float *wi,
                                   float *rgb);
 
 // Fills `*opts` with the defaults (capacity GPB_MAX_CAPACITY: every row, so exact, for
@@ -234,7 +236,7 @@ GpbStatus gpb_material_options_init(struct GpbMaterialOptions *opts, size_t stru
 // Draws ωi for `wo` (3 floats, towards the viewer, local frame) from `u` (2 floats in [0, 1);
 // others are clamped, NaN read as 0), in proportion to the luminance of f·cos θi
 // (docs/DESIGN.md, "Importance sampling"). Writes ωi (3 floats, unit), its pdf over solid angle
-// and `weight` = f(ωi, ωo)·cos θi / pdf per channel (3 floats), what a path tracer multiplies
+// and `weight` = f(ωo, ωi)·cos θi / pdf per channel (3 floats), what a path tracer multiplies
 // its throughput by. `wo` below the horizon, zero or non-finite gives GPB_OK with `*pdf` = 0,
 // zero `wi` and `weight`. The sampling table (270 KB) is built from the material's own
 // lookups on the first sample or pdf call; other calls never allocate or lock.

@@ -74,7 +74,8 @@ struct MerlTable {
 
     // The reference reader: half vector, θh = acos, φh = atan2, ωi rotated by −φh about the
     // normal and −θh about the binormal, θd = acos, φd = atan2; then its index formulas.
-    void lookup(const Vec3 &wi, const Vec3 &wo, float out[3]) const {
+    // ωo first, as gpb_material_eval takes them.
+    void lookup(const Vec3 &wo, const Vec3 &wi, float out[3]) const {
         double h[3] = {double(wi[0]) + wo[0], double(wi[1]) + wo[1], double(wi[2]) + wo[2]};
         double hl = std::sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
         for (double &x : h) x /= hl;
@@ -154,7 +155,7 @@ double sphere_image(const GpbMaterial *m, float &sink) {
             };
             Vec3 wo = local({0, 0, 1}), wi = local(light);
             float rgb[3];
-            gpb_material_eval(m, wi.data(), wo.data(), rgb);
+            gpb_material_eval(m, wo.data(), wi.data(), rgb);
             sink += rgb[0] + rgb[1] + rgb[2];
         }
     }
@@ -251,8 +252,8 @@ int main(int argc, char **argv) {
             double worst = 0;
             for (size_t k = 0; k < n_pairs; ++k) {
                 float want[3], got[3];
-                table.lookup(pairs.wi[k], pairs.wo[k], want);
-                gpb_material_eval(exact.get(), pairs.wi[k].data(), pairs.wo[k].data(), got);
+                table.lookup(pairs.wo[k], pairs.wi[k], want);
+                gpb_material_eval(exact.get(), pairs.wo[k].data(), pairs.wi[k].data(), got);
                 for (int c = 0; c < 3; ++c) {
                     if (want[c] < 0) continue;  // missing in the table
                     ++compared;
@@ -290,26 +291,26 @@ int main(int argc, char **argv) {
             {"client MERL nearest (fp32 interleaved)",
              [&](size_t k) {
                  float rgb[3];
-                 table.lookup(pairs.wi[k], pairs.wo[k], rgb);
+                 table.lookup(pairs.wo[k], pairs.wi[k], rgb);
                  sink += rgb[0];
              }},
             {"eval, GPB_BAKE_NONE (all rows)",
              [&](size_t k) {
                  float rgb[3];
-                 gpb_material_eval(none.get(), pairs.wi[k].data(), pairs.wo[k].data(), rgb);
+                 gpb_material_eval(none.get(), pairs.wo[k].data(), pairs.wi[k].data(), rgb);
                  sink += rgb[0];
              }},
             {"eval_batch of 64, GPB_BAKE_NONE",
              [&](size_t k) {
                  if (k % 64 != 0) return;
                  const size_t n = std::min<size_t>(64, n_pairs - k);
-                 gpb_material_eval_batch(none.get(), n, pairs.wi[k].data(), pairs.wo[k].data(), batch[0].data());
+                 gpb_material_eval_batch(none.get(), n, pairs.wo[k].data(), pairs.wi[k].data(), batch[0].data());
                  sink += batch[0][0];
              }},
             {"eval, GPB_BAKE_FULL",
              [&](size_t k) {
                  float rgb[3];
-                 gpb_material_eval(full.get(), pairs.wi[k].data(), pairs.wo[k].data(), rgb);
+                 gpb_material_eval(full.get(), pairs.wo[k].data(), pairs.wi[k].data(), rgb);
                  sink += rgb[0];
              }},
             {"sample, GPB_BAKE_NONE",

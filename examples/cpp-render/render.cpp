@@ -146,7 +146,7 @@ int main(int argc, char **argv) {
                                 const Vec3 wi = to_local(light.direction, t, b, n);
                                 if (wi[2] <= 0.0f) continue;
                                 float f[3];
-                                gpb_material_eval(materials[s].get(), wi.data(), wo.data(), f);
+                                gpb_material_eval(materials[s].get(), wo.data(), wi.data(), f);
                                 for (int c = 0; c < 3; ++c) sum[c] += f[c] * wi[2] * light.intensity;
                             }
                             // The sky: spp samples, weight = f cos / pdf.
@@ -165,7 +165,7 @@ int main(int argc, char **argv) {
                                     wi[2] = std::sqrt(std::max(0.0f, 1.0f - u[0]));
                                     pdf = wi[2] / 3.14159265f;
                                     float f[3];
-                                    gpb_material_eval(materials[s].get(), wi, wo.data(), f);
+                                    gpb_material_eval(materials[s].get(), wo.data(), wi, f);
                                     for (int c = 0; c < 3; ++c) weight[c] = pdf > 0 ? f[c] * wi[2] / pdf : 0.0f;
                                 }
                                 if (!(pdf > 0.0f)) continue;

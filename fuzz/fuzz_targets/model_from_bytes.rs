@@ -26,7 +26,7 @@ fuzz_target!(|data: &[u8]| {
             ([0.0, 0.0, 1.0], [0.3, 0.1, 0.9]),
             ([0.5, -0.2, 0.6], [-0.4, 0.3, 0.7]),
         ] {
-            let v = m.eval(wi, wo);
+            let v = m.eval(wo, wi);
             assert!(v.iter().all(|x| x.is_finite() && *x >= 0.0), "{v:?}");
         }
     }

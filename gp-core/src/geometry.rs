@@ -126,7 +126,9 @@ fn normalize(v: Vec3) -> Result<Vec3, Error> {
 }
 
 impl HalfDiff {
-    /// Half/difference angles of (ωi, ωo), both pointing away from the surface.
+    /// Half/difference angles of (ωi, ωo), both pointing away from the surface. Takes ωi first
+    /// (Rusinkiewicz's order, in which θd and φd are ωi's angles), unlike the BRDF lookups,
+    /// which take ωo first.
     ///
     /// Errors: [`Error::NonFiniteDirection`], [`Error::ZeroDirection`], [`Error::BelowHorizon`].
     pub fn from_directions(wi: Vec3, wo: Vec3) -> Result<Self, Error> {
@@ -149,7 +151,7 @@ impl HalfDiff {
         }
     }
 
-    /// The unit directions (ωi, ωo) these angles describe: the inverse of
+    /// The unit directions (ωi, ωo) these angles describe, ωi first: the inverse of
     /// [`from_directions`](Self::from_directions). Either may lie below the horizon (tabulation
     /// checks `z` to mark such bins missing).
     pub fn to_directions(&self) -> (Vec3, Vec3) {

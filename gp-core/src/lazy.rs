@@ -38,7 +38,7 @@ const READY: u8 = 2;
 /// let values: Vec<AtomicU32> = (0..lazy_values_len(bins)).map(|_| AtomicU32::new(0)).collect();
 /// let blocks: Vec<AtomicU8> = (0..lazy_blocks_len(bins)).map(|_| AtomicU8::new(0)).collect();
 /// let lazy = LazyBake::new(material, &values, &blocks).unwrap();
-/// let rgb = lazy.eval([0.0, 0.6, 0.8], [0.0, -0.6, 0.8]);
+/// let rgb = lazy.eval([0.0, -0.6, 0.8], [0.0, 0.6, 0.8]); // (ωo, ωi)
 /// # let _ = rgb;
 /// # }
 /// ```
@@ -164,9 +164,9 @@ impl<'s, 'm, 'a, const M: usize> LazyBake<'s, 'm, 'a, M> {
         }
     }
 
-    /// The BRDF for ωi towards the light and ωo towards the viewer (local frame, z = normal);
-    /// below the horizon, zero-length or non-finite directions give 0.
-    pub fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3] {
+    /// The BRDF for ωo towards the viewer and ωi towards the light, in that order (local frame,
+    /// z = normal); below the horizon, zero-length or non-finite directions give 0.
+    pub fn eval(&self, wo: [f32; 3], wi: [f32; 3]) -> [f32; 3] {
         if self.material.options().interpolation == Interpolation::Nearest {
             let shape = self.material.model().table_shape();
             return match shape.nearest_offset(wi, wo) {
@@ -182,7 +182,7 @@ impl<'s, 'm, 'a, const M: usize> LazyBake<'s, 'm, 'a, M> {
 }
 
 impl<const M: usize> Brdf for LazyBake<'_, '_, '_, M> {
-    fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3] {
-        LazyBake::eval(self, wi, wo)
+    fn eval(&self, wo: [f32; 3], wi: [f32; 3]) -> [f32; 3] {
+        LazyBake::eval(self, wo, wi)
     }
 }

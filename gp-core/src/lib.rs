@@ -12,7 +12,7 @@
 //! - [`Model`] is a validated, zero-copy view of a `.gpb` model file (memory-mapped,
 //!   `include_bytes!`, in flash): open it once with [`Model::from_bytes`].
 //! - [`Material`] is one point of the material manifold, made once per latent point, then
-//!   evaluated with [`Material::eval`] (or [`Material::eval_batch`]). [`ExactMaterial`] keeps
+//!   evaluated with [`Material::eval`]`(wo, wi)` (or [`Material::eval_batch`]). [`ExactMaterial`] keeps
 //!   every row of any model with up to [`EXACT_CAPACITY`] materials: the type to start with.
 //!   [`MaterialOptions`] chooses truncation, interpolation and clamping; the error bounds
 //!   ([`Material::error_bound_max`], [`Material::error_bound_rms`]) say what a truncation cost.
@@ -30,6 +30,12 @@
 //!   ([`Interpolation`]).
 //! - [`HalfDiff`] turns a direction pair into Rusinkiewicz half/difference angles exactly as the
 //!   MERL reference reader does, and back.
+//!
+//! Argument order: every BRDF lookup takes ωo (towards the viewer) first and ωi (towards the
+//! light) second, pbrt-v4's convention: [`Brdf::eval`]`(wo, wi)`, [`Material::eval`]`(wo, wi)`,
+//! [`Sampler::sample`]`(wo, u)`, [`Sampler::pdf`]`(wo, wi)`, and [`FnBrdf`] closures
+//! `|wo, wi| ...`. Only the geometric conversions ([`HalfDiff::from_directions`],
+//! [`HalfDiff::to_directions`], [`TableShape::nearest_offset`]) keep Rusinkiewicz's (ωi, ωo).
 //! - [`DataSpace`] is the space a model interpolates in (linear, softplus, power, log).
 //! - [`Error`] is the one error type.
 //!
@@ -40,11 +46,12 @@
 //! let shape = TableShape::new(2, 2, 2, 3).unwrap();
 //! let data = [1500.0f64; 24];
 //! let table = MerlTable::new(shape, MERL_SCALES, &data).unwrap();
-//! let rgb = table.eval([0.0, 0.0, 1.0], [0.3, 0.0, 0.9], Interpolation::Nearest);
+//! // Every lookup takes ωo (towards the viewer) first, then ωi (towards the light).
+//! let rgb = table.eval([0.3, 0.0, 0.9], [0.0, 0.0, 1.0], Interpolation::Nearest);
 //! assert!((rgb[0] - 1.0).abs() < 1e-12);
 //! assert!((rgb[1] - 1.15).abs() < 1e-12);
 //! // Below the horizon the BRDF is zero.
-//! assert_eq!(table.eval([0.0, 0.0, -1.0], [0.0, 0.0, 1.0], Interpolation::Nearest), [0.0; 3]);
+//! assert_eq!(table.eval([0.0, 0.0, 1.0], [0.0, 0.0, -1.0], Interpolation::Nearest), [0.0; 3]);
 //! ```
 //!
 //! A material of a model, evaluated and baked:
@@ -54,7 +61,7 @@
 //! # fn demo(bytes: &[u8]) -> Result<(), gp_core::Error> {
 //! let model = Model::from_bytes(bytes)?;
 //! let m = ExactMaterial::new(&model, &[0.1, -0.4], MaterialOptions::default())?;
-//! let rgb = m.eval([0.0, 0.3, 0.95], [0.2, -0.1, 0.97]);
+//! let rgb = m.eval([0.2, -0.1, 0.97], [0.0, 0.3, 0.95]); // (ωo, ωi)
 //! let mut table = vec![0.0f32; m.baked_len()];
 //! let baked = m.bake(&mut table)?;
 //! # let _ = (rgb, baked); Ok(()) }

@@ -172,7 +172,8 @@ impl TableShape {
 
     /// The offset of the bin a renderer's f32 direction pair falls in, through cheaper angles
     /// (`IsotropicAngles::from_directions`, f32 arc tangents): what every nearest f32 lookup
-    /// uses.
+    /// uses. A geometric conversion like [`HalfDiff::from_directions`], so it takes (ωi, ωo),
+    /// ωi first (the BRDF lookups themselves take ωo first).
     /// `None` below the horizon and for zero or non-finite directions.
     #[inline]
     pub fn nearest_offset(&self, wi: [f32; 3], wo: [f32; 3]) -> Option<usize> {
@@ -350,9 +351,10 @@ impl<'a, S: Sample> MerlTable<'a, S> {
         }
     }
 
-    /// The BRDF for a direction pair in the local frame (z = normal), ωi towards the light and ωo
-    /// towards the viewer. Below the horizon, zero-length or non-finite directions give 0.
-    pub fn eval(&self, wi: Vec3, wo: Vec3, interp: Interpolation) -> [f64; 3] {
+    /// The BRDF for a direction pair in the local frame (z = normal), ωo towards the viewer and ωi
+    /// towards the light, in that order (as [`Brdf::eval`](crate::Brdf::eval)). Below the
+    /// horizon, zero-length or non-finite directions give 0.
+    pub fn eval(&self, wo: Vec3, wi: Vec3, interp: Interpolation) -> [f64; 3] {
         match HalfDiff::from_directions(wi, wo) {
             Ok(hd) => self.lookup(&hd, interp),
             Err(_) => [0.0; 3],

@@ -19,8 +19,10 @@ fn index_table(shape: TableShape) -> Vec<f64> {
     (0..3 * bins).map(|i| (i % bins) as f64 + 1.0).collect()
 }
 
+/// The bin of the lookup at (ωi, ωo), taken in the order the geometry states them (the lookup
+/// itself takes ωo first).
 fn bin_of_lookup(table: &MerlTable<'_>, wi: [f64; 3], wo: [f64; 3]) -> BinIndex {
-    let red = table.eval(wi, wo, Interpolation::Nearest)[0];
+    let red = table.eval(wo, wi, Interpolation::Nearest)[0];
     let offset = (red / MERL_SCALES[0]).round() as usize - 1;
     table.shape().bin_at(offset)
 }
@@ -64,6 +66,11 @@ fn below_horizon_and_invalid_directions_are_zero() {
     let table = MerlTable::new(MERL_SHAPE, MERL_SCALES, &data).unwrap();
     let up = [0.0, 0.0, 1.0];
     for interp in [Interpolation::Nearest, Interpolation::Trilinear] {
+        // (ωo, ωi): ωi below, ωo grazing, ωi not finite, ωi zero; and the same with ωo.
+        assert_eq!(table.eval(up, [0.5, 0.0, -0.1], interp), [0.0; 3]);
+        assert_eq!(table.eval([1.0, 0.0, 0.0], up, interp), [0.0; 3]);
+        assert_eq!(table.eval(up, [f64::NAN; 3], interp), [0.0; 3]);
+        assert_eq!(table.eval(up, [0.0; 3], interp), [0.0; 3]);
         assert_eq!(table.eval([0.5, 0.0, -0.1], up, interp), [0.0; 3]);
         assert_eq!(table.eval(up, [1.0, 0.0, 0.0], interp), [0.0; 3]);
         assert_eq!(table.eval([f64::NAN; 3], up, interp), [0.0; 3]);
@@ -85,7 +92,7 @@ fn missing_bins_are_never_returned_negative() {
     );
     // Trilinear next to bin (0,0,0): the only valid sample takes all the weight.
     let w = sph(0.05, 0.0);
-    let v = table.eval(w, up, Interpolation::Trilinear);
+    let v = table.eval(up, w, Interpolation::Trilinear);
     assert!(
         (v[0] - 0.2).abs() < 1e-12 && v[1] == 0.0 && v[2] == 0.0,
         "{v:?}"
@@ -175,9 +182,9 @@ fn reciprocity_and_rotation_invariance() {
             ]
         };
         for interp in [Interpolation::Nearest, Interpolation::Trilinear] {
-            let a = table.eval(wi, wo, interp);
-            let b = table.eval(wo, wi, interp);
-            let c = table.eval(r(wi), r(wo), interp);
+            let a = table.eval(wo, wi, interp);
+            let b = table.eval(wi, wo, interp);
+            let c = table.eval(r(wo), r(wi), interp);
             for ch in 0..3 {
                 let tol = 1e-9 * a[ch].abs().max(1e-3);
                 assert!(
@@ -191,7 +198,7 @@ fn reciprocity_and_rotation_invariance() {
             }
         }
         // A pair where both lookups are 0 (a missing bin) checks nothing.
-        if table.eval(wi, wo, Interpolation::Nearest)[0] > 0.0 {
+        if table.eval(wo, wi, Interpolation::Nearest)[0] > 0.0 {
             informative += 1;
         }
     }

@@ -56,7 +56,7 @@ proptest! {
             prop_assert!(b.theta_h < th && b.theta_d < td && b.phi_d < pd);
         }
         for interp in [Interpolation::Nearest, Interpolation::Trilinear] {
-            let v = table.eval(wi, wo, interp);
+            let v = table.eval(wo, wi, interp);
             prop_assert!(v.iter().all(|x| x.is_finite() && *x >= 0.0), "{v:?}");
         }
     }

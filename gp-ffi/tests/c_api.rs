@@ -31,9 +31,10 @@ fn write_vectors(model_path: &std::path::Path, tables: &[PathBuf], out: &std::pa
                 continue;
             };
             let value = t.bin_value(BinIndex { ..bin });
+            // (ωo, ωi, rgb): the order `gpb_material_eval` takes them.
             records.extend(
-                wi.iter()
-                    .chain(&wo)
+                wo.iter()
+                    .chain(&wi)
                     .copied()
                     .chain(value.iter().map(|v| *v as f32)),
             );

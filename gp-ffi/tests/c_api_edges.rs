@@ -47,28 +47,28 @@ fn null_arrays_empty_batches_bad_paths_and_the_bake_file() {
     let (wi, wo) = ([0.1f32, 0.2, 0.97], [-0.3f32, 0.1, 0.95]);
     let null = std::ptr::null::<f32>();
     // NULL directions give 0; NULL rgb does nothing (and does not crash).
-    for (a, b) in [(null, wo.as_ptr()), (wi.as_ptr(), null), (null, null)] {
+    for (o, i) in [(null, wi.as_ptr()), (wo.as_ptr(), null), (null, null)] {
         let mut rgb = [7.0f32; 3];
         // SAFETY: live material; non-NULL arrays hold 3 floats.
-        unsafe { gpb_material_eval(m, a, b, rgb.as_mut_ptr()) };
+        unsafe { gpb_material_eval(m, o, i, rgb.as_mut_ptr()) };
         assert_eq!(rgb, [0.0; 3]);
     }
     // SAFETY: as above, with rgb NULL.
-    unsafe { gpb_material_eval(m, wi.as_ptr(), wo.as_ptr(), std::ptr::null_mut()) };
+    unsafe { gpb_material_eval(m, wo.as_ptr(), wi.as_ptr(), std::ptr::null_mut()) };
     let mut rgb = [0.0f32; 3];
     // SAFETY: live material, 3 floats each.
-    unsafe { gpb_material_eval(m, wi.as_ptr(), wo.as_ptr(), rgb.as_mut_ptr()) };
+    unsafe { gpb_material_eval(m, wo.as_ptr(), wi.as_ptr(), rgb.as_mut_ptr()) };
     assert!(rgb.iter().all(|v| *v > 0.0), "{rgb:?}");
 
     // Batches: n = 0 is a no-op; NULL arrays are refused whatever n is.
     let mut out = [9.0f32; 3];
     // SAFETY: live material, n = 0 (nothing read or written).
     let status =
-        unsafe { gpb_material_eval_batch(m, 0, wi.as_ptr(), wo.as_ptr(), out.as_mut_ptr()) };
+        unsafe { gpb_material_eval_batch(m, 0, wo.as_ptr(), wi.as_ptr(), out.as_mut_ptr()) };
     assert_eq!((status, out), (GPB_OK, [9.0; 3]));
     for n in [0, 1] {
         for k in 0..3 {
-            let arrays = [wi.as_ptr(), wo.as_ptr(), out.as_ptr()];
+            let arrays = [wo.as_ptr(), wi.as_ptr(), out.as_ptr()];
             let mut p = arrays;
             p[k] = null;
             // SAFETY: live material; the non-NULL arrays hold 3 floats.
@@ -82,8 +82,8 @@ fn null_arrays_empty_batches_bad_paths_and_the_bake_file() {
         gpb_material_eval_batch(
             m,
             usize::MAX / 4,
-            wi.as_ptr(),
             wo.as_ptr(),
+            wi.as_ptr(),
             out.as_mut_ptr(),
         )
     };
@@ -122,11 +122,11 @@ fn null_arrays_empty_batches_bad_paths_and_the_bake_file() {
     let (mut compared, mut worst) = (0usize, 0.0f64);
     let shape = table.shape();
     let pairs = (0..shape.bins()).filter_map(|b| bin_pair(shape, shape.bin_at(b)));
-    for (a, b) in pairs {
-        let want = table.eval(a.map(f64::from), b.map(f64::from), Interpolation::Nearest);
+    for (wi, wo) in pairs {
+        let want = table.eval(wo.map(f64::from), wi.map(f64::from), Interpolation::Nearest);
         let mut got = [0.0f32; 3];
         // SAFETY: live material, 3 floats each.
-        unsafe { gpb_material_eval(m, a.as_ptr(), b.as_ptr(), got.as_mut_ptr()) };
+        unsafe { gpb_material_eval(m, wo.as_ptr(), wi.as_ptr(), got.as_mut_ptr()) };
         for c in 0..3 {
             let e = (got[c] as f64 - want[c]).abs() / want[c].abs().max(1e-3);
             worst = worst.max(e);

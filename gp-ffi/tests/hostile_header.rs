@@ -234,13 +234,13 @@ fn exercise(model: &Model<'_>, bytes: &[u8], what: &str, c_api: bool) {
                 continue;
             };
             for (wi, wo) in pairs {
-                finite(m.eval(wi, wo), "eval");
+                finite(m.eval(wo, wi), "eval");
             }
             // Bakes and samplers of a small model only: the test stays fast.
             if m.baked_len() <= 3 * 4096 {
                 let mut table = vec![0.0f32; m.baked_len()];
                 let baked = m.bake(&mut table).unwrap();
-                finite(baked.eval(pairs[0].0, pairs[0].1), "baked eval");
+                finite(baked.eval(pairs[0].1, pairs[0].0), "baked eval");
                 assert!(table.iter().all(|x| x.is_finite()), "{what}: bake");
             }
         }
@@ -301,7 +301,7 @@ fn through_the_c_api(bytes: &[u8], points: &[Vec<f64>], what: &str) {
             let (mut rgb, mut dir, mut pdf, mut weight) = ([0.0f32; 3], [0.0f32; 3], 0.0, [0.0; 3]);
             // SAFETY: live material; every array has the length the API documents.
             let sample = unsafe {
-                gpb_material_eval(m, wi.as_ptr(), wo.as_ptr(), rgb.as_mut_ptr());
+                gpb_material_eval(m, wo.as_ptr(), wi.as_ptr(), rgb.as_mut_ptr());
                 if sampled {
                     gpb_material_sample(
                         m,

@@ -106,27 +106,28 @@ impl Material {
 
 #[pymethods]
 impl Material {
-    /// RGB BRDF values (sr⁻¹), f32, for `wi`, `wo` of shape (n, 3): `gpb_material_eval_batch`.
+    /// RGB BRDF values (sr⁻¹), f32, for `wo` (towards the viewer) and `wi` (towards the light),
+    /// in that order, of shape (n, 3): `gpb_material_eval_batch`.
     fn eval<'py>(
         &self,
         py: Python<'py>,
-        wi: PyArrayLikeDyn<'py, f32, AllowTypeChange>,
         wo: PyArrayLikeDyn<'py, f32, AllowTypeChange>,
+        wi: PyArrayLikeDyn<'py, f32, AllowTypeChange>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
-        let (wi, wo) = row_pairs((&wi, 3, "wi"), (&wo, 3, "wo"))?;
-        let n = wi.n;
-        let (a, b) = (&wi.values[..], &wo.values[..]);
+        let (wo, wi) = row_pairs((&wo, 3, "wo"), (&wi, 3, "wi"))?;
+        let n = wo.n;
+        let (o, i) = (&wo.values[..], &wi.values[..]);
         let handle = &self.handle;
         let out = py.allow_threads(|| {
             let mut rgb = vec![0.0f32; 3 * n];
             // SAFETY: a live material; each array holds n × 3 floats, rgb writable.
             let status = unsafe {
-                gpb_material_eval_batch(handle.0, n, a.as_ptr(), b.as_ptr(), rgb.as_mut_ptr())
+                gpb_material_eval_batch(handle.0, n, o.as_ptr(), i.as_ptr(), rgb.as_mut_ptr())
             };
             (status, rgb)
         });
         check(out.0)?;
-        shaped(py, out.1, n, 3, wi.single && wo.single)
+        shaped(py, out.1, n, 3, wo.single && wi.single)
     }
 
     /// Importance-samples ωi for each `wo` (n, 3) from `u` (n, 2) in [0, 1): returns

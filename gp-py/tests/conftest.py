@@ -113,10 +113,10 @@ class CApi:
         self.lib.gpb_model_free(model)
         return m
 
-    def eval(self, m, wi, wo):
-        wi, wo = (np.ascontiguousarray(a, dtype=np.float32) for a in (wi, wo))
-        out = np.zeros_like(wi)
-        assert self.lib.gpb_material_eval_batch(m, len(wi), self.ptr(wi), self.ptr(wo), self.ptr(out)) == 0
+    def eval(self, m, wo, wi):
+        wo, wi = (np.ascontiguousarray(a, dtype=np.float32) for a in (wo, wi))
+        out = np.zeros_like(wo)
+        assert self.lib.gpb_material_eval_batch(m, len(wo), self.ptr(wo), self.ptr(wi), self.ptr(out)) == 0
         return out
 
     def sample(self, m, wo, u):

@@ -31,14 +31,55 @@ def test_eval_sample_pdf_equal_the_c_api_bit_for_bit(database, c_api, bake):
     m = model.material(latent=latent, bake=bake)
     c = c_api.material(model_path, latent, bake)
     wi, wo = directions(4000, 1), directions(4000, 2)
-    assert np.array_equal(bits(m.eval(wi, wo)), bits(c_api.eval(c, wi, wo)))
+    assert np.array_equal(bits(m.eval(wo, wi)), bits(c_api.eval(c, wo, wi)))
     # f64 input gives the same as its f32 rounding.
-    assert np.array_equal(bits(m.eval(wi.astype(np.float64), wo)), bits(c_api.eval(c, wi, wo)))
+    assert np.array_equal(bits(m.eval(wo, wi.astype(np.float64))), bits(c_api.eval(c, wo, wi)))
     u = np.random.default_rng(3).random((2000, 2), dtype=np.float32)
     got, want = m.sample(wo[:2000], u), c_api.sample(c, wo[:2000], u)
     for g, w in zip(got, want):
         assert np.array_equal(bits(g), bits(w))
     assert np.array_equal(bits(m.pdf(wo[:2000], got[0])), bits(c_api.pdf(c, wo[:2000], got[0])))
+    c_api.lib.gpb_material_free(c)
+
+
+def in_plane_pairs(shape):
+    """(wo, wi, bin of (wo, wi), bin of the swap) with wo = normal and wi tilted towards +x, y
+    exactly 0: there φd is exactly 0, and the swapped pair's φd = π clamps into the last φd bin,
+    so the two orders read different bins although a table is reciprocal. θd sits at bin
+    centres and θh away from bin edges, so that the f32 angles land where the f64 ones do."""
+    n_th, n_td, n_pd = shape
+    wo, wi, bins, swapped = [], [], [], []
+    for k in range(1, n_td - 2):
+        half = (k + 0.5) / n_td * np.pi / 2  # θh = θd = θ/2
+        u = np.sqrt(half / (np.pi / 2)) * n_th
+        if not 0.02 < u % 1 < 0.98:
+            continue
+        theta = 2 * half
+        wo.append([0.0, 0.0, 1.0])
+        wi.append([np.sin(theta), 0.0, np.cos(theta)])
+        bins.append((int(u), k, 0))
+        swapped.append((int(u), k, n_pd - 1))
+    return np.array(wo, np.float32), np.array(wi, np.float32), bins, swapped
+
+
+@pytest.mark.parametrize("bake", ["none", "full", "lazy"])
+def test_eval_takes_the_view_direction_first(database, c_api, bake):
+    """Material.eval(wo, wi) and the C API's eval (ctypes) read the bin (wo, wi) names in the
+    baked table, not the swapped pair's, at pairs where the two differ."""
+    _, model_path, _ = database
+    model = gpbrdf.Model(model_path)
+    latent = 0.5 * (model.latent[0] + model.latent[2])
+    m = model.material(latent=latent, bake=bake)
+    table = np.maximum(m.bake(), 0.0)
+    wo, wi, bins, swapped = in_plane_pairs(model.table_shape)
+    assert len(bins) >= 8
+    want = np.array([table[(slice(None),) + b] for b in bins])
+    other = np.array([table[(slice(None),) + b] for b in swapped])
+    assert (np.abs(want - other).max(axis=1) > 1e-6 * np.abs(want).max(axis=1)).sum() >= len(bins) // 2
+    got = m.eval(wo, wi)
+    assert np.allclose(got, want, rtol=1e-6, atol=0.0), (got, want)
+    c = c_api.material(model_path, latent, bake)
+    assert np.array_equal(bits(c_api.eval(c, wo, wi)), bits(got))
     c_api.lib.gpb_material_free(c)
 
 
@@ -50,7 +91,7 @@ def test_baked_materials_look_up_their_own_table(database):
     wi, wo = directions(3000, 4), directions(3000, 5)
     for bake in ("full", "lazy"):
         baked = model.material(latent=latent, bake=bake)
-        assert np.allclose(baked.eval(wi, wo), plain.eval(wi, wo), rtol=1e-5, atol=1e-6)
+        assert np.allclose(baked.eval(wo, wi), plain.eval(wo, wi), rtol=1e-5, atol=1e-6)
 
 
 def test_bake_equals_the_merl_file_libgpbrdf_writes(database, tmp_path):
@@ -152,21 +193,21 @@ def test_any_memory_layout_gives_the_same_values(database):
     _, model_path, _ = database
     m = gpbrdf.Model(model_path).material(latent=[0.0, 0.1])
     wi, wo = directions(500, 13), directions(500, 14)
-    want = m.eval(wi, wo)
+    want = m.eval(wo, wi)
     for layout in (np.asfortranarray, lambda a: a.astype(np.float64, order="F"),
                    lambda a: np.repeat(a, 2, axis=0)[::2], lambda a: a.astype(np.float64)):
-        assert np.array_equal(m.eval(layout(wi), layout(wo)), want)
+        assert np.array_equal(m.eval(layout(wo), layout(wi)), want)
     one = np.broadcast_to(wo[0], (500, 3))
-    assert np.array_equal(m.eval(wi, one), m.eval(wi, np.ascontiguousarray(one)))
-    assert np.array_equal(m.eval(wi, one.astype(np.float64)), m.eval(wi, np.ascontiguousarray(one)))
+    assert np.array_equal(m.eval(one, wi), m.eval(np.ascontiguousarray(one), wi))
+    assert np.array_equal(m.eval(one.astype(np.float64), wi), m.eval(np.ascontiguousarray(one), wi))
 
 
 def test_single_rows_and_lists(database):
     _, model_path, _ = database
     m = gpbrdf.Model(model_path).material(latent=[0.0, 0.1])
-    one = m.eval([0.0, 0.3, 0.95], [0.2, -0.1, 0.97])
+    one = m.eval([0.2, -0.1, 0.97], [0.0, 0.3, 0.95])
     assert one.shape == (3,)
-    many = m.eval(np.array([[0.0, 0.3, 0.95]]), np.array([[0.2, -0.1, 0.97]]))
+    many = m.eval(np.array([[0.2, -0.1, 0.97]]), np.array([[0.0, 0.3, 0.95]]))
     assert np.array_equal(one, many[0])
     wi, pdf, weight = m.sample([0.2, -0.1, 0.97], [0.3, 0.8])
     assert wi.shape == (3,) and pdf.shape == () and weight.shape == (3,)
@@ -196,7 +237,7 @@ def test_many_python_threads_share_one_material(database, bake):
     alone = model.material(latent=latent, bake=bake)
     wi, wo = directions(20000, 100), directions(20000, 101)
     u = np.random.default_rng(102).random((20000, 2), dtype=np.float32)
-    want_rgb, want_sample = alone.eval(wi, wo), alone.sample(wo, u)
+    want_rgb, want_sample = alone.eval(wo, wi), alone.sample(wo, u)
     for round in range(20):
         shared = model.material(latent=latent, bake=bake)
         start, got, errors = threading.Barrier(4), [None] * 4, []
@@ -204,7 +245,7 @@ def test_many_python_threads_share_one_material(database, bake):
         def run(t):
             try:
                 start.wait()
-                got[t] = shared.eval(wi, wo) if t % 2 == 0 else shared.sample(wo, u)
+                got[t] = shared.eval(wo, wi) if t % 2 == 0 else shared.sample(wo, u)
             except Exception as e:  # noqa: BLE001 - reported below, with the thread's number
                 errors.append((t, e))
 

@@ -35,8 +35,8 @@ class MerlLookup:
         self.nth, self.ntd, self.npd = (int(v) for v in dims)
         self.values = np.fromfile(path, dtype="<f8", offset=12).reshape(3, self.nth, self.ntd, self.npd)
 
-    def __call__(self, wi, wo):
-        """f(ωi, ωo), ωi towards the light, ωo towards the viewer, unit, local frame."""
+    def __call__(self, wo, wi):
+        """f(ωo, ωi), ωo towards the viewer, ωi towards the light, unit, local frame."""
         if wi[2] <= 0 or wo[2] <= 0:
             return (0.0, 0.0, 0.0)
         h = [wi[k] + wo[k] for k in range(3)]
@@ -72,7 +72,7 @@ class ReferenceBSDF(mi.BSDF):
     def _f_cos(self, si, wo):
         wi_light = [float(wo[0]), float(wo[1]), float(wo[2])]
         view = [float(si.wi[0]), float(si.wi[1]), float(si.wi[2])]
-        f = self.lookup(wi_light, view)
+        f = self.lookup(view, wi_light)
         cos = max(wi_light[2], 0.0)
         return mi.Color3f(f[0] * cos, f[1] * cos, f[2] * cos)
 
@@ -196,10 +196,34 @@ def test_material_options_are_properties(database):
         si = mi.SurfaceInteraction3f()
         si.wi = mi.Vector3f(*view)
         got = np.array(bsdf.eval(ctx, si, mi.Vector3f(*light)))
-        want = m.eval(light, view) * np.float32(light[2])
+        want = m.eval(view, light) * np.float32(light[2])
         assert np.allclose(got, want, rtol=1e-6, atol=0.0)
         seen_negative |= bool((want < 0).any())
     assert seen_negative
+
+
+
+def test_the_plugin_passes_the_view_direction_first(database):
+    """Mitsuba's si.wi (the view) is gpbrdf's ωo. With ωo = normal and the light in the x–z plane
+    the two orders read different bins of a nearest lookup (φd = 0 against φd = π, which clamps
+    into the last bin), so a swapped eval in the plugin gives other values."""
+    _, model_path, _ = database
+    model = gpbrdf.Model(model_path)
+    latent = 0.5 * (model.latent[0] + model.latent[2])
+    m = model.material(latent=latent)
+    bsdf = mi.load_dict({"type": "gpbrdf", "model": str(model_path),
+                         "latent": ",".join(repr(float(v)) for v in latent)})
+    ctx, swapped_differs = mi.BSDFContext(), 0
+    for t in np.linspace(0.1, 1.4, 24):
+        view, light = np.array([0.0, 0.0, 1.0]), np.array([np.sin(t), 0.0, np.cos(t)])
+        si = mi.SurfaceInteraction3f()
+        si.wi = mi.Vector3f(*view)
+        got = np.array(bsdf.eval(ctx, si, mi.Vector3f(*light)))
+        cos = np.float32(light[2])
+        want = m.eval(view, light) * cos
+        assert np.allclose(got, want, rtol=1e-6, atol=0.0), (t, got, want)
+        swapped_differs += not np.allclose(m.eval(light, view) * cos, want, rtol=1e-6, atol=0.0)
+    assert swapped_differs >= 6, swapped_differs
     assert m.row_count < model.material(latent=latent).row_count
     with pytest.raises(Exception, match="boolean"):
         mi.load_dict({"type": "gpbrdf", "model": str(linear_path), "material": model.names[0],

@@ -22,7 +22,7 @@ def equal_to_c(m, c, c_api, n=3000, seed=0):
     assert m.error_bound_rms == c_api.lib.gpb_material_error_bound_rms(c)
     assert m.attachment_error_bound("albedo") == c_api.lib.gpb_material_attachment_error_bound(c, 0)
     wi, wo = directions(n, seed + 1), directions(n, seed + 2)
-    assert np.array_equal(bits(m.eval(wi, wo)), bits(c_api.eval(c, wi, wo)))
+    assert np.array_equal(bits(m.eval(wo, wi)), bits(c_api.eval(c, wo, wi)))
     u = np.random.default_rng(seed + 3).random((n, 2), dtype=np.float32)
     got, want = m.sample(wo, u), c_api.sample(c, wo, u)
     for g, w in zip(got, want):
@@ -76,20 +76,20 @@ def test_the_options_change_what_they_say(database):
     assert 0 < dropped.error_bound_rms <= dropped.error_bound_max
     assert dropped.attachment_error_bound("albedo") > 0
     unclamped_every = model.material(latent=latent, threshold=0.0, clamp_negative=False)
-    err = np.abs(model.material(latent=latent, threshold=0.3, clamp_negative=False).eval(wi, wo)
-                 - unclamped_every.eval(wi, wo)).max()
+    err = np.abs(model.material(latent=latent, threshold=0.3, clamp_negative=False).eval(wo, wi)
+                 - unclamped_every.eval(wo, wi)).max()
     assert 0 < err <= dropped.error_bound_max * (1 + 1e-5)
     # capacity: at most that many rows.
     assert model.material(latent=latent, capacity=3).row_count == 3
     # clamp_negative: between materials the linear model has negative values; clamping hides them.
-    unclamped = model.material(latent=latent, clamp_negative=False).eval(wi, wo)
-    clamped = default.eval(wi, wo)
+    unclamped = model.material(latent=latent, clamp_negative=False).eval(wo, wi)
+    clamped = default.eval(wo, wi)
     assert (unclamped < 0).any() and (clamped >= 0).all()
     assert np.array_equal(np.maximum(unclamped, 0), clamped)
     # A baked table always clamps.
-    assert (model.material(latent=latent, clamp_negative=False, bake="full").eval(wi, wo) >= 0).all()
+    assert (model.material(latent=latent, clamp_negative=False, bake="full").eval(wo, wi) >= 0).all()
     # interpolation: trilinear blends neighbouring bins.
-    assert not np.array_equal(model.material(latent=latent, interpolation="trilinear").eval(wi, wo),
+    assert not np.array_equal(model.material(latent=latent, interpolation="trilinear").eval(wo, wi),
                               clamped)
 
 
@@ -98,10 +98,10 @@ def test_given_defaults_are_the_defaults(database):
     model = gpbrdf.Model(model_path)
     latent = 0.3 * model.latent[1] + 0.7 * model.latent[2]
     wi, wo = directions(2000, 8), directions(2000, 9)
-    want = model.material(latent=latent).eval(wi, wo)
+    want = model.material(latent=latent).eval(wo, wi)
     explicit = model.material(latent=latent, capacity=256, threshold=1e-6, interpolation="nearest",
                               clamp_negative=True, bake="none")
-    assert np.array_equal(bits(explicit.eval(wi, wo)), bits(want))
+    assert np.array_equal(bits(explicit.eval(wo, wi)), bits(want))
 
 
 @pytest.mark.parametrize("options, error, match", [

@@ -22,10 +22,10 @@ def test_numpy_eval_costs_at_most_one_and_a_half_c_batches(database, c_api):
     python, native = [], []
     for _ in range(5):
         t = time.perf_counter()
-        a = m.eval(wi, wo)
+        a = m.eval(wo, wi)
         python.append(time.perf_counter() - t)
         t = time.perf_counter()
-        b = c_api.eval(c, wi, wo)
+        b = c_api.eval(c, wo, wi)
         native.append(time.perf_counter() - t)
     assert np.array_equal(a, b)
     ratio = np.median(python) / np.median(native)

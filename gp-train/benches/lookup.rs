@@ -112,8 +112,8 @@ fn merl_baseline(
             let mut s = 0.0f64;
             for (wi, wo) in dirs {
                 let v = table.eval(
-                    wi.map(|x| x as f64),
                     wo.map(|x| x as f64),
+                    wi.map(|x| x as f64),
                     Interpolation::Nearest,
                 );
                 s += v[0];
@@ -153,7 +153,7 @@ fn lookups(c: &mut Criterion) {
                     b.iter(|| {
                         let mut s = 0.0f32;
                         for (wi, wo) in &dirs {
-                            s += m.eval(*wi, *wo)[0];
+                            s += m.eval(*wo, *wi)[0];
                         }
                         s
                     })
@@ -169,7 +169,7 @@ fn lookups(c: &mut Criterion) {
                 b.iter(|| {
                     let mut s = 0.0f32;
                     for (wi, wo) in &dirs {
-                        s += baked.eval(*wi, *wo)[0];
+                        s += baked.eval(*wo, *wi)[0];
                     }
                     s
                 })
@@ -255,7 +255,7 @@ fn setup_costs(c: &mut Criterion) {
     group.finish();
 }
 
-/// Times `eval` over the pairs.
+/// Times `eval(wo, wi)` over the (ωi, ωo) pairs.
 fn bench_eval(
     group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
     id: BenchmarkId,
@@ -266,7 +266,7 @@ fn bench_eval(
         b.iter(|| {
             let mut s = 0.0f32;
             for (wi, wo) in pairs {
-                s += eval(*wi, *wo)[0];
+                s += eval(*wo, *wi)[0];
             }
             s
         })
@@ -312,7 +312,7 @@ fn pareto(c: &mut Criterion) {
             macro_rules! capacity {
                 ($m:literal, $name:expr) => {{
                     let m: Material<'_, $m> = Material::new(&model, &q, opts($m)).unwrap();
-                    bench_eval(&mut group, id($name), &pairs, |a, b| m.eval(a, b));
+                    bench_eval(&mut group, id($name), &pairs, |wo, wi| m.eval(wo, wi));
                 }};
             }
             capacity!(4, "M4");
@@ -324,7 +324,7 @@ fn pareto(c: &mut Criterion) {
             let all: Material<'_, 2048> = Material::new(&model, &q, opts(2048)).unwrap();
             let mut buf = vec![0.0f32; all.baked_len()];
             let baked = all.bake(&mut buf).unwrap();
-            bench_eval(&mut group, id("baked"), &pairs, |a, b| baked.eval(a, b));
+            bench_eval(&mut group, id("baked"), &pairs, |wo, wi| baked.eval(wo, wi));
         }
     }
     group.finish();

@@ -305,7 +305,8 @@ pub fn spread_half_diffs(count: usize, max_theta: f64) -> Vec<HalfDiff> {
         .collect()
 }
 
-/// [`spread_half_diffs`] as the f32 direction pairs (ωi, ωo) a renderer passes.
+/// [`spread_half_diffs`] as f32 direction pairs (ωi, ωo), in the order `to_directions` gives
+/// them (a lookup takes them the other way round: `eval(wo, wi)`).
 pub fn spread_pairs(count: usize, max_theta: f64) -> Vec<([f32; 3], [f32; 3])> {
     spread_half_diffs(count, max_theta)
         .into_iter()

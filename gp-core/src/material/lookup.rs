@@ -107,9 +107,10 @@ impl<const M: usize> Material<'_, M> {
         self.finish(rgb)
     }
 
-    /// The BRDF (linear RGB, sr⁻¹) for ωi towards the light and ωo towards the viewer in the
-    /// local frame (z = normal). Below the horizon, zero-length or non-finite directions give 0.
-    pub fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3] {
+    /// The BRDF (linear RGB, sr⁻¹) for ωo towards the viewer and ωi towards the light, in that
+    /// order, in the local frame (z = normal). Below the horizon, zero-length or non-finite
+    /// directions give 0.
+    pub fn eval(&self, wo: [f32; 3], wi: [f32; 3]) -> [f32; 3] {
         if self.options.interpolation == Interpolation::Nearest {
             return self.nearest(self.model.table_shape().nearest_offset(wi, wo));
         }
@@ -130,28 +131,29 @@ impl<const M: usize> Material<'_, M> {
         }
     }
 
-    /// [`eval`](Self::eval) for many pairs; `out.len()` must equal `wi.len()` and `wo.len()`.
+    /// [`eval`](Self::eval) for many pairs, `out[k] = eval(wo[k], wi[k])` (ωo first, as in
+    /// `eval`); `out.len()` must equal `wo.len()` and `wi.len()`.
     /// Same values as `eval` pair by pair; faster, since the lookups of a few pairs ahead are
     /// requested from memory while the current one is blended.
     pub fn eval_batch(
         &self,
-        wi: &[[f32; 3]],
         wo: &[[f32; 3]],
+        wi: &[[f32; 3]],
         out: &mut [[f32; 3]],
     ) -> Result<(), Error> {
-        if wi.len() != out.len() || wo.len() != out.len() {
+        if wo.len() != out.len() || wi.len() != out.len() {
             return Err(Error::LengthMismatch {
                 expected: out.len(),
-                actual: if wi.len() != out.len() {
-                    wi.len()
-                } else {
+                actual: if wo.len() != out.len() {
                     wo.len()
+                } else {
+                    wi.len()
                 },
             });
         }
         if self.options.interpolation != Interpolation::Nearest {
-            for ((a, b), o) in wi.iter().zip(wo).zip(out.iter_mut()) {
-                *o = self.eval(*a, *b);
+            for ((o_dir, i_dir), o) in wo.iter().zip(wi).zip(out.iter_mut()) {
+                *o = self.eval(*o_dir, *i_dir);
             }
             return Ok(());
         }
@@ -160,10 +162,11 @@ impl<const M: usize> Material<'_, M> {
         let shape = self.model.table_shape();
         let mut ahead = [None; BATCH_AHEAD];
         let request = |k: usize| {
+            // `nearest_offset` is a geometric conversion and takes (ωi, ωo).
             let b = wi
                 .get(k)
                 .zip(wo.get(k))
-                .and_then(|(a, b)| shape.nearest_offset(*a, *b));
+                .and_then(|(i_dir, o_dir)| shape.nearest_offset(*i_dir, *o_dir));
             if let Some(b) = b {
                 self.model.prefetch_bin(b);
             }
@@ -181,7 +184,7 @@ impl<const M: usize> Material<'_, M> {
 }
 
 impl<const M: usize> Brdf for Material<'_, M> {
-    fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3] {
-        Material::eval(self, wi, wo)
+    fn eval(&self, wo: [f32; 3], wi: [f32; 3]) -> [f32; 3] {
+        Material::eval(self, wo, wi)
     }
 }

@@ -82,7 +82,7 @@ pub struct WeightedRow {
 /// let model = Model::from_bytes(bytes)?;
 /// let m = ExactMaterial::new(&model, &[0.1, -0.4], MaterialOptions::default())?;
 /// assert_eq!(m.error_bound_max(), 0.0); // nothing dropped
-/// let rgb = m.eval([0.0, 0.3, 0.95], [0.2, -0.1, 0.97]);
+/// let rgb = m.eval([0.2, -0.1, 0.97], [0.0, 0.3, 0.95]); // (ωo, ωi)
 /// # let _ = rgb; Ok(()) }
 /// ```
 #[derive(Clone, Debug)]

@@ -50,7 +50,7 @@ impl<'a> Sampler<'a> {
                     for (su, sv) in SUB {
                         let h = Self::cell_point(edges, p, a, b, su, sv);
                         let wi = reflect_folded(wo, h);
-                        let y = luminance(brdf.eval_f64(wi, wo));
+                        let y = luminance(brdf.eval_f64(wo, wi));
                         floor = libm::fmin(floor, y);
                         mass += y * weight(a, h, wi);
                     }

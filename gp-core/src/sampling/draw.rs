@@ -20,14 +20,14 @@ impl Sampler<'_> {
             return BrdfSample::NONE;
         };
         // The pdf and weight of the direction as returned (f32), so that a caller's own
-        // `pdf(wo, wi)` and `eval(wi, wo)` agree with them.
+        // `pdf(wo, wi)` and `eval(wo, wi)` agree with them.
         let wi32 = wi.map(|v| v as f32);
         let wi = wi32.map(f64::from);
         if wi[2] <= 0.0 {
             return BrdfSample::NONE;
         }
         // The BRDF first: its table read (a likely cache miss) then overlaps the pdf's work.
-        let f = brdf.eval(wi32, wo);
+        let f = brdf.eval(wo, wi32);
         let pdf = self.pdf_in(&frame, wi);
         if !(pdf > 0.0 && pdf.is_finite()) {
             return BrdfSample::NONE;

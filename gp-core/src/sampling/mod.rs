@@ -1,5 +1,5 @@
 //! Importance sampling of any [`Brdf`]: directions ωi drawn in proportion to the luminance of
-//! `f(ωi, ωo) cos θi`, from a table built from the BRDF's own values, with no allocation.
+//! `f(ωo, ωi) cos θi`, from a table built from the BRDF's own values, with no allocation.
 //!
 //! [`Sampler`]'s documentation has the details and the examples.
 
@@ -20,7 +20,7 @@ pub struct BrdfSample {
     pub wi: [f32; 3],
     /// Its density over solid angle (0 when there is no sample).
     pub pdf: f32,
-    /// `f(ωi, ωo) cos θi / pdf` per channel, negative BRDF values read as 0 (0 when no sample).
+    /// `f(ωo, ωi) cos θi / pdf` per channel, negative BRDF values read as 0 (0 when no sample).
     pub weight: [f32; 3],
 }
 
@@ -45,7 +45,7 @@ struct Frame {
 /// A built sampling table over caller-provided storage.
 ///
 /// Importance sampling of any [`Brdf`](crate::Brdf): directions ωi drawn in proportion to the
-/// luminance of `f(ωi, ωo) cos θi`, from a table built from the BRDF's own values, with no allocation.
+/// luminance of `f(ωo, ωi) cos θi`, from a table built from the BRDF's own values, with no allocation.
 ///
 /// When to use what:
 /// - [`SamplerOptions::storage_len`] says how many `f32` the table needs (the caller owns them);
@@ -59,7 +59,7 @@ struct Frame {
 /// per θo at the slice centres `(s + ½)/slices · 90°`. Each is a piecewise-constant density of the
 /// half vector h over `theta_cells × phi_cells` cells: θh = 90° · t², t uniform per cell (fine
 /// near the specular peak, where MERL's θh bins are too), φh uniform over 360°. A cell's
-/// probability is the luminance of `f(ωi, ωo) cos θi · 4 |ωo·h|` (the Jacobian of ωi = reflect(ωo,
+/// probability is the luminance of `f(ωo, ωi) cos θi · 4 |ωo·h|` (the Jacobian of ωi = reflect(ωo,
 /// h)) times its solid angle, summed over 2 × 2 sub-cells; within a cell, h is uniform in solid
 /// angle. A sample reflects ωo about h and folds ωi into the upper hemisphere when it falls
 /// below (mirroring z), so no sample is lost and the density integrates to exactly 1: the pdf of
@@ -74,7 +74,7 @@ struct Frame {
 ///
 /// ```
 /// use gp_core::{FnBrdf, Sampler, SamplerOptions};
-/// let lambert = FnBrdf::new(|_wi, _wo| [0.5 / core::f64::consts::PI; 3]);
+/// let lambert = FnBrdf::new(|_wo, _wi| [0.5 / core::f64::consts::PI; 3]);
 /// let options = SamplerOptions::default();
 /// let mut storage = vec![0.0f32; options.storage_len()];
 /// let sampler = Sampler::build(&lambert, options, &mut storage).unwrap();

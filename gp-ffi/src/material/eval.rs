@@ -6,27 +6,29 @@ use crate::panic_boundary::{ffi_boundary, ffi_status};
 use crate::ptr;
 
 impl GpbMaterial {
-    /// The BRDF at (ωi, ωo), from the bake when there is one.
-    fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3] {
+    /// The BRDF at (ωo, ωi), ωo first, from the bake when there is one.
+    fn eval(&self, wo: [f32; 3], wi: [f32; 3]) -> [f32; 3] {
         match self.lazy() {
-            Some(lazy) => lazy.eval(wi, wo),
-            None => self.material.eval(wi, wo),
+            Some(lazy) => lazy.eval(wo, wi),
+            None => self.material.eval(wo, wi),
         }
     }
 }
 
-/// Evaluates the BRDF (linear RGB, sr⁻¹) for `wi` (towards the light) and `wo` (towards the
-/// viewer), 3 floats each, in the local shading frame (z = normal), into `rgb` (3 floats).
-/// Directions below the horizon, of zero length or with NaN give 0; NULL `material`, `wi` or
-/// `wo` give 0; NULL `rgb` does nothing. Never allocates, never locks: call it from any thread.
+/// Evaluates the BRDF (linear RGB, sr⁻¹) for `wo` (towards the viewer) and `wi` (towards the
+/// light), in that order (as `gpb_material_sample(material, wo, u, ...)` and
+/// `gpb_material_pdf(material, wo, wi)`), 3 floats each, in the local shading frame
+/// (z = normal), into `rgb` (3 floats).
+/// Directions below the horizon, of zero length or with NaN give 0; NULL `material`, `wo` or
+/// `wi` give 0; NULL `rgb` does nothing. Never allocates, never locks: call it from any thread.
 ///
 /// # Safety
 /// Each pointer is NULL or valid for 3 floats (`rgb` writable); `material` is NULL or live.
 #[no_mangle]
 pub unsafe extern "C" fn gpb_material_eval(
     material: *const GpbMaterial,
-    wi: *const f32,
     wo: *const f32,
+    wi: *const f32,
     rgb: *mut f32,
 ) {
     ffi_boundary((), || {
@@ -35,10 +37,10 @@ pub unsafe extern "C" fn gpb_material_eval(
         }
         // SAFETY: NULL or live by the contract.
         let value = match unsafe { ptr::try_ref(material) } {
-            Some(m) if !wi.is_null() && !wo.is_null() => {
+            Some(m) if !wo.is_null() && !wi.is_null() => {
                 // SAFETY: non-null and readable for 3 floats by the contract.
-                let (a, b) = unsafe { (ptr::read_row(wi, 0), ptr::read_row(wo, 0)) };
-                m.eval(a, b)
+                let (o, i) = unsafe { (ptr::read_row(wo, 0), ptr::read_row(wi, 0)) };
+                m.eval(o, i)
             }
             _ => [0.0; 3],
         };
@@ -47,10 +49,10 @@ pub unsafe extern "C" fn gpb_material_eval(
     })
 }
 
-/// Evaluates `n` direction pairs: `wi`, `wo` and `rgb` each hold `n` × 3 floats (row k is
-/// floats 3k to 3k + 2); row k of `rgb` is what `gpb_material_eval` gives for row k of `wi`
-/// and `wo`. `rgb` must not overlap the inputs. NULL arrays are GPB_NULL_POINTER, even for
-/// n = 0.
+/// Evaluates `n` direction pairs: `wo`, `wi` and `rgb` each hold `n` × 3 floats (row k is
+/// floats 3k to 3k + 2), ωo first as in `gpb_material_eval`; row k of `rgb` is what
+/// `gpb_material_eval` gives for row k of `wo` and `wi`. `rgb` must not overlap the inputs.
+/// NULL arrays are GPB_NULL_POINTER, even for n = 0.
 ///
 /// # Safety
 /// `material` is NULL or live; each array is NULL or valid for `n` × 3 floats (`rgb` writable).
@@ -58,15 +60,15 @@ pub unsafe extern "C" fn gpb_material_eval(
 pub unsafe extern "C" fn gpb_material_eval_batch(
     material: *const GpbMaterial,
     n: usize,
-    wi: *const f32,
     wo: *const f32,
+    wi: *const f32,
     rgb: *mut f32,
 ) -> GpbStatus {
     ffi_status(|| {
         let call = "gpb_material_eval_batch";
         // SAFETY: NULL or live by the contract.
         let m = unsafe { ptr::try_ref(material) };
-        let Some(m) = m.filter(|_| !wi.is_null() && !wo.is_null() && !rgb.is_null()) else {
+        let Some(m) = m.filter(|_| !wo.is_null() && !wi.is_null() && !rgb.is_null()) else {
             return fail(
                 GPB_NULL_POINTER,
                 format!("{call}: pointers must not be NULL"),
@@ -80,22 +82,22 @@ pub unsafe extern "C" fn gpb_material_eval_batch(
         }
         // SAFETY: each array is non-null and valid for 3·n floats (at most isize::MAX bytes,
         // checked above) by the contract; `rgb` overlaps neither input (the contract).
-        let (wi, wo, rgb) = unsafe {
+        let (wo, wi, rgb) = unsafe {
             (
-                ptr::rows::<3>(wi, n),
                 ptr::rows::<3>(wo, n),
+                ptr::rows::<3>(wi, n),
                 ptr::rows_mut::<3>(rgb, n),
             )
         };
         match m.lazy() {
             Some(lazy) => {
-                for ((a, b), out) in wi.iter().zip(wo).zip(rgb.iter_mut()) {
-                    *out = lazy.eval(*a, *b);
+                for ((o, i), out) in wo.iter().zip(wi).zip(rgb.iter_mut()) {
+                    *out = lazy.eval(*o, *i);
                 }
             }
             // The lengths are equal by construction, so this cannot fail.
             None => {
-                if let Err(e) = m.material.eval_batch(wi, wo, rgb) {
+                if let Err(e) = m.material.eval_batch(wo, wi, rgb) {
                     return fail_core(call, &e);
                 }
             }

@@ -107,7 +107,7 @@ unsafe fn pdf_rows(
 /// Draws ωi for `wo` (3 floats, towards the viewer, local frame) from `u` (2 floats in [0, 1);
 /// others are clamped, NaN read as 0), in proportion to the luminance of f·cos θi
 /// (docs/DESIGN.md, "Importance sampling"). Writes ωi (3 floats, unit), its pdf over solid angle
-/// and `weight` = f(ωi, ωo)·cos θi / pdf per channel (3 floats), what a path tracer multiplies
+/// and `weight` = f(ωo, ωi)·cos θi / pdf per channel (3 floats), what a path tracer multiplies
 /// its throughput by. `wo` below the horizon, zero or non-finite gives GPB_OK with `*pdf` = 0,
 /// zero `wi` and `weight`. The sampling table (270 KB) is built from the material's own
 /// lookups on the first sample or pdf call; other calls never allocate or lock.

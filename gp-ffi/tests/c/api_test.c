@@ -2,7 +2,7 @@
  * makes the files named on the command line:
  *   api_test MODEL TRUNCATED WRONG_VERSION VECTORS BAKE_OUT [quick]
  * VECTORS: u32 material count, then per material u32 K and K records of 9 floats
- * (wi, wo, expected rgb): bins of that training material, evaluated at the bin centres.
+ * (wo, wi, expected rgb): bins of that training material, evaluated at the bin centres.
  * Prints "N passed, M failed" and exits non-zero on any failure. */
 #include "gpbrdf.h"
 
@@ -70,10 +70,10 @@ static void null_pointers(const char *model_path) {
     CHECK(gpb_material_new(NULL, v, 2, NULL, &material) == GPB_NULL_POINTER, "material_new(NULL model)");
     gpb_model_free(NULL);
     gpb_material_free(NULL);
-    gpb_material_eval(NULL, wi, wo, rgb);
+    gpb_material_eval(NULL, wo, wi, rgb);
     CHECK(rgb[0] == 0 && rgb[1] == 0 && rgb[2] == 0, "eval(NULL material) gives 0");
     gpb_material_eval(NULL, NULL, NULL, NULL); /* must not crash */
-    CHECK(gpb_material_eval_batch(NULL, 1, wi, wo, rgb) == GPB_NULL_POINTER, "eval_batch(NULL)");
+    CHECK(gpb_material_eval_batch(NULL, 1, wo, wi, rgb) == GPB_NULL_POINTER, "eval_batch(NULL)");
     CHECK(gpb_material_write_merl(NULL, "x.binary") == GPB_NULL_POINTER, "write_merl(NULL)");
     CHECK(gpb_material_bake(NULL, rgb, 3) == GPB_NULL_POINTER, "bake(NULL)");
     CHECK(gpb_material_row_count(NULL) == 0, "row_count(NULL)");
@@ -200,9 +200,9 @@ static void training_points(GpbModel *model, size_t dim, const char *vectors_pat
             float rec[9];
             memcpy(rec, buf + at, sizeof rec);
             at += sizeof rec;
-            memcpy(wis + 3 * r, rec, 12);
-            memcpy(wos + 3 * r, rec + 3, 12);
-            gpb_material_eval(m, rec, rec + 3, single + 3 * r);
+            memcpy(wos + 3 * r, rec, 12);
+            memcpy(wis + 3 * r, rec + 3, 12);
+            gpb_material_eval(m, wos + 3 * r, wis + 3 * r, single + 3 * r);
             for (int c = 0; c < 3; c++) {
                 if (!close_enough(single[3 * r + c], rec[6 + c])) {
                     if (mismatches++ < 5)
@@ -212,7 +212,7 @@ static void training_points(GpbModel *model, size_t dim, const char *vectors_pat
             }
         }
         CHECK(mismatches == 0, "material %u: %zu of %u values differ", i, mismatches, 3 * k);
-        CHECK(gpb_material_eval_batch(m, k, wis, wos, batch) == GPB_OK, "eval_batch");
+        CHECK(gpb_material_eval_batch(m, k, wos, wis, batch) == GPB_OK, "eval_batch");
         CHECK(memcmp(batch, single, sizeof(float) * 3 * k) == 0, "batch equals single evaluations");
         free(wis);
         free(wos);
@@ -250,13 +250,13 @@ static void lifetimes_bytes_and_bake(const char *model_path, const char *bake_pa
     gpb_model_free(mapped);
     gpb_model_free(borrowed);
     float wi[3] = {0.3f, 0.1f, 0.9f}, wo[3] = {-0.2f, 0.05f, 0.95f}, r1[3], r2[3];
-    gpb_material_eval(m1, wi, wo, r1);
-    gpb_material_eval(m2, wi, wo, r2);
+    gpb_material_eval(m1, wo, wi, r1);
+    gpb_material_eval(m2, wo, wi, r2);
     CHECK(memcmp(r1, r2, sizeof r1) == 0 && r1[0] >= 0 && isfinite(r1[0]), "mapped = borrowed after free");
     float nan_dir[3] = {NAN, 0, 1}, below[3] = {0, 0, -1};
-    gpb_material_eval(m1, nan_dir, wo, r1);
+    gpb_material_eval(m1, wo, nan_dir, r1);
     CHECK(r1[0] == 0 && r1[1] == 0 && r1[2] == 0, "NaN direction gives 0");
-    gpb_material_eval(m1, below, wo, r1);
+    gpb_material_eval(m1, wo, below, r1);
     CHECK(r1[0] == 0 && r1[1] == 0 && r1[2] == 0, "below the horizon gives 0");
     CHECK(gpb_material_error_bound_rms(m1) <= gpb_material_error_bound_max(m1), "rms bound <= max bound");
     CHECK(gpb_material_write_merl(m1, bake_path) == GPB_OK, "write_merl");
@@ -303,7 +303,7 @@ static void *lazy_worker(void *arg) {
         float wi[3], wo[3], rgb[3];
         direction(2 * k, wi);
         direction(2 * k + 1, wo);
-        gpb_material_eval(job->m, wi, wo, rgb);
+        gpb_material_eval(job->m, wo, wi, rgb);
         if (memcmp(rgb, job->want + 3 * k, sizeof rgb) != 0) job->mismatches++;
     }
     return NULL;
@@ -394,8 +394,8 @@ static void bake_modes_and_sampling(GpbModel *model, size_t dim) {
             float wi[3], wo[3], none[3];
             direction(2 * k, wi);
             direction(2 * k + 1, wo);
-            gpb_material_eval(m[1], wi, wo, want + 3 * k);
-            gpb_material_eval(m[0], wi, wo, none);
+            gpb_material_eval(m[1], wo, wi, want + 3 * k);
+            gpb_material_eval(m[0], wo, wi, none);
             for (int c = 0; c < 3; c++)
                 if (fabsf(none[c] - want[3 * k + c]) > 1e-5f * fabsf(none[c]) + 1e-7f) far++;
         }
@@ -422,7 +422,7 @@ static void bake_modes_and_sampling(GpbModel *model, size_t dim) {
                     continue;
                 }
                 float len = sqrtf(wi[0] * wi[0] + wi[1] * wi[1] + wi[2] * wi[2]);
-                gpb_material_eval(m[mode], wi, wo, f);
+                gpb_material_eval(m[mode], wo, wi, f);
                 float p2 = gpb_material_pdf(m[mode], wo, wi);
                 if (fabsf(p2 - pdf) > 1e-6f * pdf || fabsf(len - 1.0f) > 1e-5f || wi[2] <= 0) bad_pdf++;
                 for (int c = 0; c < 3; c++) {

@@ -30,8 +30,8 @@ static int same_values(const GpbMaterial *m, const GpbMaterial *reference) {
         float t = 0.0314f * (float)k;
         float wi[3] = {0.6f * cosf(t), 0.6f * sinf(t), 0.8f}, wo[3] = {-0.3f, 0.4f * sinf(2 * t), 0.86f};
         float a[3], b[3];
-        gpb_material_eval(m, wi, wo, a);
-        gpb_material_eval(reference, wi, wo, b);
+        gpb_material_eval(m, wo, wi, a);
+        gpb_material_eval(reference, wo, wi, b);
         if (memcmp(a, b, sizeof a) != 0) return 0;
     }
     return 1;

@@ -56,7 +56,7 @@ static void hemisphere(uint64_t *s, float out[3]) {
 // Everything a thread computes for material m at pair k, into the given slots.
 static void compute(const GpbMaterial *m, unsigned k, float eval[3], float dir[3], float *pdf, float weight[3],
                     float *pdf_of) {
-    gpb_material_eval(m, wi[k], wo[k], eval);
+    gpb_material_eval(m, wo[k], wi[k], eval);
     if (gpb_material_sample(m, wo[k], us[k], dir, pdf, weight) != GPB_OK) fail("sample", k);
     *pdf_of = gpb_material_pdf(m, wo[k], wi[k]);
 }
@@ -77,7 +77,7 @@ static void *evaluator(void *arg) {
                     !same(w, want_weight[m][k], 3) || q != want_pdf_of[m][k])
                     fail("a result differs from the single-threaded one", k);
             }
-            if (gpb_material_eval_batch(shared[m], PAIRS, &wi[0][0], &wo[0][0], &batch[0][0]) != GPB_OK)
+            if (gpb_material_eval_batch(shared[m], PAIRS, &wo[0][0], &wi[0][0], &batch[0][0]) != GPB_OK)
                 fail("eval_batch", 0);
             if (!same(&batch[0][0], &want_eval[m][0][0], 3 * PAIRS)) fail("eval_batch differs", 0);
         }
@@ -106,7 +106,7 @@ static void *churner(void *arg) {
         gpb_model_free(model);
         if (gpb_material_new(shared_model, latent, dim, &o, &n) != GPB_OK) fail("material_new (shared)", 0);
         float e[3], d[3], p, w[3];
-        gpb_material_eval(m, wi[rounds % PAIRS], wo[rounds % PAIRS], e);
+        gpb_material_eval(m, wo[rounds % PAIRS], wi[rounds % PAIRS], e);
         // A first sample builds the material's sampling table (262,144 lookups): now and then.
         if (rounds % 8 == 0 && gpb_material_sample(n, wo[rounds % PAIRS], us[rounds % PAIRS], d, &p, w) != GPB_OK)
             fail("sample", 0);

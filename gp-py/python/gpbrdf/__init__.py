@@ -6,11 +6,13 @@ space; any latent point is a material. Evaluate and sample it in batches from nu
     import numpy as np, gpbrdf
     model = gpbrdf.Model("model.gpb")
     m = model.material(latent=model.latent[0] * 0.5 + model.latent[1] * 0.5)
-    rgb = m.eval(np.array([[0, 0.3, 0.95]]), np.array([[0.2, -0.1, 0.97]]))   # (1, 3) float32
-    wi, pdf, weight = m.sample(np.array([[0.2, -0.1, 0.97]]), np.random.rand(1, 2))
+    wo, wi = np.array([[0.2, -0.1, 0.97]]), np.array([[0, 0.3, 0.95]])
+    rgb = m.eval(wo, wi)                                        # (1, 3) float32
+    wi, pdf, weight = m.sample(wo, np.random.rand(1, 2))
 
-Directions are in the local shading frame (z = normal): ``wi`` towards the light, ``wo``
-towards the viewer. Every call goes through libgpbrdf's C API, so the values are those a C or
+Directions are in the local shading frame (z = normal): ``wo`` towards the viewer, ``wi``
+towards the light, and every call takes ``wo`` first: ``eval(wo, wi)``, ``sample(wo, u)``,
+``pdf(wo, wi)``. Every call goes through libgpbrdf's C API, so the values are those a C or
 C++ renderer gets. ``gpbrdf.mitsuba.register()`` adds a Mitsuba 3 BSDF of type ``"gpbrdf"``.
 """
 

@@ -51,8 +51,9 @@ class Material:
     """A material at a latent point. Batch calls take (n, 3) arrays (f32 or f64) and release
     the GIL; ValueError for other shapes and for NaN."""
 
-    def eval(self, wi: _Array, wo: _Array) -> npt.NDArray[np.float32]:
-        """(n, 3) RGB BRDF values, sr⁻¹."""
+    def eval(self, wo: _Array, wi: _Array) -> npt.NDArray[np.float32]:
+        """(n, 3) RGB BRDF values, sr⁻¹, for wo (towards the viewer) and wi (towards the light),
+        wo first as in sample and pdf."""
     def sample(
         self, wo: _Array, u: _Array
     ) -> Tuple[npt.NDArray[np.float32], npt.NDArray[np.float32], npt.NDArray[np.float32]]:

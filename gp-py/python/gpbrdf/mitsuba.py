@@ -101,8 +101,8 @@ def register():
             return mi.Float(v) if self._jit else float(v[0])
 
         def _f_cos(self, view, light):
-            """f(ωi = light, ωo = view) · cos θ(light), (n, 3) rows: Mitsuba's eval."""
-            rgb = self._material.eval(light, view)
+            """f(ωo = view, ωi = light) · cos θ(light), (n, 3) rows: Mitsuba's eval."""
+            rgb = self._material.eval(view, light)
             cos = np.maximum(light[:, 2], 0.0) * (view[:, 2] > 0)
             return rgb * cos[:, None]
 

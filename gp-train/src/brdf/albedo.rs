@@ -57,7 +57,7 @@ pub fn directional_albedo(brdf: &(impl Brdf + ?Sized), theta_o: f64, q: Quadratu
             if wi[2] <= 0.0 {
                 continue;
             }
-            let f = brdf.eval_f64(wi, wo);
+            let f = brdf.eval_f64(wo, wi);
             let w = 2.0 * jacobian * 4.0 * o_h * wi[2];
             for c in 0..3 {
                 sum[c] += w * f[c];
@@ -107,7 +107,7 @@ mod tests {
         // At normal incidence ∫ D/(4 cos i cos o) cos i dωi = ∫ D cos θh dωh = 1 (all of a narrow
         // lobe maps above the horizon).
         let alpha: f64 = 0.03;
-        let d = FnBrdf::new(move |wi: Vec3, wo: Vec3| {
+        let d = FnBrdf::new(move |wo: Vec3, wi: Vec3| {
             let h = [wi[0] + wo[0], wi[1] + wo[1], wi[2] + wo[2]];
             let n = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
             let c = h[2] / n;

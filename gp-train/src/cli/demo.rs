@@ -69,7 +69,7 @@ pub fn demo(out_dir: &Path, progress: &Progress, out: &mut dyn Write) -> Result<
     report(out, format_args!("{}\n", describe_merl(first, &table)))?;
     let (wi, wo) = ([0.3, 0.1, 0.948_683_3], [-0.25, -0.05, 0.966_953_0]);
     for interp in [Interpolation::Nearest, Interpolation::Trilinear] {
-        let rgb = TableBrdf::new(table.table(), interp).eval_f64(wi, wo);
+        let rgb = TableBrdf::new(table.table(), interp).eval_f64(wo, wi);
         report(
             out,
             format_args!(
@@ -163,7 +163,7 @@ fn pictures(
         let m: gp_core::Material<'_, 32> =
             gp_core::Material::new(model, latent, gp_core::MaterialOptions::default())
                 .map_err(|e| Error::core(model_path.display(), e))?;
-        let rgb = m.eval(wi32, wo32);
+        let rgb = m.eval(wo32, wi32);
         report(
             out,
             format_args!(

@@ -39,12 +39,12 @@ pub struct Args {
 pub fn run(a: Args, out: &mut dyn Write) -> Result<()> {
     let interp = a.interp.into();
     match (a.merl, a.model) {
-        (Some(merl), _) => eval_merl(&merl, a.wi, a.wo, interp, out).map(drop),
+        (Some(merl), _) => eval_merl(&merl, a.wo, a.wi, interp, out).map(drop),
         (None, model) => eval_model(
             &model.unwrap_or_default(),
             a.latent.as_deref().unwrap_or(""),
-            a.wi,
             a.wo,
+            a.wi,
             interp,
             out,
         )
@@ -71,11 +71,11 @@ pub fn describe_merl(path: &Path, m: &MerlFile) -> String {
     )
 }
 
-/// The BRDF of a MERL file at one direction pair.
+/// The BRDF of a MERL file at one direction pair, ωo (towards the viewer) first.
 pub fn eval_merl(
     path: &Path,
-    wi: Vec3,
     wo: Vec3,
+    wi: Vec3,
     interp: Interpolation,
     out: &mut dyn Write,
 ) -> Result<[f64; 3]> {
@@ -83,7 +83,7 @@ pub fn eval_merl(
     if !m.is_standard() {
         eprintln!("note: {}", describe_merl(path, &m));
     }
-    let rgb = TableBrdf::new(m.table(), interp).eval_f64(wi, wo);
+    let rgb = TableBrdf::new(m.table(), interp).eval_f64(wo, wi);
     report(
         out,
         format_args!("{:.9e} {:.9e} {:.9e}\n", rgb[0], rgb[1], rgb[2]),
@@ -91,12 +91,13 @@ pub fn eval_merl(
     Ok(rgb)
 }
 
-/// The BRDF of the material at a latent point (comma-separated) at one direction pair.
+/// The BRDF of the material at a latent point (comma-separated) at one direction pair, ωo
+/// (towards the viewer) first.
 pub fn eval_model(
     path: &Path,
     latent: &str,
-    wi: Vec3,
     wo: Vec3,
+    wi: Vec3,
     interp: Interpolation,
     out: &mut dyn Write,
 ) -> Result<[f32; 3]> {
@@ -105,7 +106,7 @@ pub fn eval_model(
         ..Default::default()
     };
     let rgb = with_material(path, &parse_latent(latent)?, options, |m| {
-        Ok(m.eval(wi.map(|v| v as f32), wo.map(|v| v as f32)))
+        Ok(m.eval(wo.map(|v| v as f32), wi.map(|v| v as f32)))
     })?;
     report(
         out,

@@ -228,7 +228,7 @@ pub enum EnvironmentSampling {
     Importance,
 }
 
-/// Linear RGB radiance of every pixel (row-major, top row first) for `brdf(ωi, ωo)` in the
+/// Linear RGB radiance of every pixel (row-major, top row first) for `brdf(ωo, ωi)` in the
 /// local frame (z = normal). Off-sphere pixels are 0. The environment is integrated with
 /// cosine-weighted directions ([`render_with`] chooses).
 pub fn render<B: Brdf + Sync + ?Sized>(view: &View, brdf: &B) -> Vec<[f64; 3]> {
@@ -291,7 +291,7 @@ pub fn render_with<B: Brdf + Sync + ?Sized>(
                                 if wi[2] <= 0.0 {
                                     continue;
                                 }
-                                let f = brdf.eval_f64(wi, wo);
+                                let f = brdf.eval_f64(wo, wi);
                                 for c in 0..3 {
                                     sum[c] += f[c] * wi[2] * light.irradiance;
                                 }
@@ -367,7 +367,7 @@ fn integrate_environment(
                 continue;
             }
             let l = env.radiance(to_world(wi));
-            let f = brdf.eval_f64(wi, wo);
+            let f = brdf.eval_f64(wo, wi);
             for ch in 0..3 {
                 sum[ch] += f[ch] * l[ch];
             }

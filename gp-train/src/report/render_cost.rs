@@ -111,7 +111,8 @@ fn sampling_costs(
     let eval_all = |b: &dyn Brdf| {
         time(|| {
             for p in pairs {
-                black_box(b.eval(black_box(p.0), black_box(p.1)));
+                // A pair is (ωi, ωo); eval takes ωo first.
+                black_box(b.eval(black_box(p.1), black_box(p.0)));
             }
         })
         .0

@@ -163,13 +163,13 @@ fn metal_lobe(rng: &mut SplitMix64, alpha_lo: f64, alpha_hi: f64) -> SpecularLob
 
 /// An analytic material is a BRDF: its f64 [`MaterialParams::eval`], rounded for `eval`.
 impl Brdf for MaterialParams {
-    fn eval(&self, wi: [f32; 3], wo: [f32; 3]) -> [f32; 3] {
-        self.eval_f64(wi.map(f64::from), wo.map(f64::from))
+    fn eval(&self, wo: [f32; 3], wi: [f32; 3]) -> [f32; 3] {
+        self.eval_f64(wo.map(f64::from), wi.map(f64::from))
             .map(|v| v as f32)
     }
 
-    fn eval_f64(&self, wi: Vec3, wo: Vec3) -> [f64; 3] {
-        MaterialParams::eval(self, wi, wo)
+    fn eval_f64(&self, wo: Vec3, wi: Vec3) -> [f64; 3] {
+        MaterialParams::eval(self, wo, wi)
     }
 }
 
@@ -256,8 +256,9 @@ impl MaterialParams {
         }
     }
 
-    /// The BRDF (sr⁻¹, per channel) for unit directions above the horizon.
-    pub fn eval(&self, wi: Vec3, wo: Vec3) -> [f64; 3] {
+    /// The BRDF (sr⁻¹, per channel) for unit directions above the horizon, ωo (towards the
+    /// viewer) first, as [`Brdf::eval`].
+    pub fn eval(&self, wo: Vec3, wi: Vec3) -> [f64; 3] {
         let (ci, co) = (wi[2], wo[2]);
         if ci <= 0.0 || co <= 0.0 {
             return [0.0; 3];

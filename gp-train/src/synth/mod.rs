@@ -49,7 +49,7 @@ pub struct SynthMaterial {
 /// Draws and tabulates material `index` of seed `seed`.
 pub fn material(seed: u64, index: u64, shape: TableShape) -> SynthMaterial {
     let params = MaterialParams::draw(seed, index);
-    let table = tabulate(shape, |s| params.eval(s.wi, s.wo));
+    let table = tabulate(shape, |s| params.eval(s.wo, s.wi));
     SynthMaterial {
         name: format!("synth-{index:03}-{}", params.label()),
         params,

@@ -50,7 +50,7 @@ fn the_reference_at_a_training_point_is_the_training_file() {
         for interp in [Interpolation::Nearest, Interpolation::Trilinear] {
             let r = reference(&model, &latent_of(&model, i), &pairs, interp).unwrap();
             for (p, &(wi, wo)) in r.iter().zip(&pairs) {
-                let want = t.eval(wi.map(f64::from), wo.map(f64::from), interp);
+                let want = t.eval(wo.map(f64::from), wi.map(f64::from), interp);
                 for c in 0..3 {
                     // Rows are stored in f32.
                     let tol = 1e-6 * want[c].abs() + 1e-30;

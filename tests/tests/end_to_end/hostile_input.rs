@@ -157,7 +157,7 @@ fn run(mutations: usize) {
                         ([0.0, 0.0, 1.0], [0.3, 0.1, 0.9]),
                         ([0.5, -0.2, 0.6], [-0.4, 0.3, 0.7]),
                     ] {
-                        let v = mat.eval(wi, wo);
+                        let v = mat.eval(wo, wi);
                         assert!(v.iter().all(|x| x.is_finite() && *x >= 0.0), "{v:?}");
                     }
                 }
@@ -266,7 +266,7 @@ fn corrupt_and_look_up(tag: &str, opts: FitOptions, array: &str) {
             let m = Material::<8>::new(&model, &latent, options).unwrap();
             for hd in gpbrdf_tests::spread_half_diffs(500, 1.5) {
                 let (wi, wo) = hd.to_directions();
-                let v = m.eval(wi.map(|x| x as f32), wo.map(|x| x as f32));
+                let v = m.eval(wo.map(|x| x as f32), wi.map(|x| x as f32));
                 assert!(
                     v.iter().all(|x| x.is_finite() && *x >= 0.0),
                     "{tag} {bad}: {v:?}"

@@ -276,8 +276,8 @@ fn bake_concurrency_and_bad_input() {
         let baked: BakedMaterial<'_> = m.bake(&mut buf).unwrap();
         let dirs = gpbrdf_tests::spread_pairs(4000, 1.4);
         for (wi, wo) in &dirs {
-            let a = m.eval(*wi, *wo);
-            let b = baked.eval(*wi, *wo);
+            let a = m.eval(*wo, *wi);
+            let b = baked.eval(*wo, *wi);
             for c in 0..3 {
                 assert!(
                     (a[c] - b[c]).abs() <= 1e-5 * a[c].abs().max(1e-6),
@@ -285,10 +285,16 @@ fn bake_concurrency_and_bad_input() {
                 );
             }
         }
-        let serial: Vec<[f32; 3]> = dirs.iter().map(|(a, b)| m.eval(*a, *b)).collect();
+        let serial: Vec<[f32; 3]> = dirs.iter().map(|(wi, wo)| m.eval(*wo, *wi)).collect();
         std::thread::scope(|s| {
             let handles: Vec<_> = (0..8)
-                .map(|_| s.spawn(|| dirs.iter().map(|(a, b)| m.eval(*a, *b)).collect::<Vec<_>>()))
+                .map(|_| {
+                    s.spawn(|| {
+                        dirs.iter()
+                            .map(|(wi, wo)| m.eval(*wo, *wi))
+                            .collect::<Vec<_>>()
+                    })
+                })
                 .collect();
             for h in handles {
                 assert!(h.join().unwrap() == serial, "threads disagree");
@@ -296,13 +302,20 @@ fn bake_concurrency_and_bad_input() {
         });
         let mut out = vec![[0.0f32; 3]; dirs.len()];
         let (wi, wo): (Vec<_>, Vec<_>) = dirs.iter().cloned().unzip();
-        m.eval_batch(&wi, &wo, &mut out).unwrap();
+        m.eval_batch(&wo, &wi, &mut out).unwrap();
         assert!(out == serial);
         assert_eq!(
-            m.eval_batch(&wi[1..], &wo, &mut out),
+            m.eval_batch(&wo, &wi[1..], &mut out),
             Err(Error::LengthMismatch {
                 expected: out.len(),
                 actual: out.len() - 1
+            })
+        );
+        assert_eq!(
+            m.eval_batch(&wo[2..], &wi, &mut out),
+            Err(Error::LengthMismatch {
+                expected: out.len(),
+                actual: out.len() - 2
             })
         );
         // The batch looks a few pairs ahead: pairs without a bin (NaN, below the horizon) at
@@ -318,9 +331,9 @@ fn bake_concurrency_and_bad_input() {
         for len in [0, 1, 7, 8, 9, 16, 40] {
             let (wi, wo): (Vec<_>, Vec<_>) = mixed[..len].iter().cloned().unzip();
             let mut out = vec![[7.0f32; 3]; len];
-            m.eval_batch(&wi, &wo, &mut out).unwrap();
+            m.eval_batch(&wo, &wi, &mut out).unwrap();
             for k in 0..len {
-                let want = m.eval(wi[k], wo[k]);
+                let want = m.eval(wo[k], wi[k]);
                 assert!(
                     out[k].map(f32::to_bits) == want.map(f32::to_bits),
                     "{interpolation:?}, length {len}, pair {k}: {:?} against {want:?}",

@@ -299,10 +299,10 @@ fn interior_materials_match_a_dense_recomputation_in_every_precision_and_layout(
                     };
                     let m: Material<'_, 16> = Material::new(&model, &q, options).unwrap();
                     for (wi, wo) in &pairs {
-                        let got = m.eval(*wi, *wo);
+                        let got = m.eval(*wo, *wi);
                         let want =
-                            reference.eval(wi.map(f64::from), wo.map(f64::from), interpolation);
-                        let limit = bound.eval(wi.map(f64::from), wo.map(f64::from), interpolation);
+                            reference.eval(wo.map(f64::from), wi.map(f64::from), interpolation);
+                        let limit = bound.eval(wo.map(f64::from), wi.map(f64::from), interpolation);
                         for c in 0..3 {
                             let err = (got[c] as f64 - want[c]).abs();
                             assert!(

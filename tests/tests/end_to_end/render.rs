@@ -15,10 +15,10 @@ use gpbrdf_tests::{fitted, latent_of};
 
 /// A table looked up in f64 at the f32-rounded directions that a material sees.
 fn seen_as_f32<'a>(t: &'a MerlTable<'a, f64>, interp: Interpolation) -> impl Brdf + Sync + 'a {
-    FnBrdf::new(move |wi: [f64; 3], wo: [f64; 3]| {
+    FnBrdf::new(move |wo: [f64; 3], wi: [f64; 3]| {
         t.eval(
-            wi.map(|v| v as f32 as f64),
             wo.map(|v| v as f32 as f64),
+            wi.map(|v| v as f32 as f64),
             interp,
         )
     })
@@ -44,8 +44,8 @@ fn a_training_material_renders_the_same_through_the_model_and_its_file() {
         let t = file.table();
         let via_model = render(
             &view,
-            &FnBrdf::new(|wi, wo| {
-                m.eval(wi.map(|v| v as f32), wo.map(|v| v as f32))
+            &FnBrdf::new(|wo, wi| {
+                m.eval(wo.map(|v| v as f32), wi.map(|v| v as f32))
                     .map(|v| v as f64)
             }),
         );
@@ -60,6 +60,46 @@ fn a_training_material_renders_the_same_through_the_model_and_its_file() {
         assert!(via_file.iter().any(|p| p[0] > 0.0));
     }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The renderer evaluates `f(ωo, ωi)` with ωo towards the camera and ωi towards the light: a BRDF
+/// of the light direction only, f = cos θi, lit from the side, gives radiance (n·L)² E, where
+/// the swapped order would give (n·V)(n·L) E.
+#[test]
+fn the_renderer_passes_the_view_direction_first() {
+    let l = [0.6f64, 0.0, 0.8];
+    let view = View {
+        size: 64,
+        samples: 1,
+        lights: vec![Light {
+            direction: l,
+            irradiance: 2.0,
+        }],
+        ..View::default()
+    };
+    let image = render(&view, &FnBrdf::new(|_wo, wi: [f64; 3]| [wi[2]; 3]));
+    let mut discriminating = 0;
+    for (k, p) in image.iter().enumerate() {
+        let (x, y) = (k % 64, k / 64);
+        let (u, v) = ((x as f64 + 0.5) / 32.0 - 1.0, 1.0 - (y as f64 + 0.5) / 32.0);
+        let Some(n) = sphere_normal(u, v) else {
+            continue;
+        };
+        let n_l = n[0] * l[0] + n[1] * l[1] + n[2] * l[2];
+        if n_l <= 0.05 || n[2] <= 0.05 {
+            continue;
+        }
+        let want = n_l * n_l * 2.0;
+        assert!(
+            (p[0] - want).abs() <= 1e-6 * want,
+            "pixel ({x},{y}): {} vs (n·L)² E = {want}",
+            p[0]
+        );
+        if (n_l - n[2]).abs() > 0.1 {
+            discriminating += 1;
+        }
+    }
+    assert!(discriminating > 500, "{discriminating}");
 }
 
 #[test]
@@ -79,7 +119,7 @@ fn a_white_diffuse_sphere_follows_the_cosine_law() {
     };
     let image = render(
         &view,
-        &FnBrdf::new(|wi, wo| t.eval(wi, wo, Interpolation::Nearest)),
+        &FnBrdf::new(|wo, wi| t.eval(wo, wi, Interpolation::Nearest)),
     );
     let mut checked = 0;
     for (k, p) in image.iter().enumerate() {
@@ -117,7 +157,7 @@ fn a_near_mirror_highlight_sits_where_the_reflection_law_puts_it() {
         sheen: None,
         energy_scale: 1.0,
     };
-    let table = tabulate(MERL_SHAPE, |s| mirror.eval(s.wi, s.wo));
+    let table = tabulate(MERL_SHAPE, |s| mirror.eval(s.wo, s.wi));
     let t = table.table();
     let l = [-0.4f64, 0.3, 0.866];
     let ln = (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]).sqrt();
@@ -134,7 +174,7 @@ fn a_near_mirror_highlight_sits_where_the_reflection_law_puts_it() {
     };
     let image = render(
         &view,
-        &FnBrdf::new(|wi, wo| t.eval(wi, wo, Interpolation::Trilinear)),
+        &FnBrdf::new(|wo, wi| t.eval(wo, wi, Interpolation::Trilinear)),
     );
     let (best, _) =
         image.iter().enumerate().fold(

@@ -105,7 +105,7 @@ fn fit_model() -> Vec<u8> {
     std::fs::create_dir_all(&db).unwrap();
     let shape = TableShape::new(45, 45, 90, 3).unwrap();
     for (k, (name, p)) in materials().iter().enumerate() {
-        tabulate(shape, |s| p.eval(s.wi, s.wo))
+        tabulate(shape, |s| p.eval(s.wo, s.wi))
             .write(&db.join(format!("{k}-{name}.binary")))
             .unwrap();
     }
@@ -365,7 +365,7 @@ fn weights_are_eval_cos_over_pdf_and_never_bad() {
                         }
                         assert!(s.wi[2] > 0.0, "{s:?}");
                         if k % 10 == 0 {
-                            let f = baked.eval(s.wi, wo);
+                            let f = baked.eval(wo, s.wi);
                             let pdf = sampler.pdf(wo, s.wi) as f64;
                             for c in 0..3 {
                                 let want = f[c].max(0.0) as f64 * s.wi[2] as f64 / pdf;

@@ -31,8 +31,8 @@ fn every_family_is_reciprocal_and_non_negative() {
                 (t * 0.732).fract() * 1.56,
                 (t * 0.236).fract() * std::f64::consts::TAU,
             );
-            let a = p.eval(wi, wo);
-            let b = p.eval(wo, wi);
+            let a = p.eval(wo, wi);
+            let b = p.eval(wi, wo);
             for c in 0..3 {
                 assert!(a[c].is_finite() && a[c] >= 0.0, "{}: {a:?}", p.family);
                 assert!(
@@ -82,8 +82,8 @@ fn tables_are_energy_conserving_non_negative_and_reciprocal() {
         let t = m.table.table();
         for hd in gpbrdf_tests::spread_half_diffs(200, 1.2) {
             let (wi, wo) = hd.to_directions();
-            let a = t.eval(wi, wo, Interpolation::Trilinear);
-            let b = t.eval(wo, wi, Interpolation::Trilinear);
+            let a = t.eval(wo, wi, Interpolation::Trilinear);
+            let b = t.eval(wi, wo, Interpolation::Trilinear);
             for c in 0..3 {
                 assert!(
                     (a[c] - b[c]).abs() <= 1e-9 * a[c].abs().max(1e-9),

@@ -100,7 +100,7 @@ fn materials<'a, const M: usize>(
 pub(super) fn run(brdf: &impl Brdf, pairs: &[([f32; 3], [f32; 3])], out: &mut [[f32; 3]]) -> f64 {
     let start = Instant::now();
     for (o, &(wi, wo)) in out.iter_mut().zip(pairs) {
-        *o = brdf.eval(black_box(wi), black_box(wo));
+        *o = brdf.eval(black_box(wo), black_box(wi));
     }
     black_box(&out);
     start.elapsed().as_secs_f64()
