@@ -46,15 +46,16 @@ def in_plane_pairs(shape):
     """(wo, wi, bin of (wo, wi), bin of the swap) with wo = normal and wi tilted towards +x, y
     exactly 0: there φd is exactly 0, and the swapped pair's φd = π clamps into the last φd bin,
     so the two orders read different bins although a table is reciprocal. θd sits at bin
-    centres and θh away from bin edges, so that the f32 angles land where the f64 ones do."""
+    centres and θh away from bin edges, so that the f32 angles land where the f64 ones do; wi
+    stays above the horizon (θ = 2 θd < 1.5)."""
     n_th, n_td, n_pd = shape
     wo, wi, bins, swapped = [], [], [], []
-    for k in range(1, n_td - 2):
+    for k in range(n_td):
         half = (k + 0.5) / n_td * np.pi / 2  # θh = θd = θ/2
         u = np.sqrt(half / (np.pi / 2)) * n_th
-        if not 0.02 < u % 1 < 0.98:
-            continue
         theta = 2 * half
+        if theta >= 1.5 or not 0.02 < u % 1 < 0.98:
+            continue
         wo.append([0.0, 0.0, 1.0])
         wi.append([np.sin(theta), 0.0, np.cos(theta)])
         bins.append((int(u), k, 0))
@@ -72,7 +73,7 @@ def test_eval_takes_the_view_direction_first(database, c_api, bake):
     m = model.material(latent=latent, bake=bake)
     table = np.maximum(m.bake(), 0.0)
     wo, wi, bins, swapped = in_plane_pairs(model.table_shape)
-    assert len(bins) >= 8
+    assert len(bins) >= 6
     want = np.array([table[(slice(None),) + b] for b in bins])
     other = np.array([table[(slice(None),) + b] for b in swapped])
     assert (np.abs(want - other).max(axis=1) > 1e-6 * np.abs(want).max(axis=1)).sum() >= len(bins) // 2

@@ -200,7 +200,10 @@ def test_material_options_are_properties(database):
         assert np.allclose(got, want, rtol=1e-6, atol=0.0)
         seen_negative |= bool((want < 0).any())
     assert seen_negative
-
+    assert m.row_count < model.material(latent=latent).row_count
+    with pytest.raises(Exception, match="boolean"):
+        mi.load_dict({"type": "gpbrdf", "model": str(linear_path), "material": model.names[0],
+                      "clamp_negative": "maybe"})
 
 
 def test_the_plugin_passes_the_view_direction_first(database):
@@ -224,10 +227,6 @@ def test_the_plugin_passes_the_view_direction_first(database):
         assert np.allclose(got, want, rtol=1e-6, atol=0.0), (t, got, want)
         swapped_differs += not np.allclose(m.eval(light, view) * cos, want, rtol=1e-6, atol=0.0)
     assert swapped_differs >= 6, swapped_differs
-    assert m.row_count < model.material(latent=latent).row_count
-    with pytest.raises(Exception, match="boolean"):
-        mi.load_dict({"type": "gpbrdf", "model": str(linear_path), "material": model.names[0],
-                      "clamp_negative": "maybe"})
 
 
 JIT_SCRIPT = """
