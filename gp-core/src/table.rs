@@ -170,11 +170,8 @@ impl TableShape {
         self.bin_of_angles(&hd.isotropic())
     }
 
-    /// The offset of the bin a renderer's f32 direction pair falls in, through cheaper angles
-    /// (`IsotropicAngles::from_directions`, f32 arc tangents): what every nearest f32 lookup
-    /// uses. A geometric conversion like [`HalfDiff::from_directions`], so it takes (ωi, ωo),
-    /// ωi first (the BRDF lookups themselves take ωo first).
-    /// `None` below the horizon and for zero or non-finite directions.
+    /// The bin offset of an f32 pair (ωi, ωo), ωi first as in [`HalfDiff::from_directions`], via
+    /// f32 arc tangents: what every nearest f32 lookup uses; `None` for pairs without a bin.
     #[inline]
     pub fn nearest_offset(&self, wi: [f32; 3], wo: [f32; 3]) -> Option<usize> {
         let angles = IsotropicAngles::from_directions(wi, wo).ok()?;
@@ -351,9 +348,8 @@ impl<'a, S: Sample> MerlTable<'a, S> {
         }
     }
 
-    /// The BRDF for a direction pair in the local frame (z = normal), ωo towards the viewer and ωi
-    /// towards the light, in that order (as [`Brdf::eval`](crate::Brdf::eval)). Below the
-    /// horizon, zero-length or non-finite directions give 0.
+    /// The BRDF at ωo (towards the viewer), ωi (towards the light), in that order, local frame;
+    /// 0 below the horizon and for zero-length or non-finite directions.
     pub fn eval(&self, wo: Vec3, wi: Vec3, interp: Interpolation) -> [f64; 3] {
         match HalfDiff::from_directions(wi, wo) {
             Ok(hd) => self.lookup(&hd, interp),
