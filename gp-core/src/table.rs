@@ -170,10 +170,8 @@ impl TableShape {
         self.bin_of_angles(&hd.isotropic())
     }
 
-    /// The offset of the bin a renderer's f32 direction pair falls in, through cheaper angles
-    /// (`IsotropicAngles::from_directions`, f32 arc tangents): what every nearest f32 lookup
-    /// uses.
-    /// `None` below the horizon and for zero or non-finite directions.
+    /// The bin offset of an f32 pair (ωi, ωo), ωi first as in [`HalfDiff::from_directions`], via
+    /// f32 arc tangents: what every nearest f32 lookup uses; `None` for pairs without a bin.
     #[inline]
     pub fn nearest_offset(&self, wi: [f32; 3], wo: [f32; 3]) -> Option<usize> {
         let angles = IsotropicAngles::from_directions(wi, wo).ok()?;
@@ -350,9 +348,9 @@ impl<'a, S: Sample> MerlTable<'a, S> {
         }
     }
 
-    /// The BRDF for a direction pair in the local frame (z = normal), ωi towards the light and ωo
-    /// towards the viewer. Below the horizon, zero-length or non-finite directions give 0.
-    pub fn eval(&self, wi: Vec3, wo: Vec3, interp: Interpolation) -> [f64; 3] {
+    /// The BRDF at ωo (towards the viewer), ωi (towards the light), in that order, local frame;
+    /// 0 below the horizon and for zero-length or non-finite directions.
+    pub fn eval(&self, wo: Vec3, wi: Vec3, interp: Interpolation) -> [f64; 3] {
         match HalfDiff::from_directions(wi, wo) {
             Ok(hd) => self.lookup(&hd, interp),
             Err(_) => [0.0; 3],
