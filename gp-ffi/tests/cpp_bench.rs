@@ -1,7 +1,7 @@
 //! The C++ benchmark (examples/cpp-bench) built against libgpbrdf and run on a small model: its
 //! own MERL reader (the reference formulas over an fp32 interleaved copy of an input file) must
 //! agree with the model at that material's latent point, and every measure must be reported as
-//! a finite time with its ratio. Times are not checked; the README has the full-resolution run.
+//! a finite time with its ratio. Times are not checked; docs/PERFORMANCE.md has the full-resolution run.
 
 mod common;
 

@@ -15,9 +15,9 @@ mod options;
 pub use options::MaterialOptions;
 
 /// A capacity that keeps every row of any model with up to 256 materials: the default of the
-/// C API and of `gp-train`'s renders and bakes. Chosen from `gp-train bench` (the README's
-/// Performance section has the figures): between materials the kriging weights are spread over
-/// many rows, so truncation costs far more accuracy than keeping every row costs time.
+/// C API and of `gp-train`'s renders and bakes. Chosen from `gp-train bench` (docs/PERFORMANCE.md
+/// has the figures): between materials the kriging weights are spread over many rows, so
+/// truncation costs far more accuracy than keeping every row costs time.
 pub const EXACT_CAPACITY: usize = 256;
 
 /// Largest N that [`Material::new`] handles with its own stack scratch (16 KiB); larger models

@@ -28,7 +28,7 @@ impl ModelBytes {
         // `with_model`. Every file gp-train writes is written to a temporary and renamed into
         // place, which leaves an existing map on the old file intact, so gp-train never changes a
         // mapped file; as for the C API's `gpb_model_open`, another process rewriting the file in
-        // place meanwhile is outside the contract (documented in the README).
+        // place meanwhile is outside the contract (docs/CLI.md, "Conventions").
         #[allow(unsafe_code)]
         let mapped = unsafe { memmap2::Mmap::map(&file) };
         match mapped {
