@@ -38,11 +38,12 @@ impl Default for FitOptions {
             seed: 1,
             optimizer: Optimizer::Lbfgs,
             max_evals: 20_000,
-            // Measured (docs/ACCURACY.md, "Data spaces and the default"): the plausible construction
-            // with the lowest leave-one-out error.
+            // Measured (docs/ACCURACY.md, "Data spaces and the default"): the plausible
+            // construction with the lowest leave-one-out error.
             placement: PlacementWeight::Cosine,
             precision: Precision::F32,
-            // Measured: bin-major point queries are faster at every capacity (docs/PERFORMANCE.md, "Layout").
+            // Measured: bin-major point queries are faster at every capacity
+            // (docs/PERFORMANCE.md, "Layout").
             layout: Layout::BinMajor,
             low_memory: false,
             space: DEFAULT_SPACE,
