@@ -102,3 +102,8 @@ pub use model::{LatentPoint, Model};
 pub use sampling::{BrdfSample, Sampler, SamplerOptions};
 pub use space::{DataSpace, ScaleScope};
 pub use table::{BinIndex, Interpolation, MerlTable, Sample, TableShape, MERL_SCALES, MERL_SHAPE};
+
+/// The README's Rust quick start, compiled by `cargo test --doc` so that it stays exact.
+#[cfg(doctest)]
+#[doc = include_str!("../../README.md")]
+struct ReadmeQuickStart;
