@@ -46,13 +46,15 @@ typedef uint32_t GpbStatus;
 // default for every field past it, so a program built against an older, shorter version of
 // this struct keeps working. A `struct_size` smaller than `offsetof(capacity) +
 // sizeof(capacity)` (the first field after `struct_size`), or above 4096, is
-// GPB_INVALID_ARGUMENT; so is a struct larger than this library's whose bytes past this
-// library's size are not all zero (fields this library does not know). Both functions above
-// write every byte of the struct, padding included, so a struct started from them passes.
-// Fields are only ever appended, each starting at or past the previous version's size and
-// leaving no padding after it, and a later field's zero means its default.
+// GPB_INVALID_ARGUMENT; so are non-zero `reserved` bytes, and a struct larger than this
+// library's whose bytes past this library's size are not all zero (fields this library does
+// not know). `gpb_material_options_default()` and `gpb_material_options_init` write every
+// byte, so a struct started from either passes. The struct has no padding: every byte is a
+// field. Later fields take the `reserved` bytes or are appended, so that no version has
+// padding, and a later field's zero means its default.
 typedef struct GpbMaterialOptions {
-  // sizeof(GpbMaterialOptions) as the caller compiled it (set by the two functions above).
+  // sizeof(GpbMaterialOptions) as the caller compiled it (set by
+  // `gpb_material_options_default()` and `gpb_material_options_init`).
   size_t struct_size;
   // Most model rows to keep, 1 to GPB_MAX_CAPACITY.
   size_t capacity;
@@ -60,10 +62,13 @@ typedef struct GpbMaterialOptions {
   double threshold;
   // GPB_INTERP_NEAREST or GPB_INTERP_TRILINEAR.
   uint32_t interpolation;
-  // Clamp negative values to 0.
-  bool clamp_negative;
-  // GPB_BAKE_NONE, GPB_BAKE_FULL or GPB_BAKE_LAZY. A baked table always clamps at 0.
+  // GPB_BAKE_NONE, GPB_BAKE_FULL or GPB_BAKE_LAZY. A baked table always clamps at 0 (a lazy
+  // bake's sampling table is built from the unbaked values, where `clamp_negative` applies).
   uint32_t bake;
+  // Clamp negative values to 0 in unbaked lookups (a baked table always clamps).
+  bool clamp_negative;
+  // Zero: the bytes a later field will take (they keep the struct free of padding).
+  uint8_t reserved[7];
 } GpbMaterialOptions;
 
 // Success.
@@ -116,7 +121,8 @@ const char *gpb_last_error_message(void);
 //
 // # Safety
 // `model` is NULL or live; `latent` is NULL or readable for `dim` doubles; `opts` is NULL or
-// readable for `opts->struct_size` bytes; `out` is NULL or writable.
+// readable for `opts->struct_size` initialised bytes (every field set, as
+// `gpb_material_options_default()` does); `out` is NULL or writable.
 GpbStatus gpb_material_new(const struct GpbModel *model,
                            const double *latent,
                            size_t dim,

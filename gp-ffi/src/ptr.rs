@@ -139,9 +139,11 @@ pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, len: usize) -> &'a mut [T] {
 /// The first `len` bytes of the object at `p`.
 ///
 /// # Safety
-/// `p` is non-null and readable for `len` bytes (at most `isize::MAX`), unchanged meanwhile.
+/// `p` is non-null and readable for `len` bytes (at most `isize::MAX`), each of them initialised
+/// (no padding among them, or padding the caller wrote), and unchanged meanwhile.
 pub(crate) unsafe fn bytes_of<'a, T>(p: *const T, len: usize) -> &'a [u8] {
-    // SAFETY: by this function's contract; any byte may be read as a u8.
+    // SAFETY: by this function's contract: `len` readable, initialised bytes; u8 has no
+    // alignment or validity requirement beyond being initialised.
     unsafe { std::slice::from_raw_parts(p.cast::<u8>(), len) }
 }
 

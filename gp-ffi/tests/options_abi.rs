@@ -1,5 +1,6 @@
 //! `GpbMaterialOptions` grows without breaking callers: a C program (tests/c/old_options.c)
-//! compiled against a header whose struct lacks its last field (`bake`) runs against this
+//! compiled against a header whose struct lacks its last two members (`clamp_negative` and
+//! `reserved`, 32 bytes, no padding) runs against this
 //! library, natively and under valgrind memcheck, which would report any read past its shorter
 //! struct. tests/c/api_test.c checks the other sizes (zero, too small, larger).
 
@@ -8,15 +9,24 @@ mod common;
 use common::*;
 use gpbrdf::material::GpbMaterialOptions;
 
-/// include/gpbrdf.h as it would read without the struct's last field.
+/// include/gpbrdf.h as it would read without the struct's last two members.
 fn shorter_header() -> String {
     let header = std::fs::read_to_string(root().join("include/gpbrdf.h")).unwrap();
-    let field = "  // GPB_BAKE_NONE, GPB_BAKE_FULL or GPB_BAKE_LAZY. A baked table always clamps at 0.\n  uint32_t bake;\n} GpbMaterialOptions;";
+    let start = header
+        .find("  // Clamp negative values to 0")
+        .expect("the header's options have `clamp_negative` after `bake`: update this test");
+    let end = header[start..]
+        .find("} GpbMaterialOptions;")
+        .map(|k| start + k)
+        .unwrap();
+    let dropped = &header[start..end];
     assert!(
-        header.contains(field),
-        "the header's last options field is not `bake`: update this test"
+        dropped.contains("bool clamp_negative;")
+            && dropped.contains("uint8_t reserved[7];")
+            && dropped.matches(';').count() == 2,
+        "the options' last two members are not clamp_negative and reserved: update this test"
     );
-    header.replace(field, "} GpbMaterialOptions;")
+    format!("{}{}", &header[..start], &header[end..])
 }
 
 #[test]

@@ -49,8 +49,8 @@ class Options(ctypes.Structure):
 
     _fields_ = [("struct_size", ctypes.c_size_t), ("capacity", ctypes.c_size_t),
                 ("threshold", ctypes.c_double),
-                ("interpolation", ctypes.c_uint32), ("clamp_negative", ctypes.c_bool),
-                ("bake", ctypes.c_uint32)]
+                ("interpolation", ctypes.c_uint32), ("bake", ctypes.c_uint32),
+                ("clamp_negative", ctypes.c_bool), ("reserved", ctypes.c_uint8 * 7)]
 
 
 BAKES = {"none": 0, "full": 1, "lazy": 2}

@@ -128,7 +128,8 @@ fn fill_in_parallel(lazy: Lazy<'_>, blocks: usize) {
 ///
 /// # Safety
 /// `model` is NULL or live; `latent` is NULL or readable for `dim` doubles; `opts` is NULL or
-/// readable for `opts->struct_size` bytes; `out` is NULL or writable.
+/// readable for `opts->struct_size` initialised bytes (every field set, as
+/// `gpb_material_options_default()` does); `out` is NULL or writable.
 #[no_mangle]
 pub unsafe extern "C" fn gpb_material_new(
     model: *const GpbModel,

@@ -4,9 +4,9 @@
 //! the fields that lie wholly inside that size and takes defaults for the rest, so a program
 //! built against an older, shorter header keeps working; a newer, longer struct is accepted when
 //! every byte this library does not know is zero (the rule of Linux's `copy_struct_from_user`).
-//! Fields are only ever appended, each starting at or past the previous version's size and
-//! without implicit padding after it (an older library checks those bytes are zero; a struct
-//! copy need not preserve padding).
+//! No version of the struct has implicit padding: an older library checks that the bytes it does
+//! not know are zero, and a struct copy need not preserve padding, so every byte is a field (the
+//! `reserved` bytes fill what would be padding and are zero until a later field takes them).
 
 use std::mem::{offset_of, size_of};
 
@@ -40,15 +40,17 @@ pub const GPB_BAKE_LAZY: u32 = 2;
 /// default for every field past it, so a program built against an older, shorter version of
 /// this struct keeps working. A `struct_size` smaller than `offsetof(capacity) +
 /// sizeof(capacity)` (the first field after `struct_size`), or above 4096, is
-/// GPB_INVALID_ARGUMENT; so is a struct larger than this library's whose bytes past this
-/// library's size are not all zero (fields this library does not know). Both functions above
-/// write every byte of the struct, padding included, so a struct started from them passes.
-/// Fields are only ever appended, each starting at or past the previous version's size and
-/// leaving no padding after it, and a later field's zero means its default.
+/// GPB_INVALID_ARGUMENT; so are non-zero `reserved` bytes, and a struct larger than this
+/// library's whose bytes past this library's size are not all zero (fields this library does
+/// not know). `gpb_material_options_default()` and `gpb_material_options_init` write every
+/// byte, so a struct started from either passes. The struct has no padding: every byte is a
+/// field. Later fields take the `reserved` bytes or are appended, so that no version has
+/// padding, and a later field's zero means its default.
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct GpbMaterialOptions {
-    /// sizeof(GpbMaterialOptions) as the caller compiled it (set by the two functions above).
+    /// sizeof(GpbMaterialOptions) as the caller compiled it (set by
+    /// `gpb_material_options_default()` and `gpb_material_options_init`).
     pub struct_size: usize,
     /// Most model rows to keep, 1 to GPB_MAX_CAPACITY.
     pub capacity: usize,
@@ -56,10 +58,13 @@ pub struct GpbMaterialOptions {
     pub threshold: f64,
     /// GPB_INTERP_NEAREST or GPB_INTERP_TRILINEAR.
     pub interpolation: u32,
-    /// Clamp negative values to 0.
-    pub clamp_negative: bool,
-    /// GPB_BAKE_NONE, GPB_BAKE_FULL or GPB_BAKE_LAZY. A baked table always clamps at 0.
+    /// GPB_BAKE_NONE, GPB_BAKE_FULL or GPB_BAKE_LAZY. A baked table always clamps at 0 (a lazy
+    /// bake's sampling table is built from the unbaked values, where `clamp_negative` applies).
     pub bake: u32,
+    /// Clamp negative values to 0 in unbaked lookups (a baked table always clamps).
+    pub clamp_negative: bool,
+    /// Zero: the bytes a later field will take (they keep the struct free of padding).
+    pub reserved: [u8; 7],
 }
 
 /// This library's `sizeof(GpbMaterialOptions)`.
@@ -80,8 +85,9 @@ fn defaults() -> GpbMaterialOptions {
             Interpolation::Nearest => GPB_INTERP_NEAREST,
             Interpolation::Trilinear => GPB_INTERP_TRILINEAR,
         },
-        clamp_negative: o.clamp_negative,
         bake: GPB_BAKE_NONE,
+        clamp_negative: o.clamp_negative,
+        reserved: [0; 7],
     }
 }
 
@@ -120,7 +126,7 @@ pub unsafe extern "C" fn gpb_material_options_init(
         }
         let mut own = defaults();
         own.struct_size = struct_size;
-        // The defaults as bytes: every field and the zero padding between them.
+        // The defaults as bytes: every byte is a field.
         let mut bytes = [0u8; OWN_SIZE];
         for field in FIELDS {
             field.store(&own, &mut bytes);
@@ -168,8 +174,16 @@ impl Field {
     }
 }
 
-/// `$name: $ty` as a [`Field`] (`$ty` a number type, or `bool` stored as one byte).
+/// `$name: $ty` as a [`Field`] (`$ty` a number type, `bool` stored as one byte, or a byte array).
 macro_rules! field {
+    ($name:ident: [u8; $n:expr]) => {
+        Field {
+            offset: offset_of!(GpbMaterialOptions, $name),
+            size: $n,
+            load: |o, b| o.$name.copy_from_slice(b),
+            store: |o, b| b.copy_from_slice(&o.$name),
+        }
+    };
     ($name:ident: bool) => {
         Field {
             offset: offset_of!(GpbMaterialOptions, $name),
@@ -190,20 +204,23 @@ macro_rules! field {
 }
 
 /// Every field, in order.
-const FIELDS: [Field; 6] = [
+const FIELDS: [Field; 7] = [
     field!(struct_size: usize),
     field!(capacity: usize),
     field!(threshold: f64),
     field!(interpolation: u32),
-    field!(clamp_negative: bool),
     field!(bake: u32),
+    field!(clamp_negative: bool),
+    field!(reserved: [u8; 7]),
 ];
 
 /// The caller's options at `opts` (NULL: the defaults) under the struct_size rule, each field
 /// checked: gp-core's options and the bake mode, or the failure recorded under `call`.
 ///
 /// # Safety
-/// `opts` is NULL or readable for `opts->struct_size` bytes (at least its first field).
+/// `opts` is NULL or readable for `opts->struct_size` bytes (at least its first field), each of
+/// them initialised: the struct has no padding, so a caller that set every field (as the two
+/// functions above do) has.
 pub(crate) unsafe fn read_options(
     call: &str,
     opts: *const GpbMaterialOptions,
@@ -211,13 +228,13 @@ pub(crate) unsafe fn read_options(
     if opts.is_null() {
         return Ok((MaterialOptions::default(), GPB_BAKE_NONE));
     }
-    // SAFETY: non-null and readable for its first field by the contract.
+    // SAFETY: non-null, and its first field readable and initialised, by the contract.
     let size = unsafe { ptr::bytes_of(opts, size_of::<usize>()) };
     let size = usize::from_ne_bytes(size.try_into().unwrap_or_default());
     if let Err(message) = check_size(size) {
         return Err(fail(GPB_INVALID_ARGUMENT, format!("{call}: {message}")));
     }
-    // SAFETY: readable for `size` bytes (at most MAX_SIZE) by the contract.
+    // SAFETY: readable and initialised for `size` bytes (at most MAX_SIZE) by the contract.
     let bytes = unsafe { ptr::bytes_of(opts, size) };
     if let Some(at) = bytes.iter().skip(OWN_SIZE).position(|b| *b != 0) {
         return Err(fail(
@@ -236,6 +253,16 @@ pub(crate) unsafe fn read_options(
         }
     }
     o.struct_size = size;
+    if let Some(at) = o.reserved.iter().position(|b| *b != 0) {
+        return Err(fail(
+            GPB_INVALID_ARGUMENT,
+            format!(
+                "{call}: options byte {} (reserved) is not zero (a field this library does not \
+                 know); start from gpb_material_options_default()",
+                offset_of!(GpbMaterialOptions, reserved) + at
+            ),
+        ));
+    }
     checked(call, &o).map(|parsed| (parsed, o.bake))
 }
 
@@ -284,20 +311,20 @@ fn checked(call: &str, o: &GpbMaterialOptions) -> Result<MaterialOptions, GpbSta
 mod tests {
     use super::*;
 
-    /// Every byte of the struct is a field or padding between fields, and the fields are in
-    /// order, so the field table covers the struct.
+    /// Every byte of the struct is a field (no padding: each field starts where the one before
+    /// ends, and the last ends at the struct's size), so the field table covers the struct.
     #[test]
-    fn the_field_table_covers_the_struct_in_order() {
+    fn the_field_table_covers_the_struct_without_padding() {
         let mut end = 0;
         for field in &FIELDS {
-            assert!(
-                field.offset >= end,
-                "field at {} overlaps the one before",
+            assert_eq!(
+                field.offset, end,
+                "padding or overlap before byte {}",
                 field.offset
             );
             end = field.offset + field.size;
         }
-        assert!(end <= OWN_SIZE && OWN_SIZE - end < 8);
+        assert_eq!(end, OWN_SIZE, "padding at the end of the struct");
         assert_eq!(FIELDS[0].offset, 0);
         assert_eq!(MIN_SIZE, FIELDS[1].offset + FIELDS[1].size);
     }

@@ -1,5 +1,6 @@
-/* A caller compiled against an older, shorter GpbMaterialOptions (without its last field,
- * `bake`): tests/options_abi.rs writes that header and builds this program against it.
+/* A caller compiled against an older, shorter GpbMaterialOptions (without its last two members,
+ * `clamp_negative` and `reserved`): tests/options_abi.rs writes that header and builds this
+ * program against it.
  *   old_options MODEL
  * Its options must work with the newer library, which takes the default for the missing field
  * and never reads past struct_size. Prints "struct_size N", then "N passed, M failed". */
@@ -73,13 +74,14 @@ int main(int argc, char **argv) {
     m = NULL;
     free(exact);
 
-    /* Where a newer struct has `bake`, bytes of 0xff (an invalid bake, were it read). */
+    /* Where a newer struct has `clamp_negative` and `reserved`, bytes of 0xff: were they read,
+     * the reserved bytes would be refused. */
     unsigned char *wide = malloc(sizeof o + 16);
     memcpy(wide, &o, sizeof o);
     memset(wide + sizeof o, 0xff, 16);
     CHECK(gpb_material_new(model, mid, dim, (const GpbMaterialOptions *)(void *)wide, &m) == GPB_OK,
           "bytes past struct_size are not read");
-    CHECK(m && same_values(m, reference), "and the default bake applies");
+    CHECK(m && same_values(m, reference), "and the default clamping applies");
     gpb_material_free(m);
     free(wide);
 
