@@ -215,7 +215,8 @@ void gpb_material_eval(const struct GpbMaterial *material,
 
 // Evaluates `n` direction pairs: `wo`, `wi` and `rgb` each hold `n` × 3 floats (row k is
 // floats 3k to 3k + 2), ωo first as in `gpb_material_eval`; row k of `rgb` is what
-// `gpb_material_eval` gives for row k of `wo` and `wi`. `rgb` must not overlap the inputs.
+// `gpb_material_eval` gives for row k of `wo` and `wi`. `rgb` must not overlap the inputs
+// (an overlap is undefined behaviour).
 // NULL arrays are GPB_NULL_POINTER, even for n = 0.
 //
 // # Safety

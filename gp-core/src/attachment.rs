@@ -24,6 +24,7 @@
 use crate::error::Error;
 use crate::format::{DType, MAX_ATTACHMENTS, MAX_ATTACHMENT_NAME_BYTES};
 use crate::material::Material;
+use crate::model::rows::ModelExt;
 use crate::model::{f64_at, le, u32_at, Model};
 
 /// Values [`Material::attachment`] sums at once (an f64 accumulator on the stack).

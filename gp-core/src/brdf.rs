@@ -12,17 +12,14 @@ use crate::table::{Interpolation, MerlTable, Sample};
 /// (pbrt-v4's convention). Below the horizon, and for zero-length or non-finite directions,
 /// the value is 0.
 ///
-/// The one lookup interface of everything that has a BRDF, so that renderers, reports
-/// and tests are written once for tables, materials, baked materials and analytic functions.
-///
 /// When to use what:
 /// - [`Brdf::eval`] (single precision, what renderers pass) for point queries and timing;
 /// - [`Brdf::eval_f64`] where a reference needs double precision (an f64 table, an analytic
 ///   function); its default widens `eval`, so it is never *less* exact than `eval`.
 /// - [`TableBrdf`] gives a [`MerlTable`] its lookup mode, [`FnBrdf`] makes a closure a BRDF.
 ///
-/// Implemented by [`crate::Material`], [`TableBrdf`] (and so [`crate::BakedMaterial`]) and
-/// [`FnBrdf`]. [`Sampler`](crate::Sampler) samples any of them.
+/// Implemented by [`crate::Material`], [`crate::LazyBake`], [`TableBrdf`] (and so
+/// [`crate::BakedMaterial`]) and [`FnBrdf`]. [`Sampler`](crate::Sampler) samples any of them.
 ///
 /// ```
 /// use gp_core::{Brdf, FnBrdf, Interpolation, MerlTable, TableBrdf, TableShape, MERL_SCALES};

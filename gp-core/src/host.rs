@@ -15,10 +15,10 @@
 //!   trainer's leave-one-out or a report; [`Material::from_weights`] takes weights back.
 //! - [`DataSpaceExt`]: the forward map `T(ρ)` into a model's data space and the choice of its
 //!   per-value scales, for a writer (lookups only map back, with [`DataSpace::to_physical`]).
-//! - [`ModelExt`]: sequential reads of whole rows, for a trainer's projections.
+//! - [`ModelExt`]: the decoded header, precision and layout, for writers and reports, and
+//!   sequential reads of whole rows, for a trainer's projections.
 //! - [`trilinear_blend`]: the trilinear rule every tabulated lookup uses, for a host's own
 //!   tabulated sources.
-//! - [`STACK_SCRATCH`]: the largest model [`Material::new`] handles without caller scratch.
 //! - `write_atomically` (feature `std`): atomic file writes for the host tools.
 //!
 //! ```
@@ -56,7 +56,6 @@ pub mod format {
 #[cfg(feature = "std")]
 pub use crate::atomic::write_atomically;
 pub use crate::kernel::{kriging_weights, nugget_bump};
-pub use crate::material::STACK_SCRATCH;
 pub use crate::model::rows::ModelExt;
 pub use crate::space::DataSpaceExt;
 pub use crate::table::trilinear_blend;

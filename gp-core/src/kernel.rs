@@ -3,6 +3,7 @@
 //! factor, without allocation.
 
 use crate::error::Error;
+use crate::model::rows::ModelExt;
 use crate::model::Model;
 
 /// Checks a latent point against the model: right dimension, every coordinate finite.

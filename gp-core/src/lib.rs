@@ -12,8 +12,8 @@
 //! - [`Model`] is a validated, zero-copy view of a `.gpb` model file (memory-mapped,
 //!   `include_bytes!`, in flash): open it once with [`Model::from_bytes`].
 //! - [`Material`] is one point of the material manifold, made once per latent point, then
-//!   evaluated with [`Material::eval`]`(wo, wi)` (or [`Material::eval_batch`]). [`ExactMaterial`] keeps
-//!   every row of any model with up to [`EXACT_CAPACITY`] materials: the type to start with.
+//!   evaluated with [`Material::eval`]`(wo, wi)` (or [`Material::eval_batch`]).
+//!   [`ExactMaterial`] keeps every row of any model with up to [`EXACT_CAPACITY`] materials: the type to start with.
 //!   [`MaterialOptions`] chooses truncation, interpolation and clamping; the error bounds
 //!   ([`Material::error_bound_max`], [`Material::error_bound_rms`]) say what a truncation cost.
 //! - [`Material::bake`] tabulates a material into a caller's buffer as a [`BakedMaterial`], whose
@@ -30,14 +30,14 @@
 //!   ([`Interpolation`]).
 //! - [`HalfDiff`] turns a direction pair into Rusinkiewicz half/difference angles exactly as the
 //!   MERL reference reader does, and back.
+//! - [`DataSpace`] is the space a model interpolates in (linear, softplus, power, log).
+//! - [`Error`] is the one error type.
 //!
 //! Argument order: every BRDF lookup takes ωo (towards the viewer) first and ωi (towards the
 //! light) second, pbrt-v4's convention: [`Brdf::eval`]`(wo, wi)`, [`Material::eval`]`(wo, wi)`,
 //! [`Sampler::sample`]`(wo, u)`, [`Sampler::pdf`]`(wo, wi)`, and [`FnBrdf`] closures
 //! `|wo, wi| ...`. Only the geometric conversions ([`HalfDiff::from_directions`],
 //! [`HalfDiff::to_directions`], [`TableShape::nearest_offset`]) keep Rusinkiewicz's (ωi, ωo).
-//! - [`DataSpace`] is the space a model interpolates in (linear, softplus, power, log).
-//! - [`Error`] is the one error type.
 //!
 //! ```
 //! use gp_core::{Interpolation, MerlTable, TableShape, MERL_SCALES};
@@ -97,6 +97,7 @@ pub use geometry::{HalfDiff, Vec3};
 pub use lazy::{lazy_blocks_len, lazy_values_len, LazyBake};
 pub use material::{
     BakedMaterial, ExactMaterial, Material, MaterialOptions, WeightedRow, EXACT_CAPACITY,
+    STACK_SCRATCH,
 };
 pub use model::{LatentPoint, Model};
 pub use sampling::{BrdfSample, Sampler, SamplerOptions};

@@ -35,7 +35,9 @@ thread_local! {
 pub(crate) fn fail(status: GpbStatus, message: impl Into<String>) -> GpbStatus {
     let text = message.into().replace('\0', " ");
     let c = CString::new(text).unwrap_or_default();
-    LAST_ERROR.with(|e| *e.borrow_mut() = c);
+    // try_with and try_borrow_mut: never a panic, even in a thread's teardown (where the message
+    // is then lost), since this also runs in the panic boundary's handler.
+    let _ = LAST_ERROR.try_with(|e| e.try_borrow_mut().map(|mut m| *m = c));
     status
 }
 
@@ -68,5 +70,10 @@ pub(crate) fn fail_core(context: &str, e: &gp_core::Error) -> GpbStatus {
 /// library, valid until the next failing call on the same thread.
 #[no_mangle]
 pub extern "C" fn gpb_last_error_message() -> *const c_char {
-    LAST_ERROR.with(|e| e.borrow().as_ptr())
+    // Outside the panic boundary, so it must not panic: in a thread's teardown, "".
+    LAST_ERROR
+        .try_with(|e| e.try_borrow().map(|m| m.as_ptr()).ok())
+        .ok()
+        .flatten()
+        .unwrap_or(c"".as_ptr())
 }

@@ -8,8 +8,8 @@
 //!
 //! Conventions: every function checks its pointers (NULL gives `GPB_NULL_POINTER` or a neutral
 //! value), takes and returns lengths, counts, dimensions and indices as `size_t`, latent points
-//! as `double` (table values and lookups are `float`), returns a status, and on failure leaves
-//! a message for
+//! as `double` (table values and lookups are `float`), returns a status where it can fail (getters
+//! return a neutral value such as 0 or NULL instead), and on failure leaves a message for
 //! [`gpb_last_error_message`](error::gpb_last_error_message). Objects are reference-counted: a
 //! material keeps its model alive, so they may be freed in any order. Every object may be used
 //! from any number of threads at once (lookups take no locks and allocate nothing).

@@ -9,7 +9,7 @@ use crate::error::{
     fail, fail_core, GpbStatus, GPB_DIMENSION, GPB_INVALID_ARGUMENT, GPB_IO, GPB_NULL_POINTER,
     GPB_OK,
 };
-use crate::panic_boundary::{ffi_boundary, ffi_status};
+use crate::panic_boundary::{ffi_boundary, ffi_query, ffi_status};
 use crate::ptr;
 
 /// What holds a model's bytes.
@@ -57,10 +57,8 @@ unsafe fn query<T: Copy>(
     neutral: T,
     f: impl FnOnce(&Model<'static>) -> T,
 ) -> T {
-    ffi_boundary(neutral, || {
-        // SAFETY: NULL or live by this function's contract.
-        unsafe { model_ref(model) }.map_or(neutral, |m| f(&m.model))
-    })
+    // SAFETY: NULL or live by this function's contract.
+    unsafe { ffi_query(model, neutral, |m| f(&m.model)) }
 }
 
 /// Opens and validates the model file at `path` (NUL-terminated, UTF-8) by memory-mapping it.

@@ -28,6 +28,22 @@ pub(crate) fn ffi_status(body: impl FnOnce() -> GpbStatus) -> GpbStatus {
     ffi_boundary(GPB_PANIC, body)
 }
 
+/// `f` of the live object at `object`, or `neutral` for NULL, inside the panic boundary: the
+/// body of every getter.
+///
+/// # Safety
+/// `object` is NULL or points to a live object.
+pub(crate) unsafe fn ffi_query<O, T: Copy>(
+    object: *const O,
+    neutral: T,
+    f: impl FnOnce(&O) -> T,
+) -> T {
+    ffi_boundary(neutral, || {
+        // SAFETY: NULL or live by this function's contract.
+        unsafe { crate::ptr::try_ref(object) }.map_or(neutral, f)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

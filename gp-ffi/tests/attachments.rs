@@ -7,6 +7,7 @@
 
 mod common;
 
+use gp_core::host::ModelExt;
 use std::ffi::{CStr, CString};
 use std::os::unix::ffi::OsStrExt;
 

@@ -10,6 +10,7 @@
 
 mod common;
 
+use gp_core::host::ModelExt;
 use std::collections::BTreeMap;
 
 use gp_core::host::format::{

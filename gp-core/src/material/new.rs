@@ -7,6 +7,7 @@ use super::{Material, MaterialOptions, WeightedRow, STACK_SCRATCH};
 use crate::error::Error;
 use crate::format::Layout;
 use crate::kernel::kriging_weights;
+use crate::model::rows::ModelExt;
 use crate::model::Model;
 
 impl<'a, const M: usize> Material<'a, M> {

@@ -3,7 +3,7 @@
 
 use super::{f64_at, le, u32_at, LatentPoint, Model};
 use crate::error::Error;
-use crate::format::{ArrayRef, Header, Layout, PayloadHasher, Precision};
+use crate::format::{ArrayRef, Layout, PayloadHasher, Precision};
 use crate::space::DataSpace;
 use crate::table::TableShape;
 
@@ -26,11 +26,6 @@ impl<'a> Model<'a> {
         }
     }
 
-    /// The decoded header.
-    pub fn header(&self) -> &Header {
-        &self.header
-    }
-
     /// The file's bytes.
     pub fn bytes(&self) -> &'a [u8] {
         self.bytes
@@ -49,16 +44,6 @@ impl<'a> Model<'a> {
     /// Table shape of every material.
     pub fn table_shape(&self) -> TableShape {
         self.header.table
-    }
-
-    /// Precision of the mean and rows.
-    pub fn precision(&self) -> Precision {
-        self.header.precision
-    }
-
-    /// Layout of the mean and rows.
-    pub fn layout(&self) -> Layout {
-        self.header.layout
     }
 
     /// Name of material `i` (None when out of range).

@@ -3,7 +3,7 @@
 
 use super::Model;
 use crate::dense::Block;
-use crate::format::{Layout, Precision};
+use crate::format::{Header, Layout, Precision};
 
 impl<'a> Model<'a> {
     /// Bin `b`'s stored values of every row, `[row · 3 + channel]` (physical = stored ×
@@ -56,9 +56,19 @@ impl<'a> Model<'a> {
     }
 }
 
-/// Whole-row reads of a [`Model`], for the trainer's projections (a renderer's lookups and
+/// What writers, reports and the trainer read of a [`Model`]: its header, precision and layout,
+/// and whole rows for projections (a renderer's lookups and
 /// bakes read rows through a [`Material`](crate::Material)).
 pub trait ModelExt {
+    /// The decoded header.
+    fn header(&self) -> &Header;
+
+    /// Precision of the mean and rows.
+    fn precision(&self) -> Precision;
+
+    /// Layout of the mean and rows.
+    fn layout(&self) -> Layout;
+
     /// Adds `coefficient` × row `i`'s stored values for bins `start..start + out.len() / 3` to
     /// `out` (channel-interleaved: `out[k · 3 + c]`): a sequential read. `i = N` adds the mean.
     /// Out-of-range requests add nothing.
@@ -66,6 +76,18 @@ pub trait ModelExt {
 }
 
 impl ModelExt for Model<'_> {
+    fn header(&self) -> &Header {
+        &self.header
+    }
+
+    fn precision(&self) -> Precision {
+        self.header.precision
+    }
+
+    fn layout(&self) -> Layout {
+        self.header.layout
+    }
+
     fn accumulate_block(&self, i: usize, coefficient: f64, start: usize, out: &mut [f64]) {
         let n = self.material_count();
         let len = out.len() / 3;

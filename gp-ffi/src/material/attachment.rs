@@ -1,8 +1,9 @@
 //! A material's attachments: the per-material vectors of the model (such as `"albedo"`) at the
 //! material's latent point.
 
-use super::{material_and_buffer, query, GpbMaterial};
+use super::{material_and_buffer, GpbMaterial};
 use crate::error::{fail, fail_core, GpbStatus, GPB_INVALID_ARGUMENT, GPB_OK};
+use crate::panic_boundary::ffi_query;
 use crate::panic_boundary::ffi_status;
 
 /// Writes attachment `index` at the material's point into `out[0]` to `out[len - 1]`; `len`
@@ -57,5 +58,5 @@ pub unsafe extern "C" fn gpb_material_attachment_error_bound(
     index: usize,
 ) -> f64 {
     // SAFETY: NULL or live by the contract.
-    unsafe { query(material, 0.0, |m| m.material.attachment_error_bound(index)) }
+    unsafe { ffi_query(material, 0.0, |m| m.material.attachment_error_bound(index)) }
 }

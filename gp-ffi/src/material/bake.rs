@@ -3,10 +3,11 @@
 
 use std::io::Write;
 
-use super::{material_and_buffer, query, GpbMaterial};
+use super::{material_and_buffer, GpbMaterial};
 use crate::error::{
     fail, fail_core, GpbStatus, GPB_INVALID_ARGUMENT, GPB_IO, GPB_NULL_POINTER, GPB_OK,
 };
+use crate::panic_boundary::ffi_query;
 use crate::panic_boundary::ffi_status;
 use crate::ptr;
 
@@ -17,7 +18,7 @@ use crate::ptr;
 #[no_mangle]
 pub unsafe extern "C" fn gpb_material_baked_len(material: *const GpbMaterial) -> usize {
     // SAFETY: NULL or live by the contract.
-    unsafe { query(material, 0, |m| m.material.baked_len()) }
+    unsafe { ffi_query(material, 0, |m| m.material.baked_len()) }
 }
 
 /// Tabulates the material into `out[0]` to `out[len - 1]` (`len` = `gpb_material_baked_len`):

@@ -1,7 +1,7 @@
 //! Evaluating a material: one direction pair, or a batch.
 
-use super::GpbMaterial;
-use crate::error::{fail, fail_core, GpbStatus, GPB_INVALID_ARGUMENT, GPB_NULL_POINTER, GPB_OK};
+use super::{check_len, GpbMaterial};
+use crate::error::{fail, fail_core, GpbStatus, GPB_NULL_POINTER, GPB_OK};
 use crate::panic_boundary::{ffi_boundary, ffi_status};
 use crate::ptr;
 
@@ -51,7 +51,8 @@ pub unsafe extern "C" fn gpb_material_eval(
 
 /// Evaluates `n` direction pairs: `wo`, `wi` and `rgb` each hold `n` × 3 floats (row k is
 /// floats 3k to 3k + 2), ωo first as in `gpb_material_eval`; row k of `rgb` is what
-/// `gpb_material_eval` gives for row k of `wo` and `wi`. `rgb` must not overlap the inputs.
+/// `gpb_material_eval` gives for row k of `wo` and `wi`. `rgb` must not overlap the inputs
+/// (an overlap is undefined behaviour).
 /// NULL arrays are GPB_NULL_POINTER, even for n = 0.
 ///
 /// # Safety
@@ -74,11 +75,8 @@ pub unsafe extern "C" fn gpb_material_eval_batch(
                 format!("{call}: pointers must not be NULL"),
             );
         };
-        if !ptr::fits(n, 12) {
-            return fail(
-                GPB_INVALID_ARGUMENT,
-                format!("{call}: n = {n} is too large"),
-            );
+        if let Err(status) = check_len(call, n) {
+            return status;
         }
         // SAFETY: each array is non-null and valid for 3·n floats (at most isize::MAX bytes,
         // checked above) by the contract; `rgb` overlaps neither input (the contract).

@@ -26,7 +26,7 @@ use crate::error::{
     GPB_OK,
 };
 use crate::model::GpbModel;
-use crate::panic_boundary::{ffi_boundary, ffi_status};
+use crate::panic_boundary::{ffi_boundary, ffi_query, ffi_status};
 use crate::ptr;
 use options::read_options;
 
@@ -212,18 +212,16 @@ pub unsafe extern "C" fn gpb_material_free(material: *mut GpbMaterial) {
     ffi_boundary((), || unsafe { ptr::free_box(material) })
 }
 
-/// `f` of the live material, or `neutral` for NULL, inside the panic boundary.
-///
-/// # Safety
-/// `material` is NULL or live.
-unsafe fn query<T>(material: *const GpbMaterial, neutral: T, f: impl FnOnce(&GpbMaterial) -> T) -> T
-where
-    T: Copy,
-{
-    ffi_boundary(neutral, || {
-        // SAFETY: NULL or live by this function's contract.
-        unsafe { ptr::try_ref(material) }.map_or(neutral, f)
-    })
+/// Rows of `n` directions (3 floats each) or random pairs (2 floats each), `n` checked to fit.
+pub(super) fn check_len(call: &str, n: usize) -> Result<(), GpbStatus> {
+    if ptr::fits(n, 12) {
+        Ok(())
+    } else {
+        Err(fail(
+            GPB_INVALID_ARGUMENT,
+            format!("{call}: n = {n} is too large"),
+        ))
+    }
 }
 
 /// The live `material` and `len` floats at `out`, once `expected` (the length the call needs,
@@ -264,7 +262,7 @@ unsafe fn material_and_buffer<'a>(
 #[no_mangle]
 pub unsafe extern "C" fn gpb_material_row_count(material: *const GpbMaterial) -> usize {
     // SAFETY: NULL or live by the contract.
-    unsafe { query(material, 0, |m| m.material.rows().len()) }
+    unsafe { ffi_query(material, 0, |m| m.material.rows().len()) }
 }
 
 /// Bound on the error the dropped rows cause at any bin, in sr⁻¹ (0 for NULL, or for a
@@ -275,7 +273,7 @@ pub unsafe extern "C" fn gpb_material_row_count(material: *const GpbMaterial) ->
 #[no_mangle]
 pub unsafe extern "C" fn gpb_material_error_bound_max(material: *const GpbMaterial) -> f64 {
     // SAFETY: NULL or live by the contract.
-    unsafe { query(material, 0.0, |m| m.material.error_bound_max()) }
+    unsafe { ffi_query(material, 0.0, |m| m.material.error_bound_max()) }
 }
 
 /// Bound on the root-mean-square error the dropped rows cause over all bins with data, in
@@ -287,5 +285,5 @@ pub unsafe extern "C" fn gpb_material_error_bound_max(material: *const GpbMateri
 #[no_mangle]
 pub unsafe extern "C" fn gpb_material_error_bound_rms(material: *const GpbMaterial) -> f64 {
     // SAFETY: NULL or live by the contract.
-    unsafe { query(material, 0.0, |m| m.material.error_bound_rms()) }
+    unsafe { ffi_query(material, 0.0, |m| m.material.error_bound_rms()) }
 }

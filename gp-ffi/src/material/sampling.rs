@@ -3,8 +3,8 @@
 
 use gp_core::{Sampler, SamplerOptions};
 
-use super::{Baked, GpbMaterial};
-use crate::error::{fail, GpbStatus, GPB_INVALID_ARGUMENT, GPB_NULL_POINTER, GPB_NUMERIC, GPB_OK};
+use super::{check_len, Baked, GpbMaterial};
+use crate::error::{fail, GpbStatus, GPB_NULL_POINTER, GPB_NUMERIC, GPB_OK};
 use crate::panic_boundary::{ffi_boundary, ffi_status};
 use crate::ptr;
 
@@ -30,18 +30,6 @@ impl GpbMaterial {
             }
         });
         Sampler::from_table(SAMPLER, table).ok()
-    }
-}
-
-/// Rows of `n` directions (3 floats each) or random pairs (2 floats each), `n` checked to fit.
-fn check_len(call: &str, n: usize) -> Result<(), GpbStatus> {
-    if ptr::fits(n, 12) {
-        Ok(())
-    } else {
-        Err(fail(
-            GPB_INVALID_ARGUMENT,
-            format!("{call}: n = {n} is too large"),
-        ))
     }
 }
 

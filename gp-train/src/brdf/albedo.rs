@@ -1,4 +1,4 @@
-//! Directional albedo `ρ(ωo) = ∫ f(ωi, ωo) cos θi dωi`, the energy a BRDF reflects.
+//! Directional albedo `ρ(ωo) = ∫ f(ωo, ωi) cos θi dωi`, the energy a BRDF reflects.
 //!
 //! The integral is taken over half vectors h rather than over ωi: `ωi = 2(ωo·h)h − ωo` and
 //! `dωi = 4 (ωo·h) dωh`. With θh square-root spaced (the MERL mapping), a narrow specular peak at
@@ -30,7 +30,7 @@ impl Quadrature {
 }
 
 /// Directional albedo per channel for ωo at polar angle `theta_o` (radians, below π/2).
-/// `brdf` is evaluated (in f64) at unit (ωi, ωo), both above the horizon.
+/// `brdf` is evaluated (in f64) at unit (ωo, ωi), both above the horizon.
 pub fn directional_albedo(brdf: &(impl Brdf + ?Sized), theta_o: f64, q: Quadrature) -> [f64; 3] {
     let wo = [theta_o.sin(), 0.0, theta_o.cos()];
     let du = 1.0 / q.theta_steps as f64;

@@ -1,5 +1,6 @@
 //! `gp-train bench`: lookup time against error for every setting, as a table, JSON and a chart.
 
+use gp_core::host::ModelExt;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 

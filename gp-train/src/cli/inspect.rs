@@ -1,5 +1,6 @@
 //! `gp-train inspect`: a model's header and materials, as text or JSON.
 
+use gp_core::host::ModelExt;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 

@@ -1,5 +1,5 @@
 //! The attachment every fitted model carries: each material's directional albedo
-//! `ρ(θo) = ∫ f(ωi, ωo) cos θi dωi` per channel at [`ALBEDO_ANGLES`] outgoing angles, bin
+//! `ρ(θo) = ∫ f(ωo, ωi) cos θi dωi` per channel at [`ALBEDO_ANGLES`] outgoing angles, bin
 //! centres of [0°, 90°), stored as `[t · 3 + c]` under the name [`ALBEDO`].
 //!
 //! It is integrated ([`crate::brdf::albedo`], `Quadrature::STANDARD`) over the input table as

@@ -2,6 +2,7 @@
 //! twin `gp-train bench` measures): its latent points, factor and fit report are copied, and its
 //! rows are its stored values in physical units, so converting an f32 model to f16 rounds once.
 
+use gp_core::host::ModelExt;
 use std::path::Path;
 
 use gp_core::host::format::{Layout, Precision};

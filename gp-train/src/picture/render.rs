@@ -1,7 +1,7 @@
 //! Sphere renders of a BRDF: what a material designer looks at.
 //!
 //! An orthographic camera looks down −z at a unit sphere lit by fixed directional lights
-//! ([`Light`]); each pixel's radiance is `Σ f(ωi, ωo) cos θi E` in the local shading frame of
+//! ([`Light`]); each pixel's radiance is `Σ f(ωo, ωi) cos θi E` in the local shading frame of
 //! its surface point, averaged over `samples × samples` stratified sub-pixel positions. Rendering
 //! is parallel over rows and returns linear radiance; [`tone_map`] (Reinhard, then sRGB-like
 //! gamma) and [`write_png`] turn it into an image. Anything with a BRDF can be rendered: a MERL
@@ -316,7 +316,7 @@ fn stratum_shift(x: usize, y: usize, sx: usize, sy: usize) -> (f64, f64) {
     (r.unit(), r.unit())
 }
 
-/// `∫ f(ωi, ωo) L(ωi) cos θi dωi` by `n × n` stratified directions: cosine-weighted without a
+/// `∫ f(ωo, ωi) L(ωi) cos θi dωi` by `n × n` stratified directions: cosine-weighted without a
 /// sampler (with the pdf cos θi / π, each direction contributes `π f L / n²`), else the
 /// sampler's, each contributing `weight · L / n²`.
 #[allow(clippy::too_many_arguments)]

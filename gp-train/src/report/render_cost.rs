@@ -12,7 +12,7 @@ use std::time::Instant;
 
 use gp_core::{lazy_blocks_len, lazy_values_len, LazyBake};
 // Every row of any model a material on the stack can hold.
-use gp_core::host::STACK_SCRATCH as ALL_ROWS;
+use gp_core::STACK_SCRATCH as ALL_ROWS;
 use gp_core::{Brdf, Material, MaterialOptions, Model, Sampler, SamplerOptions, TableBrdf};
 use serde::Serialize;
 

@@ -2,6 +2,7 @@
 //! the GP at the reported latent points, PCA leave-one-out by an SVD of the data itself, the
 //! nugget limit, and the negative fraction at the reported random points.
 
+use gp_core::host::ModelExt;
 use gp_core::{Interpolation, Model, TableBrdf, TableShape};
 use gp_train::fit::{fit_to_file, FitOptions};
 use gp_train::io::inputs::InputSet;

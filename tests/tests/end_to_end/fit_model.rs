@@ -2,6 +2,7 @@
 //! input files (own parsing, own LU), finite-difference-free optimiser comparisons, determinism,
 //! `--low-memory`, and corruption of every header byte.
 
+use gp_core::host::ModelExt;
 use std::path::Path;
 
 use gp_core::host::format::{Layout, Optimizer, PlacementWeight, Precision};

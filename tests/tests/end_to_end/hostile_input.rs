@@ -10,6 +10,7 @@
 // The counting allocator is an `unsafe impl GlobalAlloc`; it only forwards to `System`.
 #![allow(unsafe_code)]
 
+use gp_core::host::ModelExt;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 

@@ -3,6 +3,7 @@
 //! bad input (`material_dense` holds the dense recomputations in every precision, layout and
 //! data space).
 
+use gp_core::host::ModelExt;
 use gp_core::{BakedMaterial, Brdf, Error, Interpolation, Material, MaterialOptions, Model};
 use gp_train::fit::FitOptions;
 use gp_train::io::merl::MerlFile;

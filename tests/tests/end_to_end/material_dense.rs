@@ -2,6 +2,7 @@
 //! layout and data space: f16 beyond its range, the softplus space, explicit weights, interior
 //! points of the paper's construction.
 
+use gp_core::host::ModelExt;
 use gp_core::{Error, Interpolation, Material, MaterialOptions, Model};
 use gp_train::fit::{fit_to_file, FitOptions};
 use gp_train::io::merl::MerlFile;

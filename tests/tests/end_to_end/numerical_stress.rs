@@ -7,6 +7,7 @@
 //! against K rebuilt from the stored latent points, and the jitter against the ladder's rungs.
 //! `--ignored` runs larger sizes.
 
+use gp_core::host::ModelExt;
 use gp_core::{Error, Material, MaterialOptions, Model, TableShape};
 use gp_train::fit::likelihood::{factor_with_ladder, Likelihood, MAX_JITTER};
 use gp_train::fit::{fit_to_file, FitOptions};

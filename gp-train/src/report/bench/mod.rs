@@ -19,6 +19,7 @@ mod settings;
 
 pub use settings::{Setting, CAPACITIES};
 
+use gp_core::host::ModelExt;
 use std::hint::black_box;
 use std::time::Instant;
 

@@ -1,6 +1,7 @@
 //! The lookup settings `bench` measures (payload precision, capacity M, nearest/trilinear,
 //! baked), and each setting's BRDFs at every latent point behind one timing interface.
 
+use gp_core::host::ModelExt;
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -18,7 +19,7 @@ pub(super) const INTERPOLATIONS: [Interpolation; 2] =
 pub const CAPACITIES: [usize; 6] = [4, 8, 16, 32, 64, 0];
 
 /// Largest N measured as "all rows" (the stack scratch of [`gp_core::Material::new`]).
-pub(super) const ALL_ROWS: usize = gp_core::host::STACK_SCRATCH;
+pub(super) const ALL_ROWS: usize = gp_core::STACK_SCRATCH;
 
 /// One lookup setting.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
