@@ -226,7 +226,8 @@ pub(crate) unsafe fn read_options(
     opts: *const GpbMaterialOptions,
 ) -> Result<(MaterialOptions, u32), GpbStatus> {
     if opts.is_null() {
-        return Ok((MaterialOptions::default(), GPB_BAKE_NONE));
+        // The same defaults a struct starts from: one source of them.
+        return checked(call, &defaults()).map(|parsed| (parsed, GPB_BAKE_NONE));
     }
     // SAFETY: non-null, and its first field readable and initialised, by the contract.
     let size = unsafe { ptr::bytes_of(opts, size_of::<usize>()) };
