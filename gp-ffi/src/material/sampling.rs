@@ -112,23 +112,9 @@ pub unsafe extern "C" fn gpb_material_sample(
     pdf: *mut f32,
     weight: *mut f32,
 ) -> GpbStatus {
-    ffi_status(|| {
-        let call = "gpb_material_sample";
-        // SAFETY: NULL or live by the contract.
-        let m = unsafe { ptr::try_ref(material) };
-        match m {
-            Some(m)
-                if ![wo, u].iter().any(|p| p.is_null())
-                    && ![wi, pdf, weight].iter().any(|p| p.is_null()) =>
-            {
-                // SAFETY: live; one row of each array, valid by the contract.
-                unsafe { sample_rows((call, m), 1, wo, u, wi, pdf, weight) }
-            }
-            _ => fail(
-                GPB_NULL_POINTER,
-                format!("{call}: pointers must not be NULL"),
-            ),
-        }
+    // SAFETY: the contract of `sample_call` at n = 1 is this function's.
+    ffi_status(|| unsafe {
+        sample_call("gpb_material_sample", material, 1, wo, u, wi, pdf, weight)
     })
 }
 
@@ -152,24 +138,53 @@ pub unsafe extern "C" fn gpb_material_sample_batch(
     pdf: *mut f32,
     weight: *mut f32,
 ) -> GpbStatus {
-    ffi_status(|| {
-        let call = "gpb_material_sample_batch";
-        // SAFETY: NULL or live by the contract.
-        let m = unsafe { ptr::try_ref(material) };
-        let Some(m) = m.filter(|_| {
-            ![wo, u].iter().any(|p| p.is_null()) && ![wi, pdf, weight].iter().any(|p| p.is_null())
-        }) else {
-            return fail(
-                GPB_NULL_POINTER,
-                format!("{call}: pointers must not be NULL"),
-            );
-        };
-        if let Err(status) = check_len(call, n) {
-            return status;
-        }
-        // SAFETY: live; the arrays hold n rows by the contract, and n fits (checked).
-        unsafe { sample_rows((call, m), n, wo, u, wi, pdf, weight) }
+    // SAFETY: `sample_call`'s contract is this function's.
+    ffi_status(|| unsafe {
+        sample_call(
+            "gpb_material_sample_batch",
+            material,
+            n,
+            wo,
+            u,
+            wi,
+            pdf,
+            weight,
+        )
     })
+}
+
+/// The body of `gpb_material_sample` (n = 1) and `gpb_material_sample_batch`: NULL pointers and
+/// an `n` too large fail under `call`'s name; else [`sample_rows`].
+///
+/// # Safety
+/// `material` is NULL or live; `wo`, `wi`, `weight` are NULL or valid for `n` × 3 floats, `u`
+/// for `n` × 2, `pdf` for `n` (outputs writable).
+#[allow(clippy::too_many_arguments)]
+unsafe fn sample_call(
+    call: &str,
+    material: *const GpbMaterial,
+    n: usize,
+    wo: *const f32,
+    u: *const f32,
+    wi: *mut f32,
+    pdf: *mut f32,
+    weight: *mut f32,
+) -> GpbStatus {
+    // SAFETY: NULL or live by the contract.
+    let m = unsafe { ptr::try_ref(material) };
+    let Some(m) = m.filter(|_| {
+        ![wo, u].iter().any(|p| p.is_null()) && ![wi, pdf, weight].iter().any(|p| p.is_null())
+    }) else {
+        return fail(
+            GPB_NULL_POINTER,
+            format!("{call}: pointers must not be NULL"),
+        );
+    };
+    if let Err(status) = check_len(call, n) {
+        return status;
+    }
+    // SAFETY: live; the arrays hold n rows by the contract, and n fits (checked).
+    unsafe { sample_rows((call, m), n, wo, u, wi, pdf, weight) }
 }
 
 /// The density over solid angle with which `gpb_material_sample` draws `wi` for `wo` (3 floats
