@@ -96,19 +96,10 @@ fn c_program_exercises_every_entry_point() {
     assert!(stdout.contains(" passed, 0 failed"), "{stdout}");
     // The baked file reads back as a MERL table.
     assert!(MerlFile::read(&dir.join("baked.binary")).is_ok());
-    if valgrind_available() {
-        // "quick": fewer pairs and sampling tables under memcheck (each is 262,144 lookups).
-        let mut quick: Vec<PathBuf> = args.to_vec();
-        quick.push("quick".into());
-        let out = run_under_valgrind(&exe, &quick);
-        assert!(
-            out.status.success(),
-            "under valgrind: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-    } else {
-        eprintln!("SKIPPED: valgrind not installed; memcheck not run");
-    }
+    // "quick": fewer pairs and sampling tables under memcheck (each is 262,144 lookups).
+    let mut quick: Vec<PathBuf> = args.to_vec();
+    quick.push("quick".into());
+    memcheck_if_available(&exe, &quick);
     // Every data space reproduces every training table through the C API, within 1e-6
     // relative (the C program's tolerance).
     for space in [

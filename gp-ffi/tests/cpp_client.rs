@@ -121,18 +121,9 @@ fn cpp_renderer_builds_and_renders() {
         importance < cosine,
         "importance {importance} vs cosine {cosine}"
     );
-    if valgrind_available() {
-        let small = dir.join("small.ppm");
-        // No sky samples: each material's first sample builds a 262,144-lookup table, which
-        // memcheck makes minutes long (the C test samples under memcheck).
-        let out = run_under_valgrind(&exe, &[model, small, "50".into(), "2".into(), "0".into()]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-    } else {
-        eprintln!("SKIPPED: valgrind not installed; memcheck not run");
-    }
+    // No sky samples: each material's first sample builds a 262,144-lookup table, which
+    // memcheck makes minutes long (the C test samples under memcheck).
+    let small = dir.join("small.ppm");
+    memcheck_if_available(&exe, &[model, small, "50".into(), "2".into(), "0".into()]);
     std::fs::remove_dir_all(&dir).unwrap();
 }

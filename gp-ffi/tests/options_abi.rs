@@ -68,15 +68,6 @@ fn a_caller_compiled_against_a_shorter_struct_works() {
         size < std::mem::size_of::<GpbMaterialOptions>(),
         "the old struct ({size} bytes) is not shorter than the library's"
     );
-    if valgrind_available() {
-        let out = run_under_valgrind(&exe, &[model]);
-        assert!(
-            out.status.success(),
-            "under valgrind: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-    } else {
-        eprintln!("SKIPPED: valgrind not installed; memcheck not run");
-    }
+    memcheck_if_available(&exe, &[model]);
     std::fs::remove_dir_all(&dir).unwrap();
 }

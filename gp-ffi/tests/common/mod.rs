@@ -102,6 +102,21 @@ pub fn run_under_valgrind(program: &Path, args: &[PathBuf]) -> Output {
     )
 }
 
+/// Runs `program` under valgrind memcheck and fails the test unless it succeeds; where valgrind
+/// is not installed (allowed only outside CI), says that memcheck was skipped.
+pub fn memcheck_if_available(program: &Path, args: &[PathBuf]) {
+    if valgrind_available() {
+        let out = run_under_valgrind(program, args);
+        assert!(
+            out.status.success(),
+            "under valgrind: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    } else {
+        eprintln!("SKIPPED: valgrind not installed; memcheck not run");
+    }
+}
+
 /// Runs `program` under valgrind helgrind; fails the test on any error it reports.
 pub fn run_under_helgrind(program: &Path, args: &[PathBuf]) -> Output {
     run_under(&["--tool=helgrind"], program, args)
