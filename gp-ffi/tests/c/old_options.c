@@ -11,19 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-static int passed, failed;
-
-#define CHECK(cond, ...)                                                        \
-    do {                                                                        \
-        if (cond) {                                                             \
-            passed++;                                                           \
-        } else {                                                                \
-            failed++;                                                           \
-            fprintf(stderr, "FAIL %s:%d: %s: ", __FILE__, __LINE__, #cond);    \
-            fprintf(stderr, __VA_ARGS__);                                       \
-            fprintf(stderr, " (last error: %s)\n", gpb_last_error_message());   \
-        }                                                                       \
-    } while (0)
+#include "check.h"
 
 /* The material's values at a few pairs equal `reference`'s, bit for bit. */
 static int same_values(const GpbMaterial *m, const GpbMaterial *reference) {
