@@ -16,6 +16,14 @@ pub fn scratch_dir(tag: &str) -> PathBuf {
     dir
 }
 
+/// The repository's root folder (the tests crate sits in it).
+pub fn repository_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("the tests crate sits in the repository")
+        .to_path_buf()
+}
+
 /// The NBRDF networks: `$GPBRDF_NBRDF_DIR`, else `shared/data/merl-nbrdf` beside the
 /// repository (`../shared`) or beside a folder above it. `None`, with a SKIPPED message, when the folder is absent; under `CI=true`
 /// (where the data is always present) a missing folder fails the test instead.

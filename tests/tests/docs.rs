@@ -7,15 +7,10 @@ use std::collections::BTreeSet;
 use std::fs;
 use std::path::{Path, PathBuf};
 
+use gpbrdf_tests::repository_root;
+
 /// Longest README.md, in lines.
 const README_MAX_LINES: usize = 250;
-
-fn repository_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("tests/ has a parent")
-        .to_path_buf()
-}
 
 /// The documents whose links are checked, as paths relative to the repository root.
 fn documents(root: &Path) -> Vec<PathBuf> {

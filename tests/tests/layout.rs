@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use gpbrdf_tests::layout::{
     code_only, crate_roots, cycles, files, long_files, module_graph, paths, MAX_LINES,
 };
+use gpbrdf_tests::repository_root;
 
 /// Every crate of the repository: the workspace's members, the no_std link check and the fuzz
 /// targets.
@@ -35,13 +36,6 @@ const STAGES: [&str; 9] = [
     "cli",
 ];
 
-fn repository() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("the tests crate sits in the repository")
-        .to_path_buf()
-}
-
 /// Every Rust source of a crate's targets (and, for gp-py, its Python files).
 fn sources(crate_dir: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
@@ -56,7 +50,7 @@ fn sources(crate_dir: &Path) -> Vec<PathBuf> {
 
 #[test]
 fn no_source_file_is_longer_than_500_lines() {
-    let root = repository();
+    let root = repository_root();
     let mut problems = Vec::new();
     let mut seen = 0;
     for name in CRATES {
@@ -77,7 +71,7 @@ fn no_source_file_is_longer_than_500_lines() {
 
 #[test]
 fn no_two_modules_of_one_crate_use_each_other() {
-    let root = repository();
+    let root = repository_root();
     let mut problems = Vec::new();
     let mut trees = 0;
     for name in CRATES {
@@ -106,7 +100,7 @@ fn stage(module: &str) -> Option<usize> {
 
 #[test]
 fn gp_train_stages_use_only_earlier_stages() {
-    let graph = module_graph(&repository().join("gp-train/src"));
+    let graph = module_graph(&repository_root().join("gp-train/src"));
     // The scanner sees what it should: a known use, across stages and within one.
     assert!(graph["cli::fit"].contains("fit"), "{:?}", graph["cli::fit"]);
     assert!(graph["fit::placement"].contains("fit::gram"));
