@@ -167,7 +167,7 @@ pub unsafe extern "C" fn gpb_material_new(
                 format!("{call}: latent point has a NaN or infinite coordinate"),
             );
         }
-        // SAFETY: NULL or readable for its struct_size by the contract.
+        // SAFETY: NULL or readable and initialised for its struct_size by the contract.
         let (options, bake) = match unsafe { read_options(call, opts) } {
             Ok(parsed) => parsed,
             Err(status) => return status,
