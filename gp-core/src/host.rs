@@ -13,6 +13,7 @@
 //!   its [`format::Header`]).
 //! - [`kriging_weights`] and [`nugget_bump`]: the weights a [`Material`] is made with, for a
 //!   trainer's leave-one-out or a report; [`Material::from_weights`] takes weights back.
+//!   [`predictive_variance`]: the GP's σ²(x), how far a point is from the data's support.
 //! - [`DataSpaceExt`]: the forward map `T(ρ)` into a model's data space and the choice of its
 //!   per-value scales, for a writer (lookups only map back, with [`DataSpace::to_physical`]).
 //! - [`ModelExt`]: the decoded header, precision and layout, for writers and reports, and
@@ -55,7 +56,7 @@ pub mod format {
 
 #[cfg(feature = "std")]
 pub use crate::atomic::write_atomically;
-pub use crate::kernel::{kriging_weights, nugget_bump};
+pub use crate::kernel::{kriging_weights, nugget_bump, predictive_variance};
 pub use crate::model::rows::ModelExt;
 pub use crate::space::DataSpaceExt;
 pub use crate::table::trilinear_blend;

@@ -56,6 +56,68 @@ pub fn nugget_bump(r2: f64, nearest2: f64) -> f64 {
 /// solve (a material at a training point reproduces it bit for bit). "x == x_i" allows f32
 /// rounding of each coordinate.
 pub fn kriging_weights(model: &Model<'_>, latent: &[f64], out: &mut [f64]) -> Result<(), Error> {
+    let n = model.material_count();
+    if let Covariance::AtTrainingPoint(i) = covariance_vector(model, latent, out)? {
+        out[..n].fill(0.0);
+        out[i] = 1.0;
+        return Ok(());
+    }
+    let out = &mut out[..n];
+    forward_solve(model, out);
+    // Backward: Lᵀ w = y.
+    for i in (0..n).rev() {
+        let mut s = out[i];
+        for j in i + 1..n {
+            s -= model.factor(j, i) * out[j];
+        }
+        out[i] = s / model.factor(i, i);
+    }
+    Ok(())
+}
+
+/// The GP's predictive variance at `latent`, relative to the prior's:
+/// `σ²(x) = c(x, x) − k(x)ᵀ K⁻¹ k(x)`, for the covariance with the nugget's bump
+/// (`c(x, x) = 1 + (δ + jitter) b(x)²`, [`nugget_bump`]), clamped at 0. It is 0 at a training
+/// point and tends to 1 far from all of them: where the data supports the manifold.
+/// `scratch` needs at least N elements.
+///
+/// ```
+/// # fn demo(model: &gp_core::Model<'_>) -> Result<(), gp_core::Error> {
+/// let mut scratch = vec![0.0; model.material_count()];
+/// let far = [100.0, -100.0]; // a d = 2 model
+/// let sigma2 = gp_core::host::predictive_variance(model, &far, &mut scratch)?;
+/// assert!((sigma2 - 1.0).abs() < 1e-12);
+/// # Ok(()) }
+/// ```
+pub fn predictive_variance(
+    model: &Model<'_>,
+    latent: &[f64],
+    scratch: &mut [f64],
+) -> Result<f64, Error> {
+    let prior = match covariance_vector(model, latent, scratch)? {
+        Covariance::AtTrainingPoint(_) => return Ok(0.0),
+        Covariance::Vector { prior } => prior,
+    };
+    let y = &mut scratch[..model.material_count()];
+    forward_solve(model, y);
+    let explained: f64 = y.iter().map(|v| v * v).sum();
+    Ok((prior - explained).max(0.0))
+}
+
+/// What [`covariance_vector`] found.
+enum Covariance {
+    /// `latent` is training point i (up to f32 rounding).
+    AtTrainingPoint(usize),
+    /// `out[..N]` holds k(x); `prior` is c(x, x).
+    Vector { prior: f64 },
+}
+
+/// k(x) into `out[..N]` with the nugget's bump, or the training point `latent` is.
+fn covariance_vector(
+    model: &Model<'_>,
+    latent: &[f64],
+    out: &mut [f64],
+) -> Result<Covariance, Error> {
     check_latent(model, latent)?;
     let n = model.material_count();
     if out.len() < n {
@@ -69,9 +131,7 @@ pub fn kriging_weights(model: &Model<'_>, latent: &[f64], out: &mut [f64]) -> Re
     for i in 0..n {
         let point = model.latent_point(i).unwrap_or_default();
         if same_point(&point, latent) {
-            out.fill(0.0);
-            out[i] = 1.0;
-            return Ok(());
+            return Ok(Covariance::AtTrainingPoint(i));
         }
         let r2: f64 = point
             .iter()
@@ -98,22 +158,21 @@ pub fn kriging_weights(model: &Model<'_>, latent: &[f64], out: &mut [f64]) -> Re
         })
         .fold(f64::INFINITY, f64::min);
     let h = model.header();
-    out[i] += (h.nugget + h.fit.jitter) * nugget_bump(r2, nearest2);
-    // Forward: L y = k.
-    for i in 0..n {
+    let bump = nugget_bump(r2, nearest2);
+    let delta = h.nugget + h.fit.jitter;
+    out[i] += delta * bump;
+    Ok(Covariance::Vector {
+        prior: 1.0 + delta * bump * bump,
+    })
+}
+
+/// Solves L y = k in place (L: the stored Cholesky factor of K).
+fn forward_solve(model: &Model<'_>, out: &mut [f64]) {
+    for i in 0..out.len() {
         let mut s = out[i];
         for j in 0..i {
             s -= model.factor(i, j) * out[j];
         }
         out[i] = s / model.factor(i, i);
     }
-    // Backward: Lᵀ w = y.
-    for i in (0..n).rev() {
-        let mut s = out[i];
-        for j in i + 1..n {
-            s -= model.factor(j, i) * out[j];
-        }
-        out[i] = s / model.factor(i, i);
-    }
-    Ok(())
 }

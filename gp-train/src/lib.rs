@@ -19,6 +19,7 @@
 //! - [`report`]: `bench` and `evaluate`, with their shared probe points and statistics;
 //!   what a renderer pays beyond lookups.
 //! - [`picture`]: sphere renders, the latent map, charts, PNG canvases.
+//! - `serve` (feature `serve`): the material explorer's HTTP server and its embedded page.
 //! - `cli` (feature `cli`): one module per command: its arguments, what it runs, what it prints;
 //!   the terminal progress bars.
 
@@ -34,6 +35,8 @@ pub mod progress;
 pub mod project;
 pub mod random;
 pub mod report;
+#[cfg(feature = "serve")]
+pub mod serve;
 pub mod synth;
 
 pub use error::{Error, Result};

@@ -24,7 +24,7 @@ const CRATES: [&str; 7] = [
 
 /// gp-train's stages in data-flow order; a stage may use earlier stages and the shared modules
 /// (`error`, `progress`, `random`) only.
-const STAGES: [&str; 9] = [
+const STAGES: [&str; 10] = [
     "io",
     "brdf",
     "synth",
@@ -33,14 +33,17 @@ const STAGES: [&str; 9] = [
     "project",
     "picture",
     "report",
+    "serve",
     "cli",
 ];
 
-/// Every Rust source of a crate's targets (and, for gp-py, its Python files).
+/// Every Rust source of a crate's targets (and, for gp-py, its Python files; for gp-train, the
+/// explorer page's scripts).
 fn sources(crate_dir: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
     for dir in ["src", "tests", "benches", "examples", "fuzz_targets"] {
         out.extend(files(&crate_dir.join(dir), "rs"));
+        out.extend(files(&crate_dir.join(dir), "js"));
     }
     if crate_dir.ends_with("gp-py") {
         out.extend(files(crate_dir, "py"));

@@ -52,10 +52,7 @@ pub fn bake(
         ..Default::default()
     };
     with_material(path, &parse_latent(latent)?, options, |m| {
-        let mut values = vec![0.0f32; m.baked_len()];
-        m.bake(&mut values)
-            .map_err(|e| Error::core(path.display(), e))?;
-        MerlFile::from_physical(m.model().table_shape(), &values)?.write(out_path)?;
+        MerlFile::baked(m, &path.display().to_string())?.write(out_path)?;
         report(
             out,
             format_args!(

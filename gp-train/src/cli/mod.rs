@@ -30,6 +30,8 @@ pub mod path;
 pub mod progress;
 pub mod project;
 pub mod render;
+#[cfg(feature = "serve")]
+pub mod serve;
 pub mod synth;
 
 /// The `gp-train` command line.
@@ -90,6 +92,10 @@ pub enum Command {
     /// The main job on the built-in synthetic database: synthesise, fit d = 2, evaluate, bake, draw
     /// the map and a path, in the default space and in the paper's linear space.
     Demo(demo::Args),
+    /// Serve the material explorer: a web page for browsing a model's material space
+    /// (loopback only unless --host says otherwise).
+    #[cfg(feature = "serve")]
+    Serve(serve::Args),
 }
 
 /// Runs a parsed command line, writing its report to `out`.
@@ -112,5 +118,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         Command::Inspect(a) => inspect::run(a, out),
         Command::Project(a) => project::run(a, &progress, out),
         Command::Demo(a) => demo::run(a, &progress, out),
+        #[cfg(feature = "serve")]
+        Command::Serve(a) => serve::run(a, out),
     }
 }

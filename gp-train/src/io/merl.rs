@@ -107,6 +107,14 @@ impl MerlFile {
         )
     }
 
+    /// The material `m` baked (every kept row, clamped as its options say) as a MERL table;
+    /// `context` names the model in errors. What `gp-train bake` writes.
+    pub fn baked<const M: usize>(m: &gp_core::Material<'_, M>, context: &str) -> Result<Self> {
+        let mut values = vec![0.0f32; m.baked_len()];
+        m.bake(&mut values).map_err(|e| Error::core(context, e))?;
+        Self::from_physical(m.model().table_shape(), &values)
+    }
+
     /// Parses a `.binary` file held in memory; `path` is used in error messages only.
     pub fn parse(bytes: &[u8], path: &Path) -> Result<Self> {
         let header: [u8; 12] = bytes

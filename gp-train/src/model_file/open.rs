@@ -15,17 +15,34 @@ use gp_core::{Material, MaterialOptions, Model};
 
 use crate::error::{Error, Result};
 
-/// The bytes of a model file: mapped, or read where mapping is refused.
+/// The bytes of a model file: mapped, or read where mapping is refused. [`with_model`] holds
+/// one for a command; the explorer's server holds one while it serves.
+pub struct ModelFile(ModelBytes);
+
 enum ModelBytes {
     Mapped(memmap2::Mmap),
     Read(Vec<u8>),
 }
 
+impl ModelFile {
+    /// Maps (or reads) the file at `path` and validates it as a model once.
+    pub fn open(path: &Path) -> Result<Self> {
+        let file = Self(ModelBytes::open(path)?);
+        Model::from_bytes(file.bytes()).map_err(|e| Error::core(path.display(), e))?;
+        Ok(file)
+    }
+
+    /// The file's bytes.
+    pub fn bytes(&self) -> &[u8] {
+        self.0.bytes()
+    }
+}
+
 impl ModelBytes {
     fn open(path: &Path) -> Result<Self> {
         let file = File::open(path).map_err(|e| Error::read(path, e))?;
-        // SAFETY: the map is read-only and private and lives only for one command, inside
-        // `with_model`. Every file gp-train writes is written to a temporary and renamed into
+        // SAFETY: the map is read-only and private and lives as long as its owner: one command
+        // inside `with_model`, or one server (`ModelFile`). Every file gp-train writes is written to a temporary and renamed into
         // place, which leaves an existing map on the old file intact, so gp-train never changes a
         // mapped file; as for the C API's `gpb_model_open`, another process rewriting the file in
         // place meanwhile is outside the contract (docs/CLI.md, "Conventions").

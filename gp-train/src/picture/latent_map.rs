@@ -41,40 +41,13 @@ impl MapPlane {
                 principal: false,
             };
         }
-        let n = points.len().max(1) as f64;
-        let origin: Vec<f64> = (0..d)
-            .map(|k| points.iter().map(|p| p[k]).sum::<f64>() / n)
-            .collect();
-        let covariance = DMatrix::from_fn(d, d, |a, b| {
-            points
-                .iter()
-                .map(|p| (p[a] - origin[a]) * (p[b] - origin[b]))
-                .sum::<f64>()
-                / n
-        });
-        let eigen = SymmetricEigen::new(covariance);
-        let mut order: Vec<usize> = (0..d).collect();
-        order.sort_by(|&a, &b| eigen.eigenvalues[b].total_cmp(&eigen.eigenvalues[a]));
-        let axis = |k: usize| {
-            let v: Vec<f64> = eigen
-                .eigenvectors
-                .column(order[k])
-                .iter()
-                .copied()
-                .collect();
-            // Eigenvectors have no sign; make the largest component positive so the map is
-            // the same on every machine.
-            let big = v
-                .iter()
-                .copied()
-                .fold(0.0f64, |m, x| if x.abs() > m.abs() { x } else { m });
-            v.iter()
-                .map(|x| if big < 0.0 { -x } else { *x })
-                .collect::<Vec<f64>>()
-        };
+        let PrincipalAxes { center, mut axes } = principal_axes(points);
+        axes.truncate(2);
+        let second = axes.pop().unwrap_or_else(|| vec![0.0; d]);
+        let first = axes.pop().unwrap_or_else(|| unit(0));
         MapPlane {
-            origin,
-            axes: [axis(0), axis(1)],
+            origin: center,
+            axes: [first, second],
             principal: true,
         }
     }
@@ -98,6 +71,48 @@ impl MapPlane {
             .map(|k| self.origin[k] + u * self.axes[0][k] + v * self.axes[1][k])
             .collect()
     }
+}
+
+/// The principal axes of a set of latent points: their mean and the eigenvectors of their
+/// covariance, largest variance first, each signed so that its largest component is positive
+/// (eigenvectors have no sign; this makes the axes the same on every machine).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PrincipalAxes {
+    /// The mean point.
+    pub center: Vec<f64>,
+    /// d orthonormal directions, largest variance first.
+    pub axes: Vec<Vec<f64>>,
+}
+
+/// The [`PrincipalAxes`] of `points` (each of length d ≥ 1).
+pub fn principal_axes(points: &[Vec<f64>]) -> PrincipalAxes {
+    let d = points.first().map_or(1, Vec::len).max(1);
+    let n = points.len().max(1) as f64;
+    let center: Vec<f64> = (0..d)
+        .map(|k| points.iter().map(|p| p[k]).sum::<f64>() / n)
+        .collect();
+    let covariance = DMatrix::from_fn(d, d, |a, b| {
+        points
+            .iter()
+            .map(|p| (p[a] - center[a]) * (p[b] - center[b]))
+            .sum::<f64>()
+            / n
+    });
+    let eigen = SymmetricEigen::new(covariance);
+    let mut order: Vec<usize> = (0..d).collect();
+    order.sort_by(|&a, &b| eigen.eigenvalues[b].total_cmp(&eigen.eigenvalues[a]));
+    let axes = order
+        .iter()
+        .map(|&k| {
+            let v: Vec<f64> = eigen.eigenvectors.column(k).iter().copied().collect();
+            let big = v
+                .iter()
+                .copied()
+                .fold(0.0f64, |m, x| if x.abs() > m.abs() { x } else { m });
+            v.iter().map(|x| if big < 0.0 { -x } else { *x }).collect()
+        })
+        .collect();
+    PrincipalAxes { center, axes }
 }
 
 /// How the map is drawn.

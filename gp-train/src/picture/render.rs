@@ -396,22 +396,45 @@ pub fn tone_map(radiance: &[[f64; 3]]) -> Vec<u8> {
 
 /// Writes 8-bit RGB pixels as a PNG, atomically.
 pub fn write_png(path: &Path, width: usize, height: usize, rgb: &[u8]) -> Result<()> {
+    check_image(width, height, rgb)?;
+    write_atomically(path, |out| {
+        encode_png_to(BufWriter::new(out), width, height, rgb)
+    })
+}
+
+/// The PNG file [`write_png`] writes, in memory (what the explorer serves).
+pub fn encode_png(width: usize, height: usize, rgb: &[u8]) -> Result<Vec<u8>> {
+    check_image(width, height, rgb)?;
+    let mut bytes = Vec::new();
+    encode_png_to(&mut bytes, width, height, rgb)
+        .map_err(|e| Error::InvalidArgument(e.to_string()))?;
+    Ok(bytes)
+}
+
+fn check_image(width: usize, height: usize, rgb: &[u8]) -> Result<()> {
     if rgb.len() != width * height * 3 {
         return Err(Error::InvalidArgument(format!(
             "image is {width}x{height} but holds {} bytes",
             rgb.len()
         )));
     }
-    write_atomically(path, |out| {
-        let mut encoder = png::Encoder::new(BufWriter::new(out), width as u32, height as u32);
-        encoder.set_color(png::ColorType::Rgb);
-        encoder.set_depth(png::BitDepth::Eight);
-        let mut writer = encoder.write_header().map_err(std::io::Error::other)?;
-        writer
-            .write_image_data(rgb)
-            .map_err(std::io::Error::other)?;
-        writer.finish().map_err(std::io::Error::other)
-    })
+    Ok(())
+}
+
+fn encode_png_to(
+    out: impl std::io::Write,
+    width: usize,
+    height: usize,
+    rgb: &[u8],
+) -> std::io::Result<()> {
+    let mut encoder = png::Encoder::new(out, width as u32, height as u32);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header().map_err(std::io::Error::other)?;
+    writer
+        .write_image_data(rgb)
+        .map_err(std::io::Error::other)?;
+    writer.finish().map_err(std::io::Error::other)
 }
 
 /// Renders the model's material at `latent` (every row up to

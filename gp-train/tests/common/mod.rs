@@ -2,6 +2,11 @@
 
 #![allow(dead_code)]
 
+pub mod http;
+pub mod png;
+pub mod server;
+pub mod webdriver;
+
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
