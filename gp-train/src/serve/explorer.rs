@@ -264,11 +264,8 @@ impl Explorer {
 
     /// `Σ min(ρ,0)² cc / Σ ρ² cc` over (an even stride of) at most `bins` valid bins, unclamped.
     pub(super) fn negative_energy(&self, latent: &[f64], bins: usize) -> Result<f64, ApiError> {
-        let unclamped = MaterialOptions {
-            clamp_negative: false,
-            ..Default::default()
-        };
-        self.with_material(latent, unclamped, |m| {
+        // `bin_value` is the interpolated value itself, before any clamping.
+        self.with_material(latent, MaterialOptions::default(), |m| {
             let model = m.model();
             let shape = model.table_shape();
             let valid = model.header().valid_bins.max(1) as usize;

@@ -169,7 +169,9 @@ impl AllowedHosts {
 
     fn check(&self, host: Option<&HeaderValue>) -> std::result::Result<(), ApiError> {
         let Some(host) = host else {
-            return Err(ApiError::bad_request("host: the Host header is missing".into()));
+            return Err(ApiError::bad_request(
+                "host: the Host header is missing".into(),
+            ));
         };
         let Some(allowed) = &self.0 else {
             return Ok(());

@@ -29,7 +29,17 @@ fn render_bake_and_project_answer_what_the_command_line_writes() {
         assert_eq!(served.header("content-type"), Some("image/png"));
         let (w, cli_pixels) = pixels(&std::fs::read(&png_path).unwrap());
         assert_eq!(w, 40);
-        assert_eq!(pixels(&served.body).1, cli_pixels, "render at point {k}");
+        let served_pixels = pixels(&served.body).1;
+        let differing = served_pixels
+            .iter()
+            .zip(&cli_pixels)
+            .filter(|(a, b)| a != b)
+            .count();
+        assert!(
+            served_pixels.len() == cli_pixels.len() && differing == 0,
+            "render at point {k}: {differing} of {} values differ from gp-train render's",
+            cli_pixels.len()
+        );
         // Bake.
         let baked = f.dir.join(format!("cli-{k}.binary"));
         common::ok(&["bake", m, &latent_arg, "--out", baked.to_str().unwrap()]);
@@ -60,4 +70,3 @@ fn render_bake_and_project_answer_what_the_command_line_writes() {
         assert_eq!(ok(served).json(), expected, "project at point {k}");
     }
 }
-

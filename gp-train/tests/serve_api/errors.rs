@@ -193,4 +193,3 @@ fn tables_shape(tables: &Path) -> gp_core::TableShape {
         .unwrap();
     MerlFile::read_shape(&first).unwrap()
 }
-

@@ -172,4 +172,3 @@ fn albedo_and_lobe_at_a_training_point_are_its_input_table_s() {
         }
     }
 }
-

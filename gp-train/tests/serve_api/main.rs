@@ -2,12 +2,12 @@
 //! independent truth: a dense f64 recomputation of the GP from the latent points (weights, σ),
 //! the input MERL files themselves (albedo, lobe at a training point), and every call's errors.
 
+mod commands;
 #[path = "../common/mod.rs"]
 mod common;
 mod errors;
 mod gp;
 mod plausibility;
-mod commands;
 
 use std::path::{Path, PathBuf};
 
@@ -130,4 +130,3 @@ pub(crate) fn nugget(model: &Path) -> f64 {
     );
     v["nugget"].as_f64().unwrap()
 }
-

@@ -129,4 +129,3 @@ fn negative_energy_is_the_linear_models_own_negative_share_and_zero_in_softplus(
     .json();
     assert_eq!(m["negative_energy"].as_f64(), Some(0.0));
 }
-
