@@ -72,8 +72,10 @@ pub fn serve(
         let bound = listener
             .local_addr()
             .map_err(|e| Error::InvalidArgument(format!("{address}: {e}")))?;
+        let terminated = termination()?;
         ready(bound)?;
-        accept_until_terminated(listener, router(state, AllowedHosts::for_address(bound))).await;
+        let app = router(state, AllowedHosts::for_address(bound));
+        accept_until_terminated(listener, app, terminated).await;
         Ok(())
     });
     let _ = std::fs::remove_dir_all(&upload_dir);
@@ -84,13 +86,16 @@ pub fn serve(
 /// requests in flight finish (at most [`SHUTDOWN_GRACE`]). A connection whose request headers
 /// take longer than [`HEADER_TIMEOUT`] is closed; at most [`MAX_CONNECTIONS`] are open at once
 /// (further ones wait to be accepted).
-async fn accept_until_terminated(listener: tokio::net::TcpListener, app: Router) {
+async fn accept_until_terminated(
+    listener: tokio::net::TcpListener,
+    app: Router,
+    terminated: impl std::future::Future<Output = ()>,
+) {
     let mut http = hyper::server::conn::http1::Builder::new();
     http.timer(hyper_util::rt::TokioTimer::new())
         .header_read_timeout(HEADER_TIMEOUT);
     let graceful = hyper_util::server::graceful::GracefulShutdown::new();
     let open = Arc::new(Semaphore::new(MAX_CONNECTIONS));
-    let terminated = termination();
     tokio::pin!(terminated);
     loop {
         let slot = tokio::select! {
@@ -123,27 +128,29 @@ async fn accept_until_terminated(listener: tokio::net::TcpListener, app: Router)
     let _ = tokio::time::timeout(SHUTDOWN_GRACE, graceful.shutdown()).await;
 }
 
-/// SIGINT or SIGTERM.
-async fn termination() {
-    let interrupt = tokio::signal::ctrl_c();
+/// SIGINT or SIGTERM, listened for from the moment this is made (before the address is
+/// printed, so that a signal sent as soon as it is read is never the default one that kills).
+fn termination() -> Result<impl std::future::Future<Output = ()>> {
+    let listen =
+        |e: std::io::Error| Error::InvalidArgument(format!("cannot listen for signals: {e}"));
     #[cfg(unix)]
     {
         use tokio::signal::unix::{signal, SignalKind};
-        match signal(SignalKind::terminate()) {
-            Ok(mut term) => {
-                tokio::select! {
-                    _ = interrupt => {}
-                    _ = term.recv() => {}
-                }
+        let mut interrupt = signal(SignalKind::interrupt()).map_err(listen)?;
+        let mut term = signal(SignalKind::terminate()).map_err(listen)?;
+        Ok(async move {
+            tokio::select! {
+                _ = interrupt.recv() => {}
+                _ = term.recv() => {}
             }
-            Err(_) => {
-                let _ = interrupt.await;
-            }
-        }
+        })
     }
     #[cfg(not(unix))]
     {
-        let _ = interrupt.await;
+        let _ = listen;
+        Ok(async {
+            let _ = tokio::signal::ctrl_c().await;
+        })
     }
 }
 
