@@ -92,6 +92,18 @@ struct Reader<'a> {
 }
 
 impl Reader<'_> {
+    /// The error for a response not complete by the deadline, with what arrived.
+    fn timed_out(&self) -> std::io::Error {
+        std::io::Error::new(
+            ErrorKind::TimedOut,
+            format!(
+                "no complete response before the deadline ({} bytes so far: {:?})",
+                self.buf.len(),
+                String::from_utf8_lossy(&self.buf[..self.buf.len().min(400)])
+            ),
+        )
+    }
+
     /// Reads more bytes into `buf`; false at the end of the stream.
     fn fill(&mut self) -> std::io::Result<bool> {
         if self.eof {
@@ -99,14 +111,7 @@ impl Reader<'_> {
         }
         let left = self.deadline.saturating_duration_since(Instant::now());
         if left.is_zero() {
-            return Err(std::io::Error::new(
-                ErrorKind::TimedOut,
-                format!(
-                    "no complete response before the deadline ({} bytes so far: {:?})",
-                    self.buf.len(),
-                    String::from_utf8_lossy(&self.buf[..self.buf.len().min(400)])
-                ),
-            ));
+            return Err(self.timed_out());
         }
         self.stream.set_read_timeout(Some(left))?;
         let mut chunk = [0u8; 64 * 1024];
@@ -122,14 +127,7 @@ impl Reader<'_> {
                 }
                 Err(e) if e.kind() == ErrorKind::Interrupted => continue,
                 Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {
-                    return Err(std::io::Error::new(
-                        ErrorKind::TimedOut,
-                        format!(
-                            "no complete response before the deadline ({} bytes so far: {:?})",
-                            self.buf.len(),
-                            String::from_utf8_lossy(&self.buf[..self.buf.len().min(400)])
-                        ),
-                    ))
+                    return Err(self.timed_out())
                 }
                 // A reset after the server's answer: what arrived is the response.
                 Err(e) if e.kind() == ErrorKind::ConnectionReset && !self.buf.is_empty() => {
