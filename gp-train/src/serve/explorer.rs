@@ -227,14 +227,20 @@ impl Explorer {
             interpolation: Interpolation::Trilinear,
             ..Default::default()
         };
-        let (albedo, error_bound_max) = self.with_material(latent, looked_up, |m| {
-            let albedo = angles
-                .iter()
-                .map(|t| directional_albedo(m, t.to_radians(), ALBEDO_QUADRATURE))
-                .collect();
-            Ok((albedo, m.error_bound_max()))
-        })?;
-        let negative_energy = self.negative_energy(latent, MATERIAL_ENERGY_BINS)?;
+        // One material for the albedo (looked up as a renderer does) and the negative energy
+        // (`bin_value` is unclamped whatever the options).
+        let (albedo, negative_energy, error_bound_max) =
+            self.with_material(latent, looked_up, |m| {
+                let albedo = angles
+                    .iter()
+                    .map(|t| directional_albedo(m, t.to_radians(), ALBEDO_QUADRATURE))
+                    .collect();
+                Ok((
+                    albedo,
+                    negative_energy_share(m, MATERIAL_ENERGY_BINS),
+                    m.error_bound_max(),
+                ))
+            })?;
         Ok(MaterialReport {
             latent: latent.to_vec(),
             sigma,
@@ -262,27 +268,10 @@ impl Explorer {
             .map_err(|e| ApiError::bad_request(format!("latent: {e}")))
     }
 
-    /// `Σ min(ρ,0)² cc / Σ ρ² cc` over (an even stride of) at most `bins` valid bins, unclamped.
+    /// [`negative_energy_share`] of the material at `latent`.
     pub(super) fn negative_energy(&self, latent: &[f64], bins: usize) -> Result<f64, ApiError> {
-        // `bin_value` is the interpolated value itself, before any clamping.
         self.with_material(latent, MaterialOptions::default(), |m| {
-            let model = m.model();
-            let shape = model.table_shape();
-            let valid = model.header().valid_bins.max(1) as usize;
-            let stride = valid.div_ceil(bins).max(1);
-            let (mut negative, mut total) = (0.0, 0.0);
-            for b in (0..shape.bins())
-                .filter(|&b| model.is_valid_bin(b))
-                .step_by(stride)
-            {
-                let Some(rho) = m.bin_value(b) else { continue };
-                let cc = cosine_weight(shape, b);
-                for v in rho {
-                    total += v * v * cc;
-                    negative += v.min(0.0).powi(2) * cc;
-                }
-            }
-            Ok(if total > 0.0 { negative / total } else { 0.0 })
+            Ok(negative_energy_share(m, bins))
         })
     }
 
@@ -403,6 +392,32 @@ impl Explorer {
                 rgb,
             })
         })
+    }
+}
+
+/// `Σ min(ρ,0)² cc / Σ ρ² cc` over (an even stride of) at most `bins` valid bins of `m`,
+/// unclamped (`bin_value` is the interpolated value itself, before any clamping).
+fn negative_energy_share(m: &Material<'_, EXACT_CAPACITY>, bins: usize) -> f64 {
+    let model = m.model();
+    let shape = model.table_shape();
+    let valid = model.header().valid_bins.max(1) as usize;
+    let stride = valid.div_ceil(bins).max(1);
+    let (mut negative, mut total) = (0.0, 0.0);
+    for b in (0..shape.bins())
+        .filter(|&b| model.is_valid_bin(b))
+        .step_by(stride)
+    {
+        let Some(rho) = m.bin_value(b) else { continue };
+        let cc = cosine_weight(shape, b);
+        for v in rho {
+            total += v * v * cc;
+            negative += v.min(0.0).powi(2) * cc;
+        }
+    }
+    if total > 0.0 {
+        negative / total
+    } else {
+        0.0
     }
 }
 
