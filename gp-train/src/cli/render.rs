@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use gp_core::{Interpolation, MaterialOptions, TableBrdf};
 
-use crate::cli::args::parse_latent;
+use crate::cli::args::{parse_latent, parse_vec3};
 use crate::cli::args::{InterpArg, SamplingArg};
 use crate::cli::output::report;
 use crate::error::{Error, Result};
@@ -17,8 +17,10 @@ use crate::io::merl::MerlFile;
 use crate::io::npy::encode_npy_f32;
 use crate::model_file::open::{with_material, with_model};
 use crate::picture::attached_images::{compare_attachment, comparison_strip, training_images};
+use crate::picture::camera::Orbit;
+use crate::picture::environments;
 use crate::picture::render::{
-    render_with, tone_map, write_png, Environment, EnvironmentSampling, View,
+    render_with, tone_map, write_png, Environment, EnvironmentSampling, Light, View,
 };
 
 /// `gp-train render`.
@@ -58,10 +60,42 @@ pub struct Args {
     /// Lookup mode.
     #[arg(long, value_enum, default_value = "trilinear")]
     pub interp: InterpArg,
-    /// Environment light: a latitude-longitude PNG (top row = up), added to the studio lights.
+    /// Environment light, added to the lights: a built-in one (sky, dome) or a latitude-longitude
+    /// PNG (top row = up).
+    #[arg(long, value_name = "sky|dome|FILE.png")]
+    pub environment: Option<String>,
+    /// A directional light towards x,y,z (world frame: +y up, +z towards the camera), replacing
+    /// the studio lights; repeatable.
+    #[arg(
+        long,
+        value_name = "X,Y,Z",
+        allow_hyphen_values = true,
+        conflicts_with = "no_lights"
+    )]
+    pub light: Vec<String>,
+    /// Irradiance at normal incidence of each --light (the studio key light's by default).
+    #[arg(long, value_name = "E", default_value_t = 3.0, requires = "light")]
+    pub light_irradiance: f64,
+    /// No directional lights: the environment alone.
     #[arg(long)]
-    pub environment: Option<PathBuf>,
-    /// Radiance of a white environment texel.
+    pub no_lights: bool,
+    /// Orbit the camera around +y by this many degrees (positive: to the right, towards +x).
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    pub camera_azimuth: f64,
+    /// Raise the camera by this many degrees (−89 to 89).
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    pub camera_elevation: f64,
+    /// Radiance multiplier of the environment (a PNG's white texel; a built-in's own values).
     #[arg(long, default_value_t = 1.0)]
     pub environment_scale: f64,
     /// Environment directions per axis per sub-pixel (n x n strata).
@@ -85,8 +119,12 @@ pub fn run(a: Args, out: &mut dyn Write) -> Result<()> {
             ))
         }
     };
-    let environment = a.environment.map(|path| EnvironmentLight {
-        path,
+    let lighting = Lighting {
+        lights: lights_of(&a.light, a.light_irradiance, a.no_lights)?,
+        orbit: Orbit::new(a.camera_azimuth, a.camera_elevation)?,
+    };
+    let environment = a.environment.map(|source| EnvironmentLight {
+        source: EnvironmentSource::parse(&source),
         scale: a.environment_scale,
         samples: a.environment_samples,
         sampling: a.sampling.into(),
@@ -103,8 +141,92 @@ pub fn run(a: Args, out: &mut dyn Write) -> Result<()> {
         a.size,
         a.interp.into(),
         environment.as_ref(),
+        &lighting,
         out,
     )
+}
+
+/// `--light`, `--light-irradiance` and `--no-lights` as lights: `None` for the studio lights.
+fn lights_of(light: &[String], irradiance: f64, none: bool) -> Result<Option<Vec<Light>>> {
+    if none {
+        return Ok(Some(Vec::new()));
+    }
+    if light.is_empty() {
+        return Ok(None);
+    }
+    if !(irradiance.is_finite() && irradiance >= 0.0) {
+        return Err(Error::InvalidArgument(format!(
+            "--light-irradiance {irradiance} must be finite and non-negative"
+        )));
+    }
+    light
+        .iter()
+        .map(|text| {
+            let v = parse_vec3(text).map_err(|_| {
+                Error::InvalidArgument(format!("--light {text:?}: expected three numbers x,y,z"))
+            })?;
+            let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            if !(l.is_finite() && l > 0.0) {
+                return Err(Error::InvalidArgument(format!(
+                    "--light {text:?}: the direction must be finite and not zero"
+                )));
+            }
+            Ok(Light {
+                direction: v.map(|x| x / l),
+                irradiance,
+            })
+        })
+        .collect::<Result<Vec<_>>>()
+        .map(Some)
+}
+
+/// The directional lights and the camera of a render.
+#[derive(Clone, Debug, Default)]
+pub struct Lighting {
+    /// The lights (world frame); `None`: the studio lights
+    /// ([`studio_lights`](crate::picture::render::studio_lights)).
+    pub lights: Option<Vec<Light>>,
+    /// The camera: the lights and the environment are turned into its frame.
+    pub orbit: Orbit,
+}
+
+/// Where an environment comes from: `--environment`'s value.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum EnvironmentSource {
+    /// A built-in one ([`environments::by_name`]).
+    Builtin(String),
+    /// A latitude–longitude PNG.
+    Png(PathBuf),
+}
+
+impl EnvironmentSource {
+    /// A built-in's name ([`environments::NAMES`]) is that environment; anything else is a PNG's
+    /// path (write `./sky` for a file named `sky`).
+    pub fn parse(text: &str) -> Self {
+        if environments::NAMES.contains(&text) {
+            EnvironmentSource::Builtin(text.to_string())
+        } else {
+            EnvironmentSource::Png(PathBuf::from(text))
+        }
+    }
+
+    /// The environment, scaled by `scale`.
+    pub fn load(&self, scale: f64) -> Result<Environment> {
+        match self {
+            EnvironmentSource::Png(path) => Environment::read_png(path, scale),
+            EnvironmentSource::Builtin(name) => {
+                if !scale.is_finite() || scale < 0.0 {
+                    return Err(Error::InvalidArgument(format!(
+                        "--environment-scale {scale} must be finite and non-negative"
+                    )));
+                }
+                let env = environments::by_name(name).ok_or_else(|| {
+                    Error::InvalidArgument(format!("--environment {name:?}: no such built-in"))
+                })?;
+                Ok(if scale == 1.0 { env } else { env.scaled(scale) })
+            }
+        }
+    }
 }
 
 /// Where a render goes and how it reads the material.
@@ -133,9 +255,9 @@ pub enum RenderSource<'a> {
 /// Image-based light for `gp-train render`.
 #[derive(Clone, Debug)]
 pub struct EnvironmentLight {
-    /// A latitude–longitude PNG.
-    pub path: PathBuf,
-    /// Radiance multiplier for its decoded [0, 1] texels.
+    /// A built-in environment or a latitude–longitude PNG.
+    pub source: EnvironmentSource,
+    /// Radiance multiplier (for a PNG, of its decoded [0, 1] texels).
     pub scale: f64,
     /// Directions per axis per sub-pixel.
     pub samples: usize,
@@ -143,13 +265,14 @@ pub struct EnvironmentLight {
     pub sampling: EnvironmentSampling,
 }
 
-/// Renders a sphere of `source` to the outputs.
+/// Renders a sphere of `source` to the outputs, lit by `lighting` and `environment`.
 pub fn render(
     source: RenderSource<'_>,
     outputs: &RenderOutputs<'_>,
     size: usize,
     interp: Interpolation,
     environment: Option<&EnvironmentLight>,
+    lighting: &Lighting,
     out: &mut dyn Write,
 ) -> Result<()> {
     if !(8..=4096).contains(&size) {
@@ -161,6 +284,12 @@ pub fn render(
         size,
         ..Default::default()
     };
+    if let Some(lights) = &lighting.lights {
+        view.lights = lights.clone();
+    }
+    if !lighting.orbit.is_identity() {
+        view.lights = lighting.orbit.lights(&view.lights);
+    }
     if let Some(env) = environment {
         if !(1..=64).contains(&env.samples) {
             return Err(Error::InvalidArgument(format!(
@@ -168,7 +297,8 @@ pub fn render(
                 env.samples
             )));
         }
-        view.environment = Some(Arc::new(Environment::read_png(&env.path, env.scale)?));
+        let world = env.source.load(env.scale)?;
+        view.environment = Some(Arc::new(lighting.orbit.environment(world)));
         view.environment_samples = env.samples;
     }
     let sampling = environment.map_or(EnvironmentSampling::Cosine, |e| e.sampling);

@@ -66,12 +66,16 @@ pub struct View {
 
 /// Light arriving from every direction, from a latitude–longitude image: row 0 is straight up
 /// (+y), the middle column looks away from the camera (−z). 8-bit sRGB pixels are decoded to
-/// linear radiance in [0, 1] and multiplied by `scale`.
+/// linear radiance in [0, 1] and multiplied by `scale`. [`rotated`](Environment::rotated) turns
+/// it with an orbiting camera.
 #[derive(Clone, Debug)]
 pub struct Environment {
     width: usize,
     height: usize,
     texels: Vec<[f64; 3]>,
+    /// World to render frame (rows: the render frame's axes in world coordinates); `None`: the
+    /// identity.
+    rotation: Option<[Vec3; 3]>,
 }
 
 /// The largest environment image accepted: 8192 × 4096 pixels.
@@ -84,6 +88,7 @@ impl Environment {
             width: 1,
             height: 1,
             texels: vec![radiance],
+            rotation: None,
         }
     }
 
@@ -100,7 +105,39 @@ impl Environment {
             width,
             height,
             texels,
+            rotation: None,
         })
+    }
+
+    /// Texels per row.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Rows.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// The linear texels, row-major, top row (+y) first.
+    pub fn texels(&self) -> &[[f64; 3]] {
+        &self.texels
+    }
+
+    /// The same environment with every texel multiplied by `scale`.
+    pub fn scaled(mut self, scale: f64) -> Self {
+        for t in &mut self.texels {
+            *t = t.map(|v| v * scale);
+        }
+        self
+    }
+
+    /// The same environment seen in a rotated frame: `world_to_render`'s rows are the render
+    /// frame's axes in world coordinates, and [`radiance`](Self::radiance) of a render-frame
+    /// direction w reads the texel of the world direction `world_to_renderᵀ · w`.
+    pub fn rotated(mut self, world_to_render: [Vec3; 3]) -> Self {
+        self.rotation = Some(world_to_render);
+        self
     }
 
     /// An environment of `width × height` texels whose radiance is `f(elevation, azimuth)` at
@@ -166,8 +203,13 @@ impl Environment {
         Environment::from_texels(width, height, texels)
     }
 
-    /// Radiance arriving from world direction `w` (unit), nearest texel.
+    /// Radiance arriving from direction `w` (unit; the render frame, which is the world frame
+    /// unless [`rotated`](Self::rotated)), nearest texel.
     pub fn radiance(&self, w: Vec3) -> [f64; 3] {
+        let w = match &self.rotation {
+            Some(r) => [0, 1, 2].map(|k| r[0][k] * w[0] + r[1][k] * w[1] + r[2][k] * w[2]),
+            None => w,
+        };
         let theta = w[1].clamp(-1.0, 1.0).acos();
         let phi = w[0].atan2(-w[2]);
         let u = (phi / std::f64::consts::TAU + 0.5) * self.width as f64;

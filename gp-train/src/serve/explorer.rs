@@ -173,6 +173,7 @@ impl Explorer {
             "space": space_name(model.space()),
             "space_detail": format!("{:?}", model.space()),
             "attachments": attachments,
+            "environments": crate::picture::environments::NAMES,
             "center": self.axes.center,
             "principal_axes": self.axes.axes,
             "limits": {

@@ -17,10 +17,12 @@ use tokio::sync::Semaphore;
 
 use crate::error::{Error, Result};
 use crate::serve::explorer::{Explorer, MAX_RENDER_SIZE};
+use crate::serve::hosts::{check_host, AllowedHosts};
 use crate::serve::layers::Layer;
 use crate::serve::page;
 use crate::serve::pool::Pool;
 use crate::serve::query::Query;
+use crate::serve::table::{environment_texels, parse_resolution, Encoding};
 use crate::serve::{ApiError, ServeOptions};
 
 /// How long a request body may take to arrive, whole.
@@ -154,58 +156,6 @@ fn termination() -> Result<impl std::future::Future<Output = ()>> {
     }
 }
 
-/// The `Host` values a request may carry: with a loopback bind, only the names of that address
-/// (so that a web page whose domain rebinds to 127.0.0.1 cannot read the model); any when the
-/// user bound another address.
-#[derive(Clone, Debug)]
-struct AllowedHosts(Option<Vec<String>>);
-
-impl AllowedHosts {
-    fn for_address(bound: SocketAddr) -> Self {
-        if !bound.ip().is_loopback() {
-            return AllowedHosts(None);
-        }
-        let port = bound.port();
-        AllowedHosts(Some(vec![
-            bound.to_string(),
-            format!("localhost:{port}"),
-            format!("127.0.0.1:{port}"),
-            format!("[::1]:{port}"),
-        ]))
-    }
-
-    fn check(&self, host: Option<&HeaderValue>) -> std::result::Result<(), ApiError> {
-        let Some(host) = host else {
-            return Err(ApiError::bad_request(
-                "host: the Host header is missing".into(),
-            ));
-        };
-        let Some(allowed) = &self.0 else {
-            return Ok(());
-        };
-        let host = host.to_str().unwrap_or("");
-        if allowed.iter().any(|a| a.eq_ignore_ascii_case(host)) {
-            Ok(())
-        } else {
-            Err(ApiError::bad_request(format!(
-                "host: {host:?} is not this server's address ({})",
-                allowed[0]
-            )))
-        }
-    }
-}
-
-async fn check_host(
-    State(allowed): State<AllowedHosts>,
-    request: Request,
-    next: axum::middleware::Next,
-) -> Response {
-    match allowed.check(request.headers().get(header::HOST)) {
-        Ok(()) => next.run(request).await,
-        Err(e) => e.into_response(),
-    }
-}
-
 fn router(state: Arc<AppState>, hosts: AllowedHosts) -> Router {
     Router::new()
         .route("/api/model", get(model).fallback(wrong_method))
@@ -215,6 +165,8 @@ fn router(state: Arc<AppState>, hosts: AllowedHosts) -> Router {
         .route("/api/lobe", get(lobe).fallback(wrong_method))
         .route("/api/field", get(field).fallback(wrong_method))
         .route("/api/project", post(project).fallback(wrong_method))
+        .route("/api/table", get(table).fallback(wrong_method))
+        .route("/api/environment", get(environment).fallback(wrong_method))
         .fallback(asset)
         .with_state(state)
         .layer(axum::middleware::from_fn_with_state(hosts, check_host))
@@ -345,6 +297,64 @@ async fn bake(State(s): Shared, uri: Uri) -> Response {
         "application/octet-stream",
         Some("gpbrdf-material.binary".into()),
     )
+}
+
+/// Binary bytes and the two headers that describe them.
+type Binary = (Vec<u8>, [(&'static str, String); 2]);
+
+/// `application/octet-stream` bytes with the extra headers `headers`.
+fn binary_answer(result: std::result::Result<Binary, ApiError>) -> Response {
+    match result {
+        Ok((bytes, headers)) => {
+            let mut response = bytes_answer(Ok(bytes), "application/octet-stream", None);
+            for (name, value) in headers {
+                if let Ok(value) = HeaderValue::from_str(&value) {
+                    response.headers_mut().insert(name, value);
+                }
+            }
+            response
+        }
+        Err(e) => e.into_response(),
+    }
+}
+
+async fn table(State(s): Shared, uri: Uri) -> Response {
+    let run = async {
+        let (q, latent) = latent_query(&s, &uri, &["latent", "resolution", "encoding"])?;
+        let own = s.explorer.model()?.table_shape();
+        let shape = parse_resolution(q.text("resolution"), own).map_err(ApiError::bad_request)?;
+        let encoding = Encoding::parse(q.text("encoding")).map_err(ApiError::bad_request)?;
+        let explorer = s.explorer.clone();
+        let t = s
+            .pool
+            .run(move || explorer.table(&latent, shape, encoding))
+            .await?;
+        let shape = format!("{},{},{}", t.shape.theta_h, t.shape.theta_d, t.shape.phi_d);
+        Ok((
+            t.bytes,
+            [
+                ("x-table-shape", shape),
+                ("x-table-encoding", t.encoding.name().to_string()),
+            ],
+        ))
+    };
+    binary_answer(run.await)
+}
+
+async fn environment(uri: Uri) -> Response {
+    let run = || {
+        let q = Query::parse(uri.query(), &["name"]).map_err(ApiError::bad_request)?;
+        let (bytes, w, h) = environment_texels(q.text("name")).map_err(ApiError::bad_request)?;
+        let size = format!("{w},{h}");
+        Ok((
+            bytes,
+            [
+                ("x-environment-size", size),
+                ("x-environment-encoding", "f32".into()),
+            ],
+        ))
+    };
+    binary_answer(run())
 }
 
 async fn lobe(State(s): Shared, uri: Uri) -> Response {

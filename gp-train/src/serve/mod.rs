@@ -6,17 +6,21 @@
 //!   material at a point, renders, bakes, projections, map layers.
 //! - [`layers`]: the map's slice and its background layers (σ, negative energy, albedo excess).
 //! - [`query`]: strict query-string parsing; every error names its parameter.
-//! - `http`: the routes, the bounded worker pool, body limits and timeouts, errors as JSON.
+//! - [`table`]: the material as a compact table for the page's shader (`/api/table`).
+//! - `http`: the routes, the bounded worker pool, body limits and timeouts, errors as JSON;
+//!   `hosts`: the `Host` check.
 //! - `page`: the page, script and style, compiled in.
 //!
 //! [`serve`] binds, reports the address it got, and serves until SIGINT or SIGTERM.
 
 pub mod explorer;
+mod hosts;
 mod http;
 pub mod layers;
 mod page;
 mod pool;
 pub mod query;
+pub mod table;
 
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::path::{Path, PathBuf};

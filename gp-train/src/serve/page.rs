@@ -18,38 +18,29 @@ const HTML: &str = "text/html; charset=utf-8";
 const JS: &str = "text/javascript; charset=utf-8";
 const CSS: &str = "text/css; charset=utf-8";
 
+/// The asset of `file` in `page/`, served at `path`.
+macro_rules! asset {
+    ($path:literal, $file:literal, $content_type:expr) => {
+        Asset {
+            path: $path,
+            file: $file,
+            content_type: $content_type,
+            text: include_str!(concat!("page/", $file)),
+        }
+    };
+}
+
 /// Every file of the page.
 pub const ASSETS: &[Asset] = &[
-    Asset {
-        path: "/",
-        file: "index.html",
-        content_type: HTML,
-        text: include_str!("page/index.html"),
-    },
-    Asset {
-        path: "/explorer.js",
-        file: "explorer.js",
-        content_type: JS,
-        text: include_str!("page/explorer.js"),
-    },
-    Asset {
-        path: "/map.js",
-        file: "map.js",
-        content_type: JS,
-        text: include_str!("page/map.js"),
-    },
-    Asset {
-        path: "/plots.js",
-        file: "plots.js",
-        content_type: JS,
-        text: include_str!("page/plots.js"),
-    },
-    Asset {
-        path: "/explorer.css",
-        file: "explorer.css",
-        content_type: CSS,
-        text: include_str!("page/explorer.css"),
-    },
+    asset!("/", "index.html", HTML),
+    asset!("/explorer.js", "explorer.js", JS),
+    asset!("/map.js", "map.js", JS),
+    asset!("/plots.js", "plots.js", JS),
+    asset!("/shaders.js", "shaders.js", JS),
+    asset!("/shapes.js", "shapes.js", JS),
+    asset!("/viewport-ui.js", "viewport-ui.js", JS),
+    asset!("/viewport.js", "viewport.js", JS),
+    asset!("/explorer.css", "explorer.css", CSS),
 ];
 
 /// The asset at URL `path`, if any.

@@ -4,7 +4,8 @@
 //! Steps: the page loads and settles; a click on the map, a drag and a typed latent vector each
 //! move the current point, and the `#preview` canvas then holds exactly the pixels of
 //! `/api/render.png` at `previewLatent` (which are `gp-train render`'s); dropped MERL files are
-//! projected as `gp-train project` projects them; the address restores the view; nothing is logged
+//! projected as `gp-train project` projects them; the address restores the view; the WebGL2
+//! viewport matches `gp-train render` and follows camera, light, shape and point; nothing is logged
 //! as an error; SIGTERM stops the server. Screenshots of every step go to
 //! `target/explorer-screenshots/`.
 //!
@@ -15,11 +16,13 @@
 mod common;
 
 mod import;
+mod measure;
 mod page;
 mod pixels;
 mod pointer;
 mod reload;
 mod typed;
+mod viewport;
 
 use std::path::Path;
 use std::time::Instant;
@@ -69,19 +72,7 @@ fn explorer_in_chromium() {
         "chromium session up in {:.1} s",
         t.elapsed().as_secs_f64()
     ));
-    let mut x = Explorer {
-        wd,
-        addr: server.addr,
-        url: format!("{}/", server.url()),
-        server: Some(server),
-        shots,
-        dir: dir.clone(),
-        model: model.clone(),
-        info,
-        step: 0,
-        log: Vec::new(),
-        material_latent_text: Vec::new(),
-    };
+    let mut x = Explorer::new(wd, server, [dir.clone(), shots], model.clone(), info);
 
     x.step_load();
     let clicked = x.step_click();
@@ -91,8 +82,10 @@ fn explorer_in_chromium() {
     x.step_reload();
     x.step_shared_address(&typed);
     x.step_full_view();
+    x.step_viewport();
     x.step_console();
     x.step_sigterm();
+    x.step_viewport_merl_size();
     // The browser closes (and its profile is released) before the scratch folder goes.
     drop(x);
     let _ = std::fs::remove_dir_all(&dir);
@@ -103,7 +96,7 @@ fn explorer_in_chromium() {
 }
 
 /// True if Chromium and chromedriver are installed; false (a skip) if not, unless `CI=true`.
-fn browser_available() -> bool {
+pub fn browser_available() -> bool {
     let missing: Vec<&str> = [CHROMIUM, CHROMEDRIVER]
         .into_iter()
         .filter(|p| !Path::new(p).exists())

@@ -122,6 +122,33 @@ pub struct Explorer {
     pub material_latent_text: Vec<String>,
 }
 
+impl Explorer {
+    /// The page of `server` (serving `model`) in `wd`, scratch files in `dir`, screenshots in
+    /// `shots`.
+    pub fn new(
+        wd: WebDriver,
+        server: Server,
+        dirs: [PathBuf; 2],
+        model: PathBuf,
+        info: ModelInfo,
+    ) -> Explorer {
+        let [dir, shots] = dirs;
+        Explorer {
+            wd,
+            addr: server.addr,
+            url: format!("{}/", server.url()),
+            server: Some(server),
+            shots,
+            dir,
+            model,
+            info,
+            step: 0,
+            log: Vec::new(),
+            material_latent_text: Vec::new(),
+        }
+    }
+}
+
 impl Drop for Explorer {
     fn drop(&mut self) {
         if !std::thread::panicking() {

@@ -8,6 +8,7 @@ mod common;
 mod errors;
 mod gp;
 mod plausibility;
+mod table;
 
 use std::path::{Path, PathBuf};
 

@@ -2,7 +2,7 @@
 //! peaks of a table weigh.
 //!
 //! Each held-out material and its reconstruction are rendered as spheres ([`render`]) under
-//! [`environment`] and the studio lights, and compared by the relative RMSE of the linear
+//! the built-in `sky` ([`sky`]) and the studio lights, and compared by the relative RMSE of the linear
 //! radiance over the sphere's pixels and channels. The reconstruction is the model's material
 //! with explicit weights ([`Material::from_weights`]), clamped at 0 as a renderer reads it; the
 //! input is its own table. Both use nearest-bin lookups.
@@ -16,28 +16,12 @@ use rayon::prelude::*;
 use crate::error::{Error, Result};
 use crate::io::inputs::InputSet;
 use crate::io::merl::MerlFile;
-use crate::picture::render::{render, studio_lights, Environment, View};
+use crate::picture::environments::sky;
+use crate::picture::render::{render, studio_lights, View};
 use crate::progress::Progress;
 
 /// Sphere image size, in pixels.
 pub const IMAGE_SIZE: usize = 48;
-
-/// A small sky: a warm sun 35° above the horizon behind the viewer's left shoulder, a blue
-/// gradient above the horizon and a dim ground, as a 64 × 32 latitude–longitude image.
-pub fn environment() -> Environment {
-    let sky = |elevation: f64, azimuth: f64| {
-        if elevation < 0.0 {
-            return [0.05, 0.045, 0.04];
-        }
-        if (elevation - 35.0).abs() < 6.0 && (azimuth - 110.0).abs() < 6.0 {
-            return [40.0, 36.0, 30.0];
-        }
-        let t = elevation / 90.0;
-        [0.35 + 0.15 * t, 0.45 + 0.2 * t, 0.6 + 0.35 * t]
-    };
-    // Cannot fail: the size is not zero.
-    Environment::from_fn(64, 32, sky).unwrap_or_else(|_| Environment::uniform([0.5; 3]))
-}
 
 /// The view every image-space error uses.
 pub fn view() -> View {
@@ -45,7 +29,7 @@ pub fn view() -> View {
         size: IMAGE_SIZE,
         samples: 2,
         lights: studio_lights(),
-        environment: Some(Arc::new(environment())),
+        environment: Some(Arc::new(sky())),
         environment_samples: 4,
     }
 }

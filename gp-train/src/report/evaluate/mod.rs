@@ -32,7 +32,9 @@ mod options;
 mod pass;
 mod physical_refinement;
 
-pub use images::{environment, view, IMAGE_SIZE};
+/// The sky the image-space errors light with (now [`crate::picture::environments::sky`]).
+pub use crate::picture::environments::sky as environment;
+pub use images::{view, IMAGE_SIZE};
 pub use physical_refinement::SAMPLED_BINS;
 
 pub use dimension::{DimensionReport, LIMIT_STEP};

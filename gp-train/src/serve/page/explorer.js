@@ -1,5 +1,6 @@
 // gpbrdf explorer: the page's state, requests and panels (docs/EXPLORER.md). Uses plots.js and
-// map.js (window.gpbrdf); exposes the test hooks window.explorer = {state(), setLatent(array)}.
+// map.js (window.gpbrdf); exposes the test hooks window.explorer = {state(), setLatent(array)}
+// and its state as window.gpbrdf.app (which viewport.js follows).
 'use strict';
 (() => {
   const G = window.gpbrdf, { slice, plots } = G;
@@ -12,6 +13,7 @@
     onMove: (x, mode) => move(x, mode), onHover: (t) => { $('readout').textContent = t; },
   };
   let map = null, sliders = null, loading = true;
+  G.app = app;
 
   // ---- requests: counted (busy), errors reported, 503 retried -----------------------------------
   let inflight = 0;
@@ -183,11 +185,7 @@
     const first = m.nearest[0];
     if (!first) return;
     $('nearest-caption').textContent = `nearest: ${first.name}`;
-    const draw = (img) => {
-      const ctx = $('nearest-preview').getContext('2d');
-      ctx.imageSmoothingEnabled = false;
-      ctx.drawImage(img, 0, 0);
-    };
+    const draw = (img) => { const ctx = $('nearest-preview').getContext('2d'); ctx.imageSmoothingEnabled = false; ctx.drawImage(img, 0, 0); };
     fullRender(app.model.latent[first.index]).then((img) => { if (app.material === m) draw(img); })
       .catch((e) => report(e, 'nearest render'));
   }
@@ -202,13 +200,14 @@
   let neighbourGen = 0;
   function neighbours(x, signal) {
     const gen = ++neighbourGen, ext = map.extent(), step = 0.1 * (ext[1] - ext[0]);
+    app.neighbours = [];
     const [u, v] = map.uv(x), axes = map.axes();
     $('step-note').textContent = `(step ${short(step, 3)})`;
     const spots = [[`−${axes[0]}`, u - step, v], [`+${axes[0]}`, u + step, v]];
     if (axes[1]) spots.push([`−${axes[1]}`, u, v - step], [`+${axes[1]}`, u, v + step]);
     const cells = $('neighbours').children;
     spots.forEach(([name, uu, vv], k) => {
-      const y = map.toLatent(uu, vv, x), cell = cells[k];
+      const y = app.neighbours[k] = map.toLatent(uu, vv, x), cell = cells[k];
       cell.querySelector('span').textContent = name;
       cell.onclick = () => move(y, 'final');
       cell.title = `go to ${name}: ${y.map((c) => short(c)).join(', ')}`;
