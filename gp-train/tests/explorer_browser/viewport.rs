@@ -339,7 +339,7 @@ impl Explorer {
         );
 
         // (3) Orbit, the light, the shape, the latent point: each changes the frame.
-        self.js(&vp("v.setEnvironment(null); v.setLightMode('studio'); v.setSize(256); v.setView('orbit');"), &[]);
+        self.js(&vp("v.setEnvironment(null); v.setLightMode('studio'); v.setSize(128); v.setView('orbit');"), &[]);
         self.vp_wait("orbit view, studio lights", 9, &|st| {
             st["view"] == json!("orbit")
         });
