@@ -6,6 +6,7 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+use gp_train::io::npy::read_npy;
 use serde_json::{json, Value};
 
 use crate::common::ok;
@@ -33,21 +34,6 @@ const ENV_MEAN: f64 = 0.01;
 /// `const v = window.explorer.viewport` before every script.
 pub fn vp(body: &str) -> String {
     format!("const v = window.explorer && window.explorer.viewport; if (!v) return {{missing: true}};\n{body}")
-}
-
-/// A little-endian f32 `.npy` file's values (the header skipped).
-fn read_npy(path: &Path) -> Vec<f32> {
-    let b = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    assert_eq!(&b[..6], b"\x93NUMPY", "{} is not a .npy", path.display());
-    let (start, len) = if b[6] == 1 {
-        (10, u16::from_le_bytes([b[8], b[9]]) as usize)
-    } else {
-        (12, u32::from_le_bytes([b[8], b[9], b[10], b[11]]) as usize)
-    };
-    b[start + len..]
-        .chunks_exact(4)
-        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-        .collect()
 }
 
 pub fn relative_rmse(a: &[f32], b: &[f32]) -> f64 {
@@ -174,7 +160,9 @@ impl Explorer {
         ];
         all.extend_from_slice(args);
         ok(&all);
-        read_npy(&npy)
+        // The CLI writes f32: the conversion back is exact.
+        let npy = read_npy(&npy).unwrap_or_else(|e| panic!("{}: {e}", npy.display()));
+        npy.data.iter().map(|v| *v as f32).collect()
     }
 
     /// The viewport's one-light CLI view at `x` against `cli`, with the default (reduced) table
