@@ -7,6 +7,8 @@
 //!   GIL released), bakes and attachments.
 //! - [`options`]: `Model.material`'s keyword options as the C API's options struct.
 //! - [`merl`]: `gpbrdf.read_merl` and `gpbrdf.write_merl`.
+//! - [`project`]: `Model.project`, a measured table placed in the manifold by gp-train's own
+//!   projection (the code `gp-train project` runs).
 //! - [`error`]: libgpbrdf's status codes as Python exceptions; [`arrays`]: numpy inputs checked
 //!   and viewed as f32.
 
@@ -19,6 +21,7 @@ pub mod material;
 pub mod merl;
 pub mod model;
 pub mod options;
+pub mod project;
 
 use pyo3::prelude::*;
 

@@ -55,6 +55,16 @@ pub fn read_merl(py: Python<'_>, path: PathBuf) -> PyResult<Bound<'_, PyArrayDyn
 /// `.binary` file, atomically.
 #[pyfunction]
 pub fn write_merl(path: PathBuf, table: PyArrayLikeDyn<'_, f64, AllowTypeChange>) -> PyResult<()> {
+    let (shape, values) = table_values(&table)?;
+    write_table(&path, shape, &values).map_err(|e| os_error(&path, e))
+}
+
+/// A table as `read_merl` returns it and `write_merl` takes it (physical values, shape
+/// (3, θh, θd, φd), negative = not measured), checked: its shape, and its values in the file's
+/// order (channel-planar), every one finite. `ValueError` names what is wrong.
+pub(crate) fn table_values(
+    table: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
+) -> PyResult<(TableShape, Vec<f64>)> {
     let dims = table.shape().to_vec();
     let [3, h, d, p] = dims[..] else {
         return Err(value_error(format!(
@@ -65,17 +75,27 @@ pub fn write_merl(path: PathBuf, table: PyArrayLikeDyn<'_, f64, AllowTypeChange>
         |v: usize| u32::try_from(v).map_err(|_| value_error(format!("dimension {v} is too large")));
     let shape = TableShape::new(dim(h)?, dim(d)?, dim(p)?, 3)
         .map_err(|e| value_error(format!("table shape {dims:?}: {e}")))?;
+    // In logical (C) order whatever the array's memory layout.
     let values: Vec<f64> = table.as_array().iter().copied().collect();
     if let Some(k) = values.iter().position(|v| !v.is_finite()) {
         return Err(value_error(format!("table value {k} is NaN or infinite")));
     }
+    Ok((shape, values))
+}
+
+/// Writes the checked table `values` of `shape` (from [`table_values`]) to `path` as a MERL
+/// `.binary` file, atomically.
+pub(crate) fn write_table(
+    path: &std::path::Path,
+    shape: TableShape,
+    values: &[f64],
+) -> std::io::Result<()> {
     let bins = shape.bins();
     let stored = values
         .iter()
         .enumerate()
         .map(|(k, v)| gp_core::merl::stored_value(*v, k / bins));
-    gp_core::host::write_atomically(&path, |out| {
+    gp_core::host::write_atomically(path, |out| {
         gp_core::merl::encode(shape, stored, |b| out.write_all(b))
     })
-    .map_err(|e| os_error(&path, e))
 }

@@ -4,13 +4,17 @@ use std::ffi::{CStr, CString};
 use std::path::PathBuf;
 use std::sync::Mutex;
 
+use gp_core::TableShape;
 use gpbrdf::model::*;
-use numpy::{IntoPyArray, PyArray2, PyArrayMethods};
+use numpy::{AllowTypeChange, IntoPyArray, PyArray2, PyArrayLikeDyn, PyArrayMethods};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 use crate::error::{check, value_error};
 use crate::material::{new_material, Material};
+use crate::merl::table_values;
 use crate::options::Options;
+use crate::project::{project_table, to_dict, Identity};
 
 /// A libgpbrdf model pointer. libgpbrdf's models are reference-counted and immutable, and every
 /// call on them is thread-safe, so the pointer may move between threads.
@@ -170,6 +174,49 @@ impl Model {
         })
     }
 
+    /// Places a measured table in the model's manifold, as `gp-train project` does (the same
+    /// Rust code): `table` as `read_merl` returns it (physical values, sr⁻¹, shape
+    /// (3, θh, θd, φd) with the model's table shape, negative where not measured; any float
+    /// type and memory layout), `evals` Hooke–Jeeves evaluations per start in the search and
+    /// in the refinement.
+    ///
+    /// Returns a dict with the keys of `gp-train project --json`: `input` ("table"); `latent`,
+    /// the point found ((d,) float64 array); `error`, the physical error there (the
+    /// cosine-weighted relative RMSE of the material's BRDF, default options, against the
+    /// table over the bins both measure); `data_space_latent` ((d,) float64) and
+    /// `data_space_error`, the Gram search's optimum and its relative error in the model's
+    /// data space; `nearest_material` and `nearest_error`, the training material whose own
+    /// BRDF reproduces the table best and its physical error; `neighbours`, the 3 training
+    /// materials nearest to `latent` as dicts of `name`, `index` and `distance`;
+    /// `outside_valid`, the share of the table's cosine-weighted energy in bins the model has
+    /// no data for; `unmeasured`, the share of the model's valid bins the table did not
+    /// measure. The GIL is released meanwhile. The table is written to a temporary MERL file
+    /// and the model file read again from its path (it must still be the same model).
+    /// `ValueError` for a wrong shape, NaN or infinity, a closed model or a replaced file,
+    /// `OSError` if a file cannot be written or read.
+    // `evals` defaults to the command line's default, written out so that Python's signature
+    // shows it (see `_EVALS_IS_THE_CLI_DEFAULT`).
+    #[pyo3(signature = (table, evals=400))]
+    fn project<'py>(
+        &self,
+        py: Python<'py>,
+        table: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        evals: usize,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let identity = self.with(identity_of)?;
+        let (shape, values) = table_values(&table)?;
+        if shape != identity.shape {
+            let t = identity.shape;
+            return Err(value_error(format!(
+                "table has shape (3, {}, {}, {}) but the model's tables are (3, {}, {}, {})",
+                shape.theta_h, shape.theta_d, shape.phi_d, t.theta_h, t.theta_d, t.phi_d
+            )));
+        }
+        let path = self.path.clone();
+        let found = py.allow_threads(|| project_table(&path, &identity, shape, &values, evals))?;
+        to_dict(py, found)
+    }
+
     /// Releases the model. Materials made from it keep working; the model's own methods raise
     /// `ValueError` afterwards.
     fn close(&self) -> PyResult<()> {
@@ -184,6 +231,26 @@ impl Model {
     fn __repr__(&self) -> String {
         format!("gpbrdf.Model({:?})", self.path.display().to_string())
     }
+}
+
+/// `Model.project`'s default `evals` (the stubs and README say 400) is `gp-train project`'s.
+const _EVALS_IS_THE_CLI_DEFAULT: () = assert!(gp_train::project::EVALS == 400);
+
+/// What the live model `m` is: its table shape, names and latent points.
+fn identity_of(m: *mut GpbModel) -> PyResult<Identity> {
+    let mut dims = [0usize; 3];
+    // SAFETY: a live model and 3 writable values.
+    check(unsafe { gpb_model_table_shape(m, dims.as_mut_ptr()) })?;
+    let dim = |v: usize| u32::try_from(v).map_err(|_| value_error("table shape out of range"));
+    let shape = TableShape::new(dim(dims[0])?, dim(dims[1])?, dim(dims[2])?, 3)
+        .map_err(|e| value_error(e.to_string()))?;
+    let (_, d, latent) = latent_points(m)?;
+    Ok(Identity {
+        shape,
+        names: names_of(m)?,
+        dim: d,
+        latent,
+    })
 }
 
 /// (N, d, the N × d latent coordinates).

@@ -1,6 +1,9 @@
 """The numpy API against libgpbrdf's C API (through ctypes) and against the files."""
 
 import gc
+import os
+import pathlib
+import tempfile
 
 import numpy as np
 import pytest
@@ -262,3 +265,203 @@ def test_many_python_threads_share_one_material(database, bake):
             else:
                 for a, b in zip(g, want_sample):
                     assert np.array_equal(bits(a), bits(b)), f"round {round}, thread {t}: sample"
+
+
+# Model.project: gp-train's own projection (what `gp-train project` runs) from numpy.
+
+PROJECTION_KEYS = {"input", "latent", "error", "data_space_latent", "data_space_error",
+                   "nearest_material", "nearest_error", "neighbours", "outside_valid",
+                   "unmeasured"}
+
+
+def cosine_weights(shape):
+    """cos θi · cos θo (0 below the horizon) at each bin's sample angles, (θh, θd, φd): gp-core's
+    convention (TableShape::bin_angles, HalfDiffAngles::to_directions; gp-train's
+    fit::gram::cosine_weight) redone in numpy. Sample i of θh sits at (i / nθh)² · π/2, of θd
+    at i / nθd · π/2, of φd at i / nφd · π, with φh = 0; in the half-vector frame ωi is
+    d = (sin θd cos φd, sin θd sin φd, cos θd) and ωo is d reflected about the half vector,
+    (−dx, −dy, dz), both rotated by θh about y: z = ∓dx sin θh + dz cos θh."""
+    n_th, n_td, n_pd = shape
+    th = (np.arange(n_th) / n_th) ** 2 * (np.pi / 2)
+    td = np.arange(n_td) / n_td * (np.pi / 2)
+    pd = np.arange(n_pd) / n_pd * np.pi
+    th, td, pd = np.meshgrid(th, td, pd, indexing="ij")
+    dx, dz = np.sin(td) * np.cos(pd), np.cos(td)
+    z_i = -dx * np.sin(th) + dz * np.cos(th)
+    z_o = dx * np.sin(th) + dz * np.cos(th)
+    return np.maximum(z_i * z_o, 0.0)
+
+
+def physical_error(model, latent, table):
+    """`error` recomputed here: the material at `latent` baked with the default options
+    (negatives clamped, −1 where the model has no data) against `table`, cosine-weighted
+    relative RMSE over the bins the model has data for and the table measured in all 3
+    channels."""
+    baked = model.material(latent=latent).bake().astype(np.float64)
+    both = (baked >= 0).all(axis=0) & (table >= 0).all(axis=0)
+    w = cosine_weights(model.table_shape)[both]
+    residual = (w * ((baked[:, both] - table[:, both]) ** 2).sum(axis=0)).sum()
+    norm = (w * (table[:, both] ** 2).sum(axis=0)).sum()
+    return np.sqrt(residual / norm)
+
+
+def no_leftover_folders():
+    """Whether every temporary folder this process's projections made is gone."""
+    return not list(pathlib.Path(tempfile.gettempdir()).glob(f"gpbrdf-py-project-{os.getpid()}-*"))
+
+
+def check_projection_dict(p, model):
+    assert set(p) == PROJECTION_KEYS
+    assert p["input"] == "table"
+    for key in ("latent", "data_space_latent"):
+        assert isinstance(p[key], np.ndarray) and p[key].dtype == np.float64
+        assert p[key].shape == (model.latent_dim,)
+    assert len(p["neighbours"]) == 3
+    assert all(set(n) == {"name", "index", "distance"} for n in p["neighbours"])
+    distances = [n["distance"] for n in p["neighbours"]]
+    assert distances == sorted(distances)
+    for n in p["neighbours"]:
+        assert model.names[n["index"]] == n["name"]
+        assert n["distance"] == pytest.approx(np.linalg.norm(model.latent[n["index"]] - p["latent"]),
+                                              rel=1e-12, abs=1e-12)
+    assert p["nearest_material"] in model.names
+
+
+@pytest.mark.parametrize("which", [1, 2])  # the default model, its linear-space twin
+def test_project_a_training_table_gives_its_latent_point(database, which):
+    db, model = database[0], gpbrdf.Model(database[which])
+    for i, name in enumerate(model.names):
+        p = model.project(gpbrdf.read_merl(db / f"{name}.binary"))
+        check_projection_dict(p, model)
+        # The Gram search finds the material's own point, and a refinement that only trades
+        # f32 storage rounding is not kept.
+        for key in ("data_space_latent", "latent"):
+            off = np.abs(p[key] - model.latent[i]).max()
+            assert off <= 1e-4, (name, key, p[key], model.latent[i])
+        assert p["error"] <= 1e-6, (name, p["error"])
+        assert p["nearest_material"] == name
+        assert p["nearest_error"] <= 1e-6
+        assert p["neighbours"][0]["name"] == name
+        assert p["unmeasured"] == 0.0
+    assert no_leftover_folders()
+
+
+def outsider(db, model):
+    """Off the manifold: a training table scaled by 1.3, a tenth of its bins unmeasured and one
+    bin with one channel unmeasured (left out as a whole)."""
+    a = gpbrdf.read_merl(db / f"{model.names[0]}.binary")
+    table = np.where(a >= 0, 1.3 * a, -1.0)
+    hole = np.random.default_rng(5).random(table.shape[1:]) < 0.1
+    table[:, hole] = -1.0
+    table[1, 2, 3, 4] = -1.0
+    return table
+
+
+@pytest.mark.parametrize("which", [1, 2])
+def test_project_error_is_the_physical_rmse_recomputed_in_numpy(database, which):
+    db, model = database[0], gpbrdf.Model(database[which])
+    table = outsider(db, model)
+    p = model.project(table)
+    check_projection_dict(p, model)
+    assert 0.01 < p["error"] < 0.5
+    assert p["error"] == pytest.approx(physical_error(model, p["latent"], table), rel=1e-6, abs=0.0)
+    assert p["unmeasured"] > 0.05
+    # The nearest material's error is its own table's against the input (the model stores the
+    # training file, to f32 rounding), over the same bins.
+    own = gpbrdf.read_merl(db / f"{p['nearest_material']}.binary")
+    valid = (model.material(name=p["nearest_material"]).bake() >= 0).all(axis=0)
+    both = valid & (table >= 0).all(axis=0)
+    w = cosine_weights(model.table_shape)[both]
+    nearest_error = np.sqrt((w * ((own[:, both] - table[:, both]) ** 2).sum(axis=0)).sum()
+                            / (w * (table[:, both] ** 2).sum(axis=0)).sum())
+    assert p["nearest_error"] == pytest.approx(nearest_error, rel=1e-5)
+    # Any float type and memory layout gives the same answer.
+    again = model.project(np.asfortranarray(table.astype(np.float32).astype(np.float64)))
+    assert np.array_equal(again["latent"], model.project(table.astype(np.float32))["latent"])
+    assert no_leftover_folders()
+
+
+def test_project_equals_the_command_line(database, tmp_path):
+    """The same Rust code as `gp-train project`: the same numbers as its JSON."""
+    import json
+
+    from conftest import gp_train
+
+    db, model_path, _ = database
+    model = gpbrdf.Model(model_path)
+    table = outsider(db, model)
+    path = tmp_path / "outsider.binary"
+    gpbrdf.write_merl(path, table)
+    out = tmp_path / "out.json"
+    gp_train("project", model_path, path, "--json", out, "--evals", "150")
+    [cli] = json.loads(out.read_text())
+    p = model.project(table, evals=150)
+    assert set(cli) == PROJECTION_KEYS
+    for key in PROJECTION_KEYS - {"input", "neighbours"}:
+        got = p[key].tolist() if isinstance(p[key], np.ndarray) else p[key]
+        assert got == cli[key], key
+    assert p["neighbours"] == cli["neighbours"]
+
+
+def test_project_bad_input_raises(database, tmp_path):
+    import shutil
+
+    db, model_path, linear_path = database
+    model = gpbrdf.Model(model_path)
+    table = gpbrdf.read_merl(db / f"{model.names[0]}.binary")
+    with pytest.raises(ValueError, match=r"shape \(3, 8, 16, 32\) but the model's tables are \(3, 16, 16, 32\)"):
+        model.project(table[:, ::2])
+    with pytest.raises(ValueError, match=r"\(3, theta_h, theta_d, phi_d\)"):
+        model.project(table[0])
+    with pytest.raises(ValueError, match=r"\(3, theta_h, theta_d, phi_d\)"):
+        model.project(np.concatenate([table, table[:1]]))
+    nan = table.copy()
+    nan[2, 5, 6, 7] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        model.project(nan)
+    inf = table.copy()
+    inf[0, 0, 0, 0] = np.inf
+    with pytest.raises(ValueError, match="infinite"):
+        model.project(inf)
+    with pytest.raises(OverflowError):
+        model.project(table, evals=-1)
+    # The file replaced (atomically, as gp-train writes) under an open Model.
+    copy = tmp_path / "m.gpb"
+    shutil.copy(model_path, copy)
+    opened = gpbrdf.Model(copy)
+    shutil.copy(linear_path, tmp_path / "other.gpb")
+    (tmp_path / "other.gpb").replace(copy)
+    with pytest.raises(ValueError, match="replaced"):
+        opened.project(table)
+    assert no_leftover_folders()
+    closed = gpbrdf.Model(model_path)
+    closed.close()
+    with pytest.raises(ValueError, match="closed"):
+        closed.project(table)
+
+
+def test_project_releases_the_gil(database):
+    """Threads projecting at once each get what one projection alone gets."""
+    import threading
+
+    db, model_path, _ = database
+    model = gpbrdf.Model(model_path)
+    table = outsider(db, model)
+    want = model.project(table, evals=100)
+    got, errors = [None] * 3, []
+
+    def run(t):
+        try:
+            got[t] = model.project(table, evals=100)
+        except Exception as e:  # noqa: BLE001 - reported below
+            errors.append((t, e))
+
+    threads = [threading.Thread(target=run, args=(t,)) for t in range(3)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert not errors, errors
+    for g in got:
+        assert np.array_equal(g["latent"], want["latent"]) and g["error"] == want["error"]
+    assert no_leftover_folders()

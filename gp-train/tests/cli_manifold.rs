@@ -89,9 +89,13 @@ fn project_reports_and_writes_the_json_keys() {
         "input",
         "latent",
         "error",
+        "data_space_latent",
+        "data_space_error",
         "nearest_material",
         "nearest_error",
         "neighbours",
+        "outside_valid",
+        "unmeasured",
     ] {
         assert!(keys.contains(&key), "{key} missing from {keys:?}");
     }

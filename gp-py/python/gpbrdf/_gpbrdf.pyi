@@ -1,7 +1,7 @@
 """Type stubs of the extension module behind ``gpbrdf``."""
 
 from os import PathLike
-from typing import Optional, Sequence, Tuple, Union
+from typing import List, Optional, Sequence, Tuple, TypedDict, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -10,6 +10,25 @@ _Path = Union[str, PathLike]
 _Array = npt.ArrayLike
 
 __version__: str
+
+class _Neighbour(TypedDict):
+    name: str
+    index: int
+    distance: float
+
+class _Projection(TypedDict):
+    """What ``Model.project`` returns: the keys of ``gp-train project --json``."""
+
+    input: str
+    latent: npt.NDArray[np.float64]
+    error: float
+    data_space_latent: npt.NDArray[np.float64]
+    data_space_error: float
+    nearest_material: str
+    nearest_error: float
+    neighbours: List[_Neighbour]
+    outside_valid: float
+    unmeasured: float
 
 class Model:
     """A model file, memory-mapped. Raises OSError if it cannot be read, ValueError if it is
@@ -44,6 +63,19 @@ class Model:
         ``clamp_negative`` (default True); ``bake`` "none" (default), "full" or "lazy" (a baked
         table always clamps). ValueError for a wrong latent dimension, NaN, an unknown name or
         an option out of range."""
+    def project(self, table: _Array, evals: int = 400) -> _Projection:
+        """Places a measured table in the manifold with gp-train's own projection (what
+        ``gp-train project`` runs). ``table`` is laid out as ``read_merl`` returns it: (3, θh,
+        θd, φd) physical values with the model's table shape, negative where unmeasured;
+        ``evals`` Hooke–Jeeves evaluations per start. Returns the keys of ``gp-train project
+        --json`` (``input`` is "table"): ``latent`` ((d,) float64) and ``error``, the physical
+        cosine-weighted relative RMSE of the BRDF there over the bins both measure;
+        ``data_space_latent`` ((d,) float64) and ``data_space_error``, the Gram search's
+        optimum and its data-space error; ``nearest_material``, ``nearest_error``;
+        ``neighbours`` (3 dicts of ``name``, ``index``, ``distance``); ``outside_valid``;
+        ``unmeasured``. Releases the GIL. ValueError for a wrong shape, NaN, a closed model or
+        a model file replaced since it was opened; OSError if a file cannot be written or
+        read."""
     def close(self) -> None:
         """Releases the model; its materials keep working."""
 

@@ -18,10 +18,11 @@ pub struct Args {
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Also write the results as JSON: a list of objects with the keys input, latent, error,
-    /// nearest_material, nearest_error, neighbours, outside_valid and unmeasured.
+    /// data_space_latent, data_space_error, nearest_material, nearest_error, neighbours,
+    /// outside_valid and unmeasured (docs/CLI.md).
     #[arg(long)]
     pub json: Option<PathBuf>,
-    /// Hooke–Jeeves evaluations per start.
+    /// Hooke–Jeeves evaluations per start, in the search and in the refinement.
     #[arg(long, default_value_t = EVALS)]
     pub evals: usize,
 }
@@ -62,10 +63,11 @@ pub fn project(
         report(
             out,
             format_args!(
-                "{}: latent {}  error {:.4e}  nearest {} {:.4e}  neighbours {}  outside valid bins {:.2} %  unmeasured {:.2} %\n",
+                "{}: latent {}  error {:.4e} (BRDF; data space {:.4e})  nearest {} {:.4e}  neighbours {}  outside valid bins {:.2} %  unmeasured {:.2} %\n",
                 p.input,
                 latent.join(","),
                 p.error,
+                p.data_space_error,
                 p.nearest_material,
                 p.nearest_error,
                 neighbours.join(", "),

@@ -11,7 +11,9 @@ pub mod latent_search;
 pub mod likelihood;
 pub mod optimize;
 pub mod options;
+pub mod physical_refinement;
 pub mod placement;
+pub mod products;
 pub mod warm_start;
 
 pub use options::FitOptions;
@@ -76,7 +78,7 @@ pub fn fit_to_file_from(
     let gram_seconds = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let start = match init {
-        Some(model) => Some(warm_start::warm_start(&pass, &set.names, model, opts)?),
+        Some(model) => Some(warm_start::warm_start(&set, &pass, model, opts, progress)?),
         None => None,
     };
     let placement = place_from(&pass, opts, start.as_ref().map(|s| &s.start[..]), progress)?;

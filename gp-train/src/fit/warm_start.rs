@@ -1,15 +1,24 @@
 //! A fit warm-started from an existing model (`fit --init`): inputs the model already has (by
 //! name) start at their latent points; new ones start at their projections into the GP of those
-//! points ([`crate::fit::latent_search`], on the fit's own placement Gram matrix, so in the norm the
-//! fit optimises); then the optimiser refines from that one start. Everything is deterministic,
+//! points, placed as `gp-train project` places a file: the Gram search
+//! ([`crate::fit::latent_search`], on the fit's own placement Gram matrix), then the refinement
+//! on the physical error ([`crate::fit::physical_refinement`]) wherever the placement norm is
+//! not that error: everywhere but the linear space with cosine-weighted placement (raw
+//! placement is not cosine-weighted, so even in the linear space its optimum is not the
+//! physical one). The optimiser then refines from that one start. Everything is deterministic,
 //! so the same inputs, model and seed give the same file.
 
-use gp_core::Model;
+use gp_core::host::format::PlacementWeight;
+use gp_core::{DataSpace, Model};
+use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::fit::gram::GramPass;
 use crate::fit::latent_search::{Projector, Target, EVALS};
 use crate::fit::options::FitOptions;
+use crate::fit::physical_refinement::{refine, InputsSample};
+use crate::io::inputs::InputSet;
+use crate::progress::Progress;
 
 /// The start, and which inputs the model had.
 #[derive(Clone, Debug, PartialEq)]
@@ -33,13 +42,15 @@ pub struct Moved {
     pub max: (f64, String),
 }
 
-/// The start of a fit of the inputs `names` (their Gram pass `pass`) from `model`.
+/// The start of a fit of `inputs` (their Gram pass `pass`) from `model`.
 pub fn warm_start(
+    inputs: &InputSet,
     pass: &GramPass,
-    names: &[String],
     model: &Model<'_>,
     opts: &FitOptions,
+    progress: &Progress,
 ) -> Result<WarmStart> {
+    let names = &inputs.names;
     let dim = opts.dim;
     if model.latent_dim() != dim {
         return Err(Error::InvalidArgument(format!(
@@ -82,17 +93,38 @@ pub fn warm_start(
     let old = |i: usize| (0..dim).map(move |k| model.latent(i, k));
     // The members' old points, in input order (the order of `members`).
     let points: Vec<f64> = in_model.iter().flatten().flat_map(|&i| old(i)).collect();
-    let mut start = Vec::with_capacity(names.len() * dim);
-    for (j, known) in in_model.iter().enumerate() {
-        match *known {
-            Some(i) => start.extend(old(i)),
-            None => {
-                let target = Target::from_gram(pass.placement(), pass.n, &members, j);
-                let projector = Projector::new(target, &points, dim, opts.nugget)?;
-                start.extend(projector.project(EVALS).latent);
+    // A refit of the same materials needs no sample, nor a placement norm that is already the
+    // physical error.
+    let physical_norm = opts.space == DataSpace::Linear
+        && matches!(
+            opts.placement,
+            PlacementWeight::Cosine | PlacementWeight::CosineLinear
+        );
+    let sample = if members.len() < names.len() && !physical_norm {
+        Some(InputsSample::new(inputs, pass, &members, progress)?)
+    } else {
+        None
+    };
+    // Each new material's start, in parallel: the search, then the refinement.
+    let placed: Vec<Vec<f64>> = (0..names.len())
+        .into_par_iter()
+        .map(|j| -> Result<Vec<f64>> {
+            if let Some(i) = in_model[j] {
+                return Ok(old(i).collect());
             }
-        }
-    }
+            let target = Target::from_gram(pass.placement(), pass.n, &members, j);
+            let projector = Projector::new(target, &points, dim, opts.nugget)?;
+            let found = projector.project(EVALS);
+            let Some(sample) = &sample else {
+                return Ok(found.latent);
+            };
+            let ends: Vec<Vec<f64>> = found.ends.into_iter().map(|e| e.1).collect();
+            let physical = sample.target(j, &members);
+            let weights = |q: &[f64]| sample.spread(&members, &projector.weights(q));
+            Ok(refine(&physical, &weights, &ends, EVALS).0)
+        })
+        .collect::<Result<_>>()?;
+    let start = placed.concat();
     Ok(WarmStart { start, in_model })
 }
 

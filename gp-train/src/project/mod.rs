@@ -1,31 +1,49 @@
 //! Placing new measurements in a model's manifold: for each input table, the latent point whose
-//! material best reproduces it.
+//! material best reproduces it, and how well it does, in sr⁻¹.
 //!
-//! One pass over the model's stored rows and the inputs accumulates the Gram matrix of the
-//! model's N rows and the inputs, centred on the model's stored mean (centring first keeps the
-//! mean's norm from cancelling), in the model's data space (the model's own scales),
-//! cosine-weighted (`cos θi cos θo` at each bin's sample angles) over the model's valid bins.
-//! Bins an input did not measure are left out of that input's norm. Then
-//! [`crate::fit::latent_search`] searches each input's point, the same search `evaluate`'s
-//! leave-one-out makes. Errors are relative: `‖m(x) − z‖_W / ‖z‖_W`, the RMSE `evaluate`
-//! reports, in the model's data space. The Gram matrix is built from the rows as stored, so a
-//! training material's own file comes back at its latent point with its storage rounding as the
-//! error (f32: ~1e-7; f16: ~3e-4).
+//! Three steps, for each batch of [`INPUTS_AT_ONCE`] inputs (so that memory stays bounded
+//! whatever the number of inputs):
+//!
+//! 1. **Gram search** (`gram`): one pass over the model's stored rows and the inputs
+//!    accumulates their products in the model's data space, cosine-weighted over the model's
+//!    valid bins, leaving out the bins an input did not measure; then
+//!    [`crate::fit::latent_search`] finds the point that minimises that data-space error, as
+//!    `evaluate`'s leave-one-out does. Its relative error is `data_space_error`.
+//! 2. **Physical refinement** ([`crate::fit::physical_refinement`], the one `evaluate` and
+//!    `fit --init` use): outside the linear space, each end of the search is refined on the
+//!    physical error at a fixed sample of bins (the model's rows there are read once). In the
+//!    linear space the data-space error is the physical one and nothing is refined.
+//! 3. **Physical errors** (`physical`): a pass over every bin measures, against each file, the
+//!    material gp-core makes at the Gram optimum and at the refined point (default options:
+//!    kept rows, negatives clamped to 0) and every training material as it is. The better of
+//!    the two points is reported, so the refinement never makes a projection worse; `error`
+//!    and `nearest_error` are cosine-weighted relative RMSEs of the BRDF in sr⁻¹ over the bins
+//!    both the model and the file measure.
+//!
+//! A training material's own file comes back at its latent point with its storage rounding as
+//! the error (f32: ~1e-7; f16: ~3e-4).
+
+mod gram;
+mod physical;
 
 use std::path::PathBuf;
 
-use gp_core::host::{DataSpaceExt, ModelExt};
+use gp_core::host::ModelExt;
 use gp_core::Model;
 use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::fit::gram::{cosine_weight, outer_gram};
-use crate::fit::latent_search::{Projector, Target};
-use crate::io::inputs::{bin_chunks, InputSet};
+use crate::fit::latent_search::Projector;
+use crate::fit::physical_refinement::{read_at, refine, PhysicalTarget};
+use crate::io::inputs::InputSet;
 use crate::progress::Progress;
 
 pub use crate::fit::latent_search::EVALS;
+
+/// Inputs projected together: each batch is one Gram pass, one sample read and one pass of
+/// physical errors; the rows' own Gram matrix is computed once.
+pub const INPUTS_AT_ONCE: usize = 32;
 
 /// A training material near a projection, in latent space.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -45,11 +63,16 @@ pub struct ProjectedInput {
     pub input: String,
     /// The latent point found.
     pub latent: Vec<f64>,
-    /// The relative error of the model's material there.
+    /// The physical error there: the cosine-weighted relative RMSE of the material's BRDF
+    /// (sr⁻¹) against the file's, over the bins both measure.
     pub error: f64,
-    /// The training material that reproduces the input best as it is.
+    /// The Gram search's optimum, before the physical refinement.
+    pub data_space_latent: Vec<f64>,
+    /// The relative error there in the model's data space: what the Gram search minimised.
+    pub data_space_error: f64,
+    /// The training material whose own BRDF reproduces the input best, physically.
     pub nearest_material: String,
-    /// Its relative error.
+    /// Its physical error, as `error`.
     pub nearest_error: f64,
     /// The 3 training materials nearest to `latent`, nearest first.
     pub neighbours: Vec<Neighbour>,
@@ -60,110 +83,8 @@ pub struct ProjectedInput {
     pub unmeasured: f64,
 }
 
-/// Per chunk: the Gram matrix of [rows, inputs] centred on the model's mean, per input the Gram
-/// of the model's rows over that input's unmeasured valid values (to take out), the inputs'
-/// squared norms and their energy totals.
-struct ChunkGram {
-    gram: Vec<f64>,
-    norm2: Vec<f64>,
-    missing: Vec<Option<Vec<f64>>>,
-    energy_outside: Vec<f64>,
-    energy: Vec<f64>,
-    unmeasured: Vec<usize>,
-}
-
-fn chunk_gram(
-    model: &Model<'_>,
-    inputs: &InputSet,
-    bins: std::ops::Range<usize>,
-) -> Result<ChunkGram> {
-    let n = model.material_count();
-    let p = inputs.len();
-    let len = bins.len();
-    let shape = model.table_shape();
-    let space = model.space();
-    let physical = inputs.read_chunk(bins.clone())?;
-    let root_w: Vec<f64> = bins
-        .clone()
-        .map(|b| cosine_weight(shape, b).sqrt())
-        .collect();
-    // Weighted model rows, channel-interleaved, 0 at invalid bins; the mean (row N) first.
-    let mut rows: Vec<Vec<f64>> = [n]
-        .into_iter()
-        .chain(0..n)
-        .map(|row| {
-            let mut v = vec![0.0; 3 * len];
-            model.accumulate_block(row, model.row_scale(row), bins.start, &mut v);
-            for (k, group) in v.chunks_exact_mut(3).enumerate() {
-                let keep = model.is_valid_bin(bins.start + k);
-                for x in group {
-                    *x = if keep { *x * root_w[k] } else { 0.0 };
-                }
-            }
-            v
-        })
-        .collect();
-    let mean = rows.remove(0);
-    for r in &mut rows {
-        r.iter_mut().zip(&mean).for_each(|(x, m)| *x -= m);
-    }
-    let mut norm2 = vec![0.0; p];
-    let mut energy_outside = vec![0.0; p];
-    let mut energy = vec![0.0; p];
-    let mut unmeasured = vec![0usize; p];
-    let mut missing: Vec<Option<Vec<f64>>> = vec![None; p];
-    for (q, values) in physical.iter().enumerate() {
-        let mut z = vec![0.0; 3 * len];
-        let mut gaps: Vec<usize> = Vec::new();
-        for k in 0..len {
-            let b = bins.start + k;
-            let valid = model.is_valid_bin(b);
-            let rho = [0, 1, 2].map(|c| values[c * len + k]);
-            let measured = rho.iter().all(|&v| v >= 0.0);
-            if !measured {
-                if valid {
-                    unmeasured[q] += 1;
-                    gaps.push(k);
-                }
-                continue;
-            }
-            let e: f64 = rho.iter().map(|v| root_w[k].powi(2) * v * v).sum();
-            energy[q] += e;
-            if !valid {
-                energy_outside[q] += e;
-                continue;
-            }
-            for c in 0..3 {
-                let v = root_w[k] * space.from_physical(rho[c], model.space_scale(c, b));
-                norm2[q] += v * v;
-                z[3 * k + c] = v - mean[3 * k + c];
-            }
-        }
-        if !gaps.is_empty() {
-            let gathered: Vec<Vec<f64>> = rows
-                .iter()
-                .map(|r| {
-                    gaps.iter()
-                        .flat_map(|&k| r[3 * k..3 * k + 3].iter().copied())
-                        .collect()
-                })
-                .collect();
-            missing[q] = Some(outer_gram(&gathered));
-        }
-        rows.push(z);
-    }
-    Ok(ChunkGram {
-        gram: outer_gram(&rows),
-        norm2,
-        missing,
-        energy_outside,
-        energy,
-        unmeasured,
-    })
-}
-
 /// Projects every input of `inputs` into `model` with `evals` Hooke–Jeeves evaluations per
-/// start. The inputs must have the model's table shape.
+/// start (in the search and in the refinement). The inputs must have the model's table shape.
 pub fn project(
     model: &Model<'_>,
     inputs: &InputSet,
@@ -186,85 +107,128 @@ pub fn project(
             ),
         ));
     }
+    let sample =
+        (model.space() != gp_core::DataSpace::Linear).then(|| physical::model_sample(model));
+    let mut rows_gram: Option<Vec<f64>> = None;
+    let mut found = Vec::with_capacity(inputs.len());
+    for start in (0..inputs.len()).step_by(INPUTS_AT_ONCE) {
+        let end = (start + INPUTS_AT_ONCE).min(inputs.len());
+        let batch = InputSet {
+            names: inputs.names[start..end].to_vec(),
+            paths: inputs.paths[start..end].to_vec(),
+            shape,
+        };
+        found.extend(project_batch(
+            model,
+            &batch,
+            sample.as_ref(),
+            &mut rows_gram,
+            evals,
+            progress,
+        )?);
+    }
+    Ok(found)
+}
+
+/// [`project`] of one batch; `rows_gram` is the rows' Gram matrix once a batch has computed it.
+fn project_batch(
+    model: &Model<'_>,
+    inputs: &InputSet,
+    sample: Option<&physical::ModelSample>,
+    rows_gram: &mut Option<Vec<f64>>,
+    evals: usize,
+    progress: &Progress,
+) -> Result<Vec<ProjectedInput>> {
     let n = model.material_count();
     let p = inputs.len();
-    let size = n + p;
-    let chunks: Vec<_> = bin_chunks(shape.bins()).collect();
-    let bar = progress.bar(chunks.len() as u64, "projection, Gram pass");
-    let parts: Vec<ChunkGram> = chunks
-        .into_par_iter()
-        .map(|r| {
-            let c = chunk_gram(model, inputs, r);
-            bar.inc(1);
-            c
-        })
-        .collect::<Result<_>>()?;
-    bar.finish_and_clear();
-    // Summed in chunk order: the same result whatever the thread count.
-    let mut gram = vec![0.0; size * size];
-    let mut missing = vec![vec![0.0; n * n]; p];
-    let mut norm2 = vec![0.0; p];
-    let (mut outside, mut energy, mut unmeasured) = (vec![0.0; p], vec![0.0; p], vec![0usize; p]);
-    for part in &parts {
-        gram.iter_mut().zip(&part.gram).for_each(|(a, b)| *a += b);
-        for q in 0..p {
-            if let Some(m) = &part.missing[q] {
-                missing[q].iter_mut().zip(m).for_each(|(a, b)| *a += b);
-            }
-            outside[q] += part.energy_outside[q];
-            norm2[q] += part.norm2[q];
-            energy[q] += part.energy[q];
-            unmeasured[q] += part.unmeasured[q];
-        }
+    let mut totals = gram::gram_pass(model, inputs, rows_gram.is_none(), progress)?;
+    if let Some(rows) = totals.rows.take() {
+        *rows_gram = Some(rows);
     }
+    let rows = rows_gram.as_deref().unwrap_or_default();
     let dim = model.latent_dim();
     let latent: Vec<f64> = (0..n)
         .flat_map(|i| (0..dim).map(move |k| (i, k)))
         .map(|(i, k)| model.latent(i, k))
         .collect();
-    let name = |i: usize| model.material_name(i).unwrap_or("").to_string();
-    let valid_bins = model.header().valid_bins.max(1) as f64;
-    (0..p)
+    let targets = match sample {
+        Some(s) => Some(read_at(inputs, &s.bins, progress)?),
+        None => None,
+    };
+    let bar = progress.bar(p as u64, "projection, search and refinement");
+    // Per input: the Gram optimum, its data-space error and the refined point.
+    let searched: Vec<(Vec<f64>, f64, Vec<f64>)> = (0..p)
         .into_par_iter()
         .map(|q| {
-            // This input's Gram: the model's part without its unmeasured values.
-            let j = n + q;
-            let mut g = gram.clone();
-            for a in 0..n {
-                for b in 0..n {
-                    g[a * size + b] -= missing[q][a * n + b];
-                }
-            }
-            let members: Vec<usize> = (0..n).collect();
-            let target = Target::centred_already(&g, size, &members, j);
-            let norm2 = norm2[q].max(f64::MIN_POSITIVE);
-            let projector = Projector::new(target, &latent, dim, model.header().nugget)?;
+            let projector =
+                Projector::new(totals.target(rows, q), &latent, dim, model.header().nugget)?;
             let found = projector.project(evals);
-            let relative = |r: f64| (r / norm2).sqrt();
+            let data_space_error = (found.residual / totals.norm2[q].max(f64::MIN_POSITIVE)).sqrt();
+            let refined = match (sample, &targets) {
+                (Some(s), Some(t)) => {
+                    let target = PhysicalTarget::new(&s.sample, s.centre.clone(), t[q].clone());
+                    let starts: Vec<Vec<f64>> = found.ends.iter().map(|e| e.1.clone()).collect();
+                    refine(&target, &|x| projector.weights(x), &starts, evals).0
+                }
+                _ => found.latent.clone(),
+            };
+            bar.inc(1);
+            Ok((found.latent, data_space_error, refined))
+        })
+        .collect::<Result<_>>()?;
+    bar.finish_and_clear();
+    let points: Vec<Vec<Vec<f64>>> = searched
+        .iter()
+        .map(|(gram, _, refined)| vec![gram.clone(), refined.clone()])
+        .collect();
+    let errors = physical::physical_errors(model, inputs, &points, progress)?;
+    let name = |i: usize| model.material_name(i).unwrap_or("").to_string();
+    let valid_bins = model.header().valid_bins.max(1) as f64;
+    Ok(searched
+        .into_iter()
+        .enumerate()
+        .map(|(q, (gram_latent, data_space_error, refined))| {
+            let e = &errors.candidates[q];
+            // The refined point only where it is better over every bin, by more than the f32
+            // rows' rounding (so a training material's own file keeps its point): never worse
+            // than the search.
+            let (point, error) = if e[1] < e[0] * (1.0 - 1e-6) - 1e-7 {
+                (refined, e[1])
+            } else {
+                (gram_latent.clone(), e[0])
+            };
+            let nearest = (0..n)
+                .min_by(|&a, &b| errors.materials[q][a].total_cmp(&errors.materials[q][b]))
+                .unwrap_or(0);
             let mut neighbours: Vec<Neighbour> = (0..n)
                 .map(|i| Neighbour {
                     name: name(i),
                     index: i,
                     distance: (0..dim)
-                        .map(|k| (latent[i * dim + k] - found.latent[k]).powi(2))
+                        .map(|k| (latent[i * dim + k] - point[k]).powi(2))
                         .sum::<f64>()
                         .sqrt(),
                 })
                 .collect();
             neighbours.sort_by(|a, b| a.distance.total_cmp(&b.distance));
             neighbours.truncate(3);
-            Ok(ProjectedInput {
+            ProjectedInput {
                 input: inputs.paths[q].display().to_string(),
-                error: relative(found.residual),
-                latent: found.latent,
-                nearest_material: name(found.nearest.0),
-                nearest_error: relative(found.nearest.1),
+                latent: point,
+                error,
+                data_space_latent: gram_latent,
+                data_space_error,
+                nearest_material: name(nearest),
+                nearest_error: errors.materials[q]
+                    .get(nearest)
+                    .copied()
+                    .unwrap_or(f64::INFINITY),
                 neighbours,
-                outside_valid: outside[q] / energy[q].max(f64::MIN_POSITIVE),
-                unmeasured: unmeasured[q] as f64 / valid_bins,
-            })
+                outside_valid: totals.energy_outside[q] / totals.energy[q].max(f64::MIN_POSITIVE),
+                unmeasured: totals.unmeasured[q] as f64 / valid_bins,
+            }
         })
-        .collect()
+        .collect())
 }
 
 /// The input paths a projection reads, opened as one set (any number ≥ 1).

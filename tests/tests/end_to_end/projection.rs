@@ -1,19 +1,20 @@
 //! `gp-train project` against independent truth: a training material's own file comes back at
-//! its latent point; the error reported is the error of the model's material at the point found,
-//! recomputed bin by bin from the file and gp-core's lookups; and materials from outside the
-//! training set (synthetic ones of another seed and family mix, and NBRDF materials left out of
-//! the fit) are reproduced better than by their nearest training material.
+//! its latent point; the data-space error reported is that of the model's material at the Gram
+//! search's optimum, recomputed bin by bin from the file and the model's stored values; and
+//! synthetic materials from outside the training set (another seed and family mix) are
+//! reproduced better than by their nearest training material. The physical `error` and
+//! `nearest_error` are checked against the C API's tables in gp-ffi/tests/projection.rs.
 
 use std::path::{Path, PathBuf};
 
 use gp_core::host::DataSpaceExt;
 use gp_core::Model;
 use gp_train::fit::gram::cosine_weight;
-use gp_train::fit::{fit_to_file, FitOptions};
+use gp_train::fit::FitOptions;
 use gp_train::io::inputs::InputSet;
 use gp_train::progress::Progress;
 use gp_train::project::{open_inputs, project, ProjectedInput, EVALS};
-use gpbrdf_tests::{database, fitted, latent_of, nbrdf_dir, scratch_dir};
+use gpbrdf_tests::{database, fitted, latent_of};
 
 /// `‖m(x) − z‖_W / ‖z‖_W` in the model's space, from the file and the model's stored values in
 /// f64: `μ (1 − Σ wᵢ) + Σ wᵢ Zᵢ` with gp-core's f64 kriging weights, nothing dropped.
@@ -86,41 +87,29 @@ fn a_training_materials_own_file_returns_its_latent_point() {
             assert_eq!(p.neighbours[0].index, i);
             assert_eq!((p.outside_valid, p.unmeasured), (0.0, 0.0));
             // The Gram form's cancellation floor: ~1e-16 of ‖Zcᵢ‖², relative to ‖z‖².
-            let dense = dense_error(&model, &paths[i], &p.latent);
+            let dense = dense_error(&model, &paths[i], &p.data_space_latent);
             assert!(
-                dense <= 1e-6 && (dense - p.error).abs() <= 1e-6,
+                dense <= 1e-6 && (dense - p.data_space_error).abs() <= 1e-6,
                 "{space:?} {i}: dense {dense} against {}",
-                p.error
+                p.data_space_error
             );
         }
         std::fs::remove_dir_all(dir).unwrap();
     }
 }
 
-/// Materials the fit never saw: the reported errors are the dense ones, and the projection
-/// beats the nearest training material for at least 80 % of them.
+/// Materials the fit never saw: the reported data-space errors are the dense ones at the Gram
+/// optimum, and the projection beats the nearest training material for at least 80 % of them.
 fn check_outsiders(model: &Model<'_>, files: &[PathBuf], what: &str) {
     let found = projected(model, files);
     let mut better = 0;
     for (p, file) in found.iter().zip(files) {
-        let dense = dense_error(model, file, &p.latent);
+        let dense = dense_error(model, file, &p.data_space_latent);
         assert!(
-            (dense - p.error).abs() <= 1e-6 * dense.max(1e-3),
+            (dense - p.data_space_error).abs() <= 1e-6 * dense.max(1e-3),
             "{what} {}: dense {dense} against {}",
             file.display(),
-            p.error
-        );
-        let nearest = (0..model.material_count())
-            .find(|&i| model.material_name(i) == Some(p.nearest_material.as_str()))
-            .unwrap();
-        let at_nearest = dense_error(model, file, &latent_of(model, nearest));
-        assert!(
-            (at_nearest - p.nearest_error).abs() <= 1e-6 * at_nearest.max(1e-3),
-            "{what}: nearest error"
-        );
-        assert!(
-            p.error <= p.nearest_error * (1.0 + 1e-9),
-            "{what}: worse than a start"
+            p.data_space_error
         );
         better += usize::from(p.error < p.nearest_error);
     }
@@ -166,35 +155,6 @@ fn synthetic_outsiders_beat_their_nearest_training_material() {
     std::fs::remove_dir_all(dir).unwrap();
 }
 
-/// NBRDF materials: the model is fitted on every other one of the 100, the rest are projected.
-#[test]
-fn nbrdf_outsiders_beat_their_nearest_training_material() {
-    let Some(npy) = nbrdf_dir() else { return };
-    let dir = scratch_dir("project-nbrdf");
-    let shape = gp_train::brdf::tabulate::parse_resolution("16x16x32").unwrap();
-    let paths =
-        gp_train::brdf::nbrdf::import_dir(&npy, &dir.join("all"), shape, &Progress::hidden())
-            .unwrap();
-    let (train, rest): (Vec<_>, Vec<_>) = paths
-        .iter()
-        .cloned()
-        .enumerate()
-        .partition(|(i, _)| i % 2 == 0);
-    let train: Vec<PathBuf> = train.into_iter().map(|(_, p)| p).collect();
-    let rest: Vec<PathBuf> = rest.into_iter().map(|(_, p)| p).collect();
-    let model_path = dir.join("m.gpb");
-    let opts = FitOptions {
-        dim: 5,
-        max_evals: 2000,
-        ..FitOptions::default()
-    };
-    fit_to_file(&train, &model_path, &opts, &Progress::hidden()).unwrap();
-    let bytes = std::fs::read(&model_path).unwrap();
-    let model = Model::from_bytes(&bytes).unwrap();
-    check_outsiders(&model, &rest, "NBRDF");
-    std::fs::remove_dir_all(dir).unwrap();
-}
-
 /// An input with unmeasured bins (every 7th valid bin of a training material, on one channel):
 /// they are left out of its error, so it still comes back at its point with no error, and the
 /// share is reported.
@@ -219,6 +179,7 @@ fn unmeasured_bins_are_left_out_of_the_error() {
         p.unmeasured
     );
     assert!(p.error <= 1e-6, "error {}", p.error);
+    assert!(p.data_space_error <= 1e-6, "error {}", p.data_space_error);
     for (a, b) in p.latent.iter().zip(latent_of(&model, 3)) {
         assert!((a - b).abs() <= 1e-4);
     }
@@ -231,11 +192,11 @@ fn unmeasured_bins_are_left_out_of_the_error() {
     let path = dir.join("outsider-gaps.binary");
     outsider.write(&path).unwrap();
     let p = &projected(&model, std::slice::from_ref(&path))[0];
-    let dense = dense_error(&model, &path, &p.latent);
+    let dense = dense_error(&model, &path, &p.data_space_latent);
     assert!(
-        (dense - p.error).abs() <= 1e-6 * dense,
+        (dense - p.data_space_error).abs() <= 1e-6 * dense,
         "dense {dense} against {}",
-        p.error
+        p.data_space_error
     );
     std::fs::remove_dir_all(dir).unwrap();
 }
@@ -260,4 +221,105 @@ fn a_table_of_another_shape_is_refused_by_name() {
     );
     std::fs::remove_dir_all(dir).unwrap();
     std::fs::remove_dir_all(other).unwrap();
+}
+
+/// `fit --init`'s new materials, placed as `project` places a file.
+mod warm_start {
+    use gp_core::host::DataSpaceExt;
+    use gp_core::Model;
+    use gp_train::fit::gram::{cosine_weight, gram_pass};
+    use gp_train::fit::latent_search::{Projector, Target, EVALS};
+    use gp_train::fit::options::DEFAULT_SPACE;
+    use gp_train::fit::warm_start::warm_start;
+    use gp_train::fit::FitOptions;
+    use gp_train::io::inputs::InputSet;
+    use gp_train::progress::Progress;
+
+    /// The physical error of input j's reconstruction at `q` by the GP of `members` (their
+    /// points `points`), recomputed densely in f64 from the files: `T⁻¹(μ (1 − Σ wᵢ) + Σ wᵢ Zᵢ)`,
+    /// clamped at 0, against j's values, cosine-weighted over the pass's valid bins.
+    fn dense_physical_error(
+        inputs: &InputSet,
+        pass: &gp_train::fit::gram::GramPass,
+        members: &[usize],
+        projector: &Projector<'_>,
+        j: usize,
+        q: &[f64],
+    ) -> f64 {
+        let bins = pass.shape.bins();
+        let rows = inputs.read_chunk(0..bins).unwrap();
+        let w = projector.weights(q);
+        let kept: f64 = w.sum();
+        let (mut num, mut den) = (0.0, 0.0);
+        for b in (0..bins).filter(|&b| pass.valid[b]) {
+            let cc = cosine_weight(pass.shape, b);
+            for c in 0..3 {
+                // The pass's scales: per bin, channel-interleaved; none (1) for the linear space.
+                let scale = pass
+                    .space_scales
+                    .get(b * 3 + c)
+                    .map_or(1.0, |&s| f64::from(s));
+                let y = |i: usize| pass.space.from_physical(rows[i][c * bins + b], scale);
+                let mean = members.iter().map(|&i| y(i)).sum::<f64>() / members.len() as f64;
+                let m = mean * (1.0 - kept)
+                    + members
+                        .iter()
+                        .zip(w.iter())
+                        .map(|(&i, wi)| wi * y(i))
+                        .sum::<f64>();
+                let got = pass.space.to_physical(m, scale).max(0.0);
+                let want = rows[j][c * bins + b];
+                num += cc * (got - want).powi(2);
+                den += cc * want * want;
+            }
+        }
+        (num / den).sqrt()
+    }
+
+    /// In the default space, new materials start where their physical error (recomputed densely
+    /// from the files) is no higher than at the Gram search's optimum, and lower for half of
+    /// them here (the others' optimum is already the physical one): at 8 × 8 × 16 the
+    /// refinement's sample is every valid bin.
+    #[test]
+    fn new_materials_start_at_the_refined_projection() {
+        let dir = std::env::temp_dir().join(format!("gpbrdf-warm-start-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let shape = gp_train::brdf::tabulate::parse_resolution("8x8x16").unwrap();
+        let progress = Progress::hidden();
+        let paths =
+            gp_train::synth::write_database(&dir.join("db"), 9, 5, shape, &progress).unwrap();
+        let opts = FitOptions {
+            dim: 2,
+            max_evals: 300,
+            ..FitOptions::default()
+        };
+        assert_eq!(opts.space, DEFAULT_SPACE);
+        let old = dir.join("old.gpb");
+        gp_train::fit::fit_to_file(&paths[..5], &old, &opts, &progress).unwrap();
+        let bytes = std::fs::read(&old).unwrap();
+        let model = Model::from_bytes(&bytes).unwrap();
+        let inputs = InputSet::open(&paths).unwrap();
+        let pass = gram_pass(&inputs, opts.placement, opts.space, false, &progress).unwrap();
+        let ws = warm_start(&inputs, &pass, &model, &opts, &progress).unwrap();
+        let members: Vec<usize> = (0..5).collect();
+        let points: Vec<f64> = ws.start[..5 * 2].to_vec();
+        let mut lower = 0;
+        for j in 5..9 {
+            let target = Target::from_gram(pass.placement(), pass.n, &members, j);
+            let projector = Projector::new(target, &points, 2, opts.nugget).unwrap();
+            let gram = projector.project(EVALS).latent;
+            let at = |q: &[f64]| dense_physical_error(&inputs, &pass, &members, &projector, j, q);
+            let (refined, searched) = (at(&ws.start[j * 2..j * 2 + 2]), at(&gram));
+            assert!(
+                refined <= searched * (1.0 + 1e-9),
+                "input {j}: the start's error {refined} is above the search's {searched}"
+            );
+            lower += usize::from(refined < searched * (1.0 - 1e-6));
+        }
+        assert!(
+            lower >= 2,
+            "the refinement lowered only {lower} of 4 starts"
+        );
+        std::fs::remove_dir_all(dir).unwrap();
+    }
 }

@@ -25,7 +25,7 @@ use super::images::loo_image_errors;
 use super::leave_one_out::{leave_one_out, HeldOut};
 use super::options::EvaluateOptions;
 use super::pass::StreamTotals;
-use super::physical_refinement::BinSample;
+use crate::fit::physical_refinement::InputsSample;
 
 /// How far from a training point `limit` looks, in latent units.
 pub const LIMIT_STEP: f64 = 1e-6;
@@ -163,7 +163,7 @@ pub(super) struct Shared<'a> {
     /// Each input's largest directional albedo.
     pub(super) input_albedo: &'a [f64],
     /// The bins the physical refinement evaluates on (spaces other than linear).
-    pub(super) sample: Option<&'a BinSample>,
+    pub(super) sample: Option<&'a InputsSample>,
     pub(super) view: &'a View,
     pub(super) input_images: &'a [Vec<[f64; 3]>],
     pub(super) options: &'a EvaluateOptions,

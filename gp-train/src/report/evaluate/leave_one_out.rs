@@ -9,7 +9,7 @@ use crate::fit::optimize::{lbfgs, OptimizeOptions};
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 
 use super::options::EvaluateOptions;
-use super::physical_refinement::{refine, BinSample};
+use crate::fit::physical_refinement::{refine, InputsSample};
 
 /// The Gram matrix of the N − 1 materials other than j, centred on their own mean (row-major).
 fn others_gram(g: &[f64], n: usize, j: usize) -> Vec<f64> {
@@ -98,7 +98,7 @@ fn fit_without(
 }
 
 /// Leave-one-out of material j: the N − 1 fit, j's projection on Gram quantities, and with a
-/// bin sample its refinement on the physical error ([`super::physical_refinement`]).
+/// bin sample its refinement on the physical error ([`crate::fit::physical_refinement`]).
 pub(super) fn leave_one_out(
     pass: &crate::fit::gram::GramPass,
     gw: &[f64],
@@ -106,7 +106,7 @@ pub(super) fn leave_one_out(
     dim: usize,
     j: usize,
     options: &EvaluateOptions,
-    sample: Option<&BinSample>,
+    sample: Option<&InputsSample>,
 ) -> Result<HeldOut> {
     let n = pass.n;
     let x = fit_without(pass, fit, dim, j, options);
@@ -125,19 +125,15 @@ pub(super) fn leave_one_out(
         dim,
     );
     let best = error.project(options.projection_evals);
-    let (chol, diagonal) = error.factor();
     let (physical_latent, physical_weights) = match sample {
-        Some(sample) => refine(
-            sample,
-            pass,
-            j,
-            &x,
-            chol,
-            diagonal,
-            dim,
-            &best.ends.iter().map(|e| e.1.clone()).collect::<Vec<_>>(),
-            options.projection_evals,
-        ),
+        Some(sample) => {
+            let target = sample.target(j, &others);
+            let starts: Vec<Vec<f64>> = best.ends.iter().map(|e| e.1.clone()).collect();
+            let weights = |q: &[f64]| sample.spread(&others, &error.weights(q));
+            let (q, _) = refine(&target, &weights, &starts, options.projection_evals);
+            let w = error.weights(&q).iter().copied().collect();
+            (q, w)
+        }
         None => (
             best.latent.clone(),
             error.weights(&best.latent).iter().copied().collect(),
@@ -250,7 +246,7 @@ mod tests {
 
     /// Leave-one-out through `gp-train project`: a model file of the N − 1 fit (the points the
     /// leave-one-out refined, the other materials' files) and material j's own file projected
-    /// into it give leave-one-out's error, to the model's f32 rounding, in the linear and a
+    /// into it give leave-one-out's error as `data_space_error`, to the f32 rounding, in the linear and a
     /// power space. The norm ‖Zⱼ‖_W is recomputed from the file. (Spaces whose scales come from
     /// the data, softplus and log, are defined by all N materials in `evaluate` and by the
     /// N − 1 in the refit, so there the two differ by that.)
@@ -331,7 +327,7 @@ mod tests {
                     }
                 }
                 let loo = (held.residual / norm2).sqrt();
-                let got = projected[0].error;
+                let got = projected[0].data_space_error;
                 assert!(
                     (got - loo).abs() <= 1e-5 * loo,
                     "{space:?} j {j}: project {got} against leave-one-out {loo}"

@@ -17,7 +17,7 @@
 //!   other points and refined with `loo_evals` L-BFGS evaluations; a fit from scratch per j would
 //!   cost N times the whole fit), then the latent point that best reproduces j: the projection
 //!   `gp-train project` makes ([`crate::fit::latent_search`]; outside the linear space each of its
-//!   ends is then refined on the physical error, `physical_refinement`), and its error. PCA with d
+//!   ends is then refined on the physical error, [`crate::fit::physical_refinement`]), and its error. PCA with d
 //!   components on the same N − 1 materials, in the same weighted norm, is the comparison.
 //! - **Plausibility**: at random latent points between materials (as `gp-train bench` picks
 //!   them), the fraction of negative values over all valid bins and channels, and the largest
@@ -30,12 +30,11 @@ mod images;
 mod leave_one_out;
 mod options;
 mod pass;
-mod physical_refinement;
 
+pub use crate::fit::physical_refinement::SAMPLED_BINS;
 /// The sky the image-space errors light with (now [`crate::picture::environments::sky`]).
 pub use crate::picture::environments::sky as environment;
 pub use images::{view, IMAGE_SIZE};
-pub use physical_refinement::SAMPLED_BINS;
 
 pub use dimension::{DimensionReport, LIMIT_STEP};
 pub use options::EvaluateOptions;
@@ -47,6 +46,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::fit::gram::{gram_pass, GramPass};
+use crate::fit::physical_refinement::InputsSample;
 use crate::fit::{FitOptions, Placement};
 use crate::io::inputs::InputSet;
 use crate::progress::Progress;
@@ -136,7 +136,12 @@ pub fn evaluate(
     // The physical refinement of the projections, for spaces other than linear.
     let sample = match options.space {
         gp_core::DataSpace::Linear => None,
-        _ => Some(physical_refinement::sample_bins(inputs, &pass, progress)?),
+        _ => Some(InputsSample::new(
+            inputs,
+            &pass,
+            &(0..n).collect::<Vec<_>>(),
+            progress,
+        )?),
     };
     let view = images::view();
     let input_images = images::input_images(inputs, &view, progress)?;
