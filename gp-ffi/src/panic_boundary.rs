@@ -12,15 +12,21 @@ pub(crate) fn ffi_boundary<T>(on_panic: T, body: impl FnOnce() -> T) -> T {
     match catch_unwind(AssertUnwindSafe(body)) {
         Ok(v) => v,
         Err(payload) => {
-            let what = payload
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| payload.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown panic".into());
+            let what = panic_message(payload.as_ref());
             fail(GPB_PANIC, format!("internal error (please report): {what}"));
             on_panic
         }
     }
+}
+
+/// The text of a panic's payload (`&str` or `String`; "unknown panic" otherwise). Rust only,
+/// for the other panic boundaries over this library (the Python package's).
+pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
 }
 
 /// [`ffi_boundary`] for functions that return a status.

@@ -8,7 +8,6 @@
 //! (libgpbrdf's handle does not lend its `gp_core::Model`), and checked to be the one the
 //! handle holds.
 
-use std::any::Any;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -17,6 +16,7 @@ use gp_core::TableShape;
 use gp_train::model_file::open::with_model;
 use gp_train::progress::Progress;
 use gp_train::project::{open_inputs, project, Neighbour, ProjectedInput};
+use gpbrdf::panic_boundary::panic_message;
 use numpy::IntoPyArray;
 use pyo3::exceptions::{PyOSError, PyRuntimeError};
 use pyo3::prelude::*;
@@ -155,17 +155,6 @@ fn same_model(model: &gp_core::Model<'_>, identity: &Identity) -> bool {
         && identity.latent.len() == n * d
         && (0..n).all(|i| model.material_name(i) == Some(identity.names[i].as_str()))
         && (0..n * d).all(|j| model.latent(j / d, j % d).to_bits() == identity.latent[j].to_bits())
-}
-
-/// The text of a panic's payload.
-fn panic_message(payload: &(dyn Any + Send)) -> String {
-    if let Some(s) = payload.downcast_ref::<&str>() {
-        (*s).to_string()
-    } else if let Some(s) = payload.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "(no message)".into()
-    }
 }
 
 /// `p` as the Python dict `Model.project` returns: the keys of `gp-train project --json`, the

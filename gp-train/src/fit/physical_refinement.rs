@@ -14,6 +14,8 @@
 //! specular peaks that dominate the metric), and every k-th of the others, weighted by k.
 //! [`refine`] runs Hooke–Jeeves from each end of the Gram search and keeps the lowest.
 
+use std::borrow::Cow;
+
 use gp_core::host::DataSpaceExt;
 use gp_core::{DataSpace, TableShape};
 use nalgebra::{DMatrix, DVector};
@@ -104,7 +106,7 @@ impl BinSample {
         shape: TableShape,
         space: DataSpace,
         scale: impl Fn(usize, usize) -> f64,
-        members: DMatrix<f64>,
+        members: DMatrix<f32>,
     ) -> Self {
         let mut weight = Vec::with_capacity(3 * bins.len());
         let mut scales = Vec::with_capacity(3 * bins.len());
@@ -119,7 +121,7 @@ impl BinSample {
             weight,
             scale: scales,
             space,
-            members: members.map(|v| v as f32),
+            members,
         }
     }
 
@@ -133,17 +135,21 @@ impl BinSample {
 /// weights are taken about (`m = centre (1 − Σ wᵢ) + Σ wᵢ Zᵢ`).
 pub struct PhysicalTarget<'a> {
     sample: &'a BinSample,
-    centre: Vec<f64>,
-    physical: Vec<f64>,
+    centre: Cow<'a, [f64]>,
+    physical: &'a [f64],
 }
 
 impl<'a> PhysicalTarget<'a> {
     /// The target `physical` (negative values: not measured, left out) about `centre`, both
     /// per value of `sample`.
-    pub fn new(sample: &'a BinSample, centre: Vec<f64>, physical: Vec<f64>) -> Self {
+    pub fn new(
+        sample: &'a BinSample,
+        centre: impl Into<Cow<'a, [f64]>>,
+        physical: &'a [f64],
+    ) -> Self {
         PhysicalTarget {
             sample,
-            centre,
+            centre: centre.into(),
             physical,
         }
     }
@@ -173,22 +179,23 @@ impl<'a> PhysicalTarget<'a> {
 /// Gram search, reached from two of its starts: refined once.
 const SAME_START: f64 = 1e-3;
 
-/// Hooke–Jeeves on `target`'s error from each of `starts` with `evals` evaluations each;
-/// `weights(q)` gives the members' weights at latent q. Returns the lowest end and its squared
-/// relative error on the sample.
+/// Hooke–Jeeves on `target`'s error from each end of the Gram search (`ends`, as
+/// [`crate::fit::latent_search::Projection::ends`] holds them) with `evals` evaluations each; `weights(q)` gives the
+/// members' weights at latent q. Returns the lowest end and its squared relative error on the
+/// sample.
 pub fn refine(
     target: &PhysicalTarget<'_>,
     weights: &dyn Fn(&[f64]) -> DVector<f64>,
-    starts: &[Vec<f64>],
+    ends: &[(f64, Vec<f64>)],
     evals: usize,
 ) -> (Vec<f64>, f64) {
     let mut best = (f64::INFINITY, Vec::new());
-    for (k, start) in starts.iter().enumerate() {
-        let distance = |other: &Vec<f64>| {
+    for (k, (_, start)) in ends.iter().enumerate() {
+        let distance = |other: &[f64]| {
             let d2: f64 = other.iter().zip(start).map(|(a, b)| (a - b).powi(2)).sum();
             d2.sqrt()
         };
-        if starts[..k].iter().any(|s| distance(s) < SAME_START) {
+        if ends[..k].iter().any(|(_, s)| distance(s) < SAME_START) {
             continue;
         }
         let (q, v, _) = hooke_jeeves::maximize_fn(
@@ -228,27 +235,26 @@ impl InputsSample {
     ) -> Result<Self> {
         let shape = pass.shape;
         let bins = shape.bins();
+        let scale = |c: usize, b: usize| scale_at(&pass.space_scales, c, b);
         let energy = |b: usize| -> f64 {
             let cc = cosine_weight(shape, b);
             (0..3)
                 .map(|c| {
-                    let scale = scale_at(&pass.space_scales, c, b);
                     cc * pass
                         .space
-                        .to_physical(pass.mean[c * bins + b], scale)
+                        .to_physical(pass.mean[c * bins + b], scale(c, b))
                         .powi(2)
                 })
                 .sum()
         };
         let chosen = choose_bins(bins, |b| pass.valid[b], energy);
         let physical = read_at(inputs, &chosen, progress)?;
-        let scale = |c: usize, b: usize| scale_at(&pass.space_scales, c, b);
         let scales: Vec<f64> = chosen
             .iter()
             .flat_map(|&(b, _)| (0..3).map(move |c| scale(c, b)))
             .collect();
         let members = DMatrix::from_fn(scales.len(), columns.len(), |v, k| {
-            pass.space.from_physical(physical[columns[k]][v], scales[v])
+            pass.space.from_physical(physical[columns[k]][v], scales[v]) as f32
         });
         let mut column = vec![None; inputs.len()];
         for (k, &i) in columns.iter().enumerate() {
@@ -274,7 +280,7 @@ impl InputsSample {
         }
         let m = members.len().max(1) as f64;
         centre.iter_mut().for_each(|a| *a /= m);
-        PhysicalTarget::new(&self.sample, centre, self.physical[j].clone())
+        PhysicalTarget::new(&self.sample, centre, &self.physical[j])
     }
 
     /// Weights over `members` (in their order) as weights over the sample's columns, 0 for the

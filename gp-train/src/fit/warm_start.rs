@@ -118,10 +118,9 @@ pub fn warm_start(
             let Some(sample) = &sample else {
                 return Ok(found.latent);
             };
-            let ends: Vec<Vec<f64>> = found.ends.into_iter().map(|e| e.1).collect();
             let physical = sample.target(j, &members);
             let weights = |q: &[f64]| sample.spread(&members, &projector.weights(q));
-            Ok(refine(&physical, &weights, &ends, EVALS).0)
+            Ok(refine(&physical, &weights, &found.ends, EVALS).0)
         })
         .collect::<Result<_>>()?;
     let start = placed.concat();

@@ -156,46 +156,43 @@ fn project_batch(
         None => None,
     };
     let bar = progress.bar(p as u64, "projection, search and refinement");
-    // Per input: the Gram optimum, its data-space error and the refined point.
-    let searched: Vec<(Vec<f64>, f64, Vec<f64>)> = (0..p)
+    // Per input: the candidate points and the Gram optimum's data-space error.
+    let searched: Vec<(Vec<Vec<f64>>, f64)> = (0..p)
         .into_par_iter()
         .map(|q| {
             let projector =
                 Projector::new(totals.target(rows, q), &latent, dim, model.header().nugget)?;
             let found = projector.project(evals);
             let data_space_error = (found.residual / totals.norm2[q].max(f64::MIN_POSITIVE)).sqrt();
-            let refined = match (sample, &targets) {
-                (Some(s), Some(t)) => {
-                    let target = PhysicalTarget::new(&s.sample, s.centre.clone(), t[q].clone());
-                    let starts: Vec<Vec<f64>> = found.ends.iter().map(|e| e.1.clone()).collect();
-                    refine(&target, &|x| projector.weights(x), &starts, evals).0
-                }
-                _ => found.latent.clone(),
-            };
+            // The candidates: the Gram optimum, then the refined point where there is one.
+            let mut points = vec![found.latent];
+            if let (Some(s), Some(t)) = (sample, &targets) {
+                let target = PhysicalTarget::new(&s.sample, &s.centre[..], &t[q]);
+                points.push(refine(&target, &|x| projector.weights(x), &found.ends, evals).0);
+            }
             bar.inc(1);
-            Ok((found.latent, data_space_error, refined))
+            Ok((points, data_space_error))
         })
         .collect::<Result<_>>()?;
     bar.finish_and_clear();
-    let points: Vec<Vec<Vec<f64>>> = searched
-        .iter()
-        .map(|(gram, _, refined)| vec![gram.clone(), refined.clone()])
-        .collect();
+    let (points, data_space_errors): (Vec<Vec<Vec<f64>>>, Vec<f64>) = searched.into_iter().unzip();
     let errors = physical::physical_errors(model, inputs, &points, progress)?;
     let name = |i: usize| model.material_name(i).unwrap_or("").to_string();
     let valid_bins = model.header().valid_bins.max(1) as f64;
-    Ok(searched
+    Ok(points
         .into_iter()
+        .zip(data_space_errors)
         .enumerate()
-        .map(|(q, (gram_latent, data_space_error, refined))| {
+        .map(|(q, (candidates, data_space_error))| {
             let e = &errors.candidates[q];
+            let mut candidates = candidates.into_iter();
+            let gram_latent = candidates.next().unwrap_or_default();
             // The refined point only where it is better over every bin, by more than the f32
             // rows' rounding (so a training material's own file keeps its point): never worse
             // than the search.
-            let (point, error) = if e[1] < e[0] * (1.0 - 1e-6) - 1e-7 {
-                (refined, e[1])
-            } else {
-                (gram_latent.clone(), e[0])
+            let (point, error) = match candidates.next() {
+                Some(refined) if e[1] < e[0] * (1.0 - 1e-6) - 1e-7 => (refined, e[1]),
+                _ => (gram_latent.clone(), e[0]),
             };
             let nearest = (0..n)
                 .min_by(|&a, &b| errors.materials[q][a].total_cmp(&errors.materials[q][b]))

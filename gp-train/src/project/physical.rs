@@ -19,21 +19,23 @@ pub(super) struct ModelSample {
     pub(super) centre: Vec<f64>,
 }
 
+/// Row `i`'s value at channel `c`, bin `b` in the model's data space (row N: the mean).
+fn stored_data(model: &Model<'_>, i: usize, c: usize, b: usize) -> f64 {
+    let stored = if i == model.material_count() {
+        model.mean_value(c, b)
+    } else {
+        model.row_value(i, c, b)
+    };
+    stored as f64 * model.row_scale(i)
+}
+
 /// The sample of [`crate::fit::physical_refinement`] over the model's valid bins, ranked by the
 /// energy of its mean material.
 pub(super) fn model_sample(model: &Model<'_>) -> ModelSample {
     let n = model.material_count();
     let shape = model.table_shape();
     let space = model.space();
-    // Row N is the mean.
-    let data = |i: usize, c: usize, b: usize| {
-        let stored = if i == n {
-            model.mean_value(c, b)
-        } else {
-            model.row_value(i, c, b)
-        };
-        stored as f64 * model.row_scale(i)
-    };
+    let data = |i: usize, c: usize, b: usize| stored_data(model, i, c, b);
     let energy = |b: usize| -> f64 {
         let cc = cosine_weight(shape, b);
         (0..3)
@@ -48,7 +50,7 @@ pub(super) fn model_sample(model: &Model<'_>) -> ModelSample {
     let value = |v: usize| (bins[v / 3].0, v % 3);
     let members = DMatrix::from_fn(3 * bins.len(), n, |v, i| {
         let (b, c) = value(v);
-        data(i, c, b)
+        data(i, c, b) as f32
     });
     let centre = (0..3 * bins.len())
         .map(|v| {
@@ -125,8 +127,9 @@ pub(super) fn physical_errors(
             let scale = [0, 1, 2].map(|c| model.space_scale(c, b));
             for (i, row) in rows.iter_mut().enumerate() {
                 for c in 0..3 {
-                    let v = model.row_value(i, c, b) as f64 * model.row_scale(i);
-                    row[c] = space.to_physical(v, scale[c]).max(0.0);
+                    row[c] = space
+                        .to_physical(stored_data(model, i, c, b), scale[c])
+                        .max(0.0);
                 }
             }
             for ((values, s), made) in physical.iter().zip(&mut sums).zip(&materials) {

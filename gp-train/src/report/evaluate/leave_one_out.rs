@@ -128,9 +128,8 @@ pub(super) fn leave_one_out(
     let (physical_latent, physical_weights) = match sample {
         Some(sample) => {
             let target = sample.target(j, &others);
-            let starts: Vec<Vec<f64>> = best.ends.iter().map(|e| e.1.clone()).collect();
             let weights = |q: &[f64]| sample.spread(&others, &error.weights(q));
-            let (q, _) = refine(&target, &weights, &starts, options.projection_evals);
+            let (q, _) = refine(&target, &weights, &best.ends, options.projection_evals);
             let w = error.weights(&q).iter().copied().collect();
             (q, w)
         }
@@ -246,10 +245,10 @@ mod tests {
 
     /// Leave-one-out through `gp-train project`: a model file of the N − 1 fit (the points the
     /// leave-one-out refined, the other materials' files) and material j's own file projected
-    /// into it give leave-one-out's error as `data_space_error`, to the f32 rounding, in the linear and a
-    /// power space. The norm ‖Zⱼ‖_W is recomputed from the file. (Spaces whose scales come from
-    /// the data, softplus and log, are defined by all N materials in `evaluate` and by the
-    /// N − 1 in the refit, so there the two differ by that.)
+    /// into it give leave-one-out's error as `data_space_error`, to the f32 rounding, in the
+    /// linear and a power space. The norm ‖Zⱼ‖_W is recomputed from the file. (Spaces whose
+    /// scales come from the data, softplus and log, are defined by all N materials in
+    /// `evaluate` and by the N − 1 in the refit, so there the two differ by that.)
     #[test]
     fn leave_one_out_through_project_gives_the_same_error() {
         let (dir, inputs) = synthetic("gpbrdf-loo-project", 10, 3);

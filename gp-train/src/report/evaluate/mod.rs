@@ -17,8 +17,9 @@
 //!   other points and refined with `loo_evals` L-BFGS evaluations; a fit from scratch per j would
 //!   cost N times the whole fit), then the latent point that best reproduces j: the projection
 //!   `gp-train project` makes ([`crate::fit::latent_search`]; outside the linear space each of its
-//!   ends is then refined on the physical error, [`crate::fit::physical_refinement`]), and its error. PCA with d
-//!   components on the same N − 1 materials, in the same weighted norm, is the comparison.
+//!   ends is then refined on the physical error, [`crate::fit::physical_refinement`]), and its
+//!   error. PCA with d components on the same N − 1 materials, in the same weighted norm, is the
+//!   comparison.
 //! - **Plausibility**: at random latent points between materials (as `gp-train bench` picks
 //!   them), the fraction of negative values over all valid bins and channels, and the largest
 //!   directional albedo. Albedo is linear in the table, so it is interpolated from the inputs'
