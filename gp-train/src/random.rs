@@ -46,4 +46,11 @@ impl SplitMix64 {
     pub fn coin(&mut self) -> bool {
         self.next_u64() >> 63 == 1
     }
+
+    /// Shuffles `v` in place (Fisher–Yates): every order equally likely.
+    pub fn shuffle<T>(&mut self, v: &mut [T]) {
+        for k in (1..v.len()).rev() {
+            v.swap(k, self.index(k + 1));
+        }
+    }
 }

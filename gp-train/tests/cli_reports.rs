@@ -5,7 +5,7 @@ mod common;
 use common::{gp_train, ok, tempdir};
 
 /// The commands the other tests here do not run through the binary: `import-nbrdf`, `map`,
-/// `path`, `bench` and `evaluate`, each with what it prints, what it writes and its exit code,
+/// `path`, `bench`, `evaluate` and `perceptual`, each with what it prints, what it writes and its exit code,
 /// and one bad argument each (exit code 1, the argument named).
 #[test]
 fn report_and_picture_commands_through_the_binary() {
@@ -179,5 +179,56 @@ fn report_and_picture_commands_through_the_binary() {
         serde_json::from_slice(&std::fs::read(dir.join("eval.json")).unwrap()).unwrap();
     assert_eq!(json["dims"][0]["dim"], 1);
     fails(&["evaluate", &db, "--dims", "0"], "--dims [0]");
+    // perceptual: one row per model, the JSON and the chart; the samples whatever the threads.
+    let perceptual = |threads: &str, json: &str| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_gp-train"))
+            .env("RAYON_NUM_THREADS", threads)
+            .args([
+                "--quiet",
+                "perceptual",
+                &p("m.gpb"),
+                "--pairs",
+                "3",
+                "--steps",
+                "2",
+            ])
+            .args(["--json", &p(json), "--png", &p("perceptual.png")])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8(out.stdout).unwrap();
+        assert_eq!(
+            text.lines().filter(|l| l.starts_with(&p("m.gpb"))).count(),
+            1,
+            "{text}"
+        );
+        let json: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join(json)).unwrap()).unwrap();
+        json[0]["report"]["samples"].clone()
+    };
+    let one = perceptual("1", "perceptual-1.json");
+    assert_eq!(one.as_array().unwrap().len(), 3 * 3);
+    assert_eq!(one, perceptual("2", "perceptual-2.json"));
+    assert_eq!(
+        &std::fs::read(dir.join("perceptual.png")).unwrap()[..4],
+        b"\x89PNG"
+    );
+    fails(&["perceptual", &p("m.gpb"), "--pairs", "0"], "--pairs 0");
+    fails(
+        &[
+            "perceptual",
+            &p("m.gpb"),
+            "--pairs",
+            "4096",
+            "--steps",
+            "100",
+        ],
+        "more than 16384",
+    );
+    fails(&["perceptual", &p("missing.gpb")], "missing.gpb");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -21,12 +21,14 @@ pub mod demo;
 pub mod eval;
 pub mod evaluate;
 pub mod fit;
+pub mod gallery;
 pub mod gram;
 pub mod import_nbrdf;
 pub mod inspect;
 pub mod map;
 pub mod output;
 pub mod path;
+pub mod perceptual;
 pub mod progress;
 pub mod project;
 pub mod render;
@@ -77,6 +79,12 @@ pub enum Command {
     Bench(bench::Args),
     /// Accuracy report: exactness, leave-one-out error against PCA, plausibility, per dimension.
     Evaluate(evaluate::Args),
+    /// Fifteen spheres, eleven plausible manifold materials and four measured ones (with the
+    /// answer key), and a classifier's accuracy at telling manifold materials from measured ones.
+    Gallery(gallery::Args),
+    /// Perceptual distance (ΔE of renders, cube-root BRDF metric) against latent distance along
+    /// straight lines between training materials, for one or more models.
+    Perceptual(perceptual::Args),
     /// Write the centred Gram matrix of the inputs (N x N, f64) as .npy; prints N and D.
     Gram(gram::Args),
     /// Write a model again in another precision and/or layout.
@@ -112,6 +120,8 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         Command::Fit(a) => fit::run(a, &progress, out),
         Command::Bench(a) => bench::run(a, &progress, out),
         Command::Evaluate(a) => evaluate::run(a, &progress, out),
+        Command::Gallery(a) => gallery::run(a, &progress, out),
+        Command::Perceptual(a) => perceptual::run(a, &progress, out),
         Command::Gram(a) => gram::run(a, &progress, out),
         Command::Convert(a) => convert::run(a, out),
         Command::Attach(a) => attach::run(a, out),

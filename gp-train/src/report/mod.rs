@@ -6,6 +6,8 @@
 
 pub mod bench;
 pub mod evaluate;
+pub mod gallery;
+pub mod perceptual;
 pub mod plausibility;
 pub mod probes;
 pub mod render_cost;
