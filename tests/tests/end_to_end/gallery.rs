@@ -254,6 +254,20 @@ fn bad_paths_are_named() {
     // A folder below a regular file cannot be made, even by root.
     let file = mdir.join("plain-file");
     std::fs::write(&file, b"x").unwrap();
+    // A classifier sample beyond the bound is refused before anything is measured.
+    let e = gallery(
+        &model_path,
+        &mdir.join("g"),
+        &GalleryOptions {
+            classifier_points: 5000,
+            ..options(1)
+        },
+        &Progress::hidden(),
+        &mut Vec::new(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("--classifier-points 5000"), "{e}");
     for out in [file.join("g"), file.clone()] {
         let e = gallery(
             &model_path,

@@ -72,11 +72,17 @@ impl Logistic {
         });
         let y = DVector::from_iterator(labels.len(), labels.iter().map(|&l| f64::from(l)));
         let mut w = DVector::zeros(p + 1);
+        let mut converged = false;
         for _ in 0..MAX_ITERATIONS {
             let prob = (&x * &w).map(sigmoid);
             let mut gradient = x.transpose() * (&prob - &y);
             let s = prob.map(|q| q * (1.0 - q));
-            let mut hessian = x.transpose() * DMatrix::from_diagonal(&s) * &x;
+            // Xᵀ diag(s) X, with the rows of X scaled rather than an n × n diagonal built.
+            let mut scaled = x.clone();
+            for (mut row, si) in scaled.row_iter_mut().zip(s.iter()) {
+                row *= *si;
+            }
+            let mut hessian = x.transpose() * scaled;
             for j in 0..p {
                 gradient[j] += lambda * w[j];
                 hessian[(j, j)] += lambda;
@@ -94,8 +100,14 @@ impl Logistic {
                 })?;
             w -= &step;
             if step.amax() < 1e-10 {
+                converged = true;
                 break;
             }
+        }
+        if !converged {
+            return Err(Error::Numerical(format!(
+                "logistic regression: Newton's method did not converge in {MAX_ITERATIONS} steps"
+            )));
         }
         Ok(Logistic {
             weights: w.iter().take(p).copied().collect(),

@@ -37,6 +37,8 @@ pub const ROWS: usize = 3;
 pub const MANIFOLD_TILES: usize = 11;
 /// Tiles of training materials.
 pub const MEASURED_TILES: usize = 4;
+/// The most interior points the classifier compares (each is measured over every bin).
+pub const MAX_CLASSIFIER_POINTS: usize = 4096;
 
 /// What to draw and measure.
 #[derive(Clone, Copy, Debug)]
@@ -163,9 +165,9 @@ pub fn gallery(
             options.size
         )));
     }
-    if options.classifier_points < 2 {
+    if !(2..=MAX_CLASSIFIER_POINTS).contains(&options.classifier_points) {
         return Err(Error::InvalidArgument(format!(
-            "--classifier-points {} must be at least 2",
+            "--classifier-points {} must be in 2..={MAX_CLASSIFIER_POINTS}",
             options.classifier_points
         )));
     }

@@ -98,5 +98,17 @@ mod tests {
         assert!(g[1].abs() < 1e-3 && g[2].abs() < 1e-3);
         // L* of Y = 0.18 (the textbook mid-grey): 116 · 0.18^⅓ − 16.
         assert!((g[0] - (116.0 * 0.18f64.cbrt() - 16.0)).abs() < 1e-3);
+        // The sRGB primaries' published L*a*b* (D65).
+        for (rgb, want) in [
+            ([1.0, 0.0, 0.0], [53.24, 80.09, 67.20]),
+            ([0.0, 1.0, 0.0], [87.73, -86.18, 83.18]),
+            ([0.0, 0.0, 1.0], [32.30, 79.19, -107.86]),
+        ] {
+            let got = lab(rgb);
+            assert!(
+                (0..3).all(|c| (got[c] - want[c]).abs() < 0.02),
+                "{got:?} vs {want:?}"
+            );
+        }
     }
 }

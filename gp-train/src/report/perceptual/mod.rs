@@ -43,7 +43,7 @@ pub struct PerceptualOptions {
     pub seed: u64,
     /// The cube-root metric reads every `bin_stride`th bin (1..=64; 1: all). Bins run fastest
     /// in φd, so the default 4 reads every 4th φd of every (θh, θd), where neighbours differ
-    /// little, at a quarter of the time.
+    /// little, for about a fifth of the time.
     pub bin_stride: usize,
 }
 
@@ -244,6 +244,8 @@ pub fn agreement(
             let d: Vec<f64> = p.iter().map(&distance).collect();
             ranks::spearman(&t, &d)
         })
+        // A path whose distance never changes has no rank correlation: left out of the median.
+        .filter(|r: &f64| r.is_finite())
         .collect();
     let monotonic = paths
         .iter()
