@@ -419,25 +419,18 @@ fn integrate_environment(
     sum.map(|v| v * k)
 }
 
-/// Reinhard tone mapping of one radiance channel, `x / (1 + x)` (0 for negative and
-/// non-finite values): the linear light a display shows once [`tone_map`]'s gamma is undone.
-pub fn reinhard(x: f64) -> f64 {
-    if x.is_finite() {
-        x.max(0.0) / (1.0 + x.max(0.0))
-    } else {
-        0.0
-    }
-}
-
-/// [`reinhard`], then gamma 1/2.2, to 8-bit RGB.
+/// Reinhard tone mapping `x / (1 + x)`, then gamma 1/2.2, to 8-bit RGB.
 pub fn tone_map(radiance: &[[f64; 3]]) -> Vec<u8> {
     radiance
         .iter()
         .flat_map(|p| {
             p.iter().map(|&x| {
-                (reinhard(x).powf(1.0 / 2.2) * 255.0)
-                    .round()
-                    .clamp(0.0, 255.0) as u8
+                let m = if x.is_finite() {
+                    x.max(0.0) / (1.0 + x.max(0.0))
+                } else {
+                    0.0
+                };
+                (m.powf(1.0 / 2.2) * 255.0).round().clamp(0.0, 255.0) as u8
             })
         })
         .collect()

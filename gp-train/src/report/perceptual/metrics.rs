@@ -12,8 +12,6 @@
 //!   roughly as lightness does, which is why Lavoué et al. (2021) found it among the BRDF-space
 //!   metrics closest to human judgments.
 
-use crate::picture::render::reinhard;
-
 /// D65 reference white of CIE XYZ (Y = 1).
 const WHITE: [f64; 3] = [0.950_47, 1.0, 1.088_83];
 
@@ -23,6 +21,15 @@ const SRGB_TO_XYZ: [[f64; 3]; 3] = [
     [0.212_672_9, 0.715_152_2, 0.072_175_0],
     [0.019_333_9, 0.119_192_0, 0.950_304_1],
 ];
+
+/// The linear light a display shows for a radiance channel: Reinhard, as `tone_map` applies it.
+pub fn displayed(radiance: f64) -> f64 {
+    if radiance.is_finite() && radiance > 0.0 {
+        radiance / (1.0 + radiance)
+    } else {
+        0.0
+    }
+}
 
 /// CIE L*a*b* (D65) of a linear sRGB colour.
 pub fn lab(rgb: [f64; 3]) -> [f64; 3] {
@@ -57,8 +64,8 @@ pub fn delta_e(a: &[[f64; 3]], b: &[[f64; 3]], pixels: &[usize]) -> f64 {
     let sum: f64 = pixels
         .iter()
         .map(|&k| {
-            let la = lab(a[k].map(reinhard));
-            let lb = lab(b[k].map(reinhard));
+            let la = lab(a[k].map(displayed));
+            let lb = lab(b[k].map(displayed));
             (0..3).map(|c| (la[c] - lb[c]).powi(2)).sum::<f64>().sqrt()
         })
         .sum();
