@@ -67,8 +67,12 @@ typedef struct GpbMaterialOptions {
   uint32_t bake;
   // Clamp negative values to 0 in unbaked lookups (a baked table always clamps).
   bool clamp_negative;
+  // Read a basis model's exact rows instead of its basis (GPB_INVALID_ARGUMENT when the
+  // model was written without them). Zero, the default: a basis model's materials read its
+  // basis, any other model's its rows.
+  bool use_rows;
   // Zero: the bytes a later field will take (they keep the struct free of padding).
-  uint8_t reserved[7];
+  uint8_t reserved[6];
 } GpbMaterialOptions;
 
 // Success.
@@ -141,16 +145,25 @@ void gpb_material_free(struct GpbMaterial *material);
 // `material` is NULL or live.
 size_t gpb_material_row_count(const struct GpbMaterial *material);
 
-// Bound on the error the dropped rows cause at any bin, in sr⁻¹ (0 for NULL, or for a
-// material that kept every row it needs).
+// Basis components the material's lookups read (0 for NULL, and for a material that reads
+// the model's rows).
+//
+// # Safety
+// `material` is NULL or live.
+size_t gpb_material_component_count(const struct GpbMaterial *material);
+
+// Bound on the error the dropped rows (or, for a material reading a basis, the components it
+// does not read) cause at any bin, in the model's data space: sr⁻¹ in the linear and the
+// softplus space, whose map back shrinks differences (0 for NULL, or for a material that
+// kept every row it needs).
 //
 // # Safety
 // `material` is NULL or live.
 double gpb_material_error_bound_max(const struct GpbMaterial *material);
 
-// Bound on the root-mean-square error the dropped rows cause over all bins with data, in
-// sr⁻¹ (0 for NULL, or for a material that kept every row it needs); at most
-// `gpb_material_error_bound_max`.
+// Bound on the root-mean-square error the dropped rows (or components) cause over all bins
+// with data, in the data space as `gpb_material_error_bound_max` (0 for NULL, or for a
+// material that kept every row it needs); for a basis material the RMS itself.
 //
 // # Safety
 // `material` is NULL or live.
@@ -325,6 +338,20 @@ void gpb_model_free(struct GpbModel *model);
 // # Safety
 // `model` is NULL or a live model.
 size_t gpb_model_latent_dim(const struct GpbModel *model);
+
+// Basis vectors the model stores, K (0 for NULL or a model without a basis, whose materials
+// read its N rows). A material of a basis model reads K × 3 values a bin instead of N × 3.
+//
+// # Safety
+// `model` is NULL or a live model.
+size_t gpb_model_basis_len(const struct GpbModel *model);
+
+// Whether the model stores its exact rows (false for NULL, and for a basis model written
+// without them: `use_rows` then fails).
+//
+// # Safety
+// `model` is NULL or a live model.
+bool gpb_model_has_rows(const struct GpbModel *model);
 
 // Number of materials in the model (0 for NULL).
 //

@@ -4,10 +4,17 @@
 // fp32, channel-interleaved copy of a `.binary` table. Each measure runs over the same random
 // direction pairs, ROUNDS times interleaved; medians are reported.
 //
-//   bench MODEL.gpb MATERIAL.binary [PAIRS] [ROUNDS]
+//   bench MODEL.gpb MATERIAL.binary [PAIRS] [ROUNDS] [OTHER_MODEL.gpb ...]
 //
 // MATERIAL.binary should be one of the model's inputs (matched by file name): the model is then
 // also evaluated at that material's latent point and compared with the client's lookup.
+//
+// Each OTHER_MODEL.gpb (fitted on the same inputs, e.g. a basis twin of MODEL written by
+// `gp-train convert MODEL.gpb --out B.gpb --basis K`) gets its default material (GPB_BAKE_NONE)
+// at the same latent point, timed one call a pair and through eval_batch in the same rounds as
+// the rest (its ratio: the median over rounds of each round's ratio to the client's lookup);
+// its file size and full-bake time; and its error against MODEL's default material over the
+// same pairs, at that point and at MATERIAL's latent point, with the library's error bounds.
 //
 // Build (from the repository root, after `cargo build --release -p gp-ffi`):
 //   c++ -std=c++17 -O2 -pthread -Iinclude examples/cpp-bench/bench.cpp
@@ -208,18 +215,78 @@ double read_bandwidth(const std::vector<float> &buffer, float &sink) {
     return buffer.size() * sizeof(float) / s;
 }
 
-std::string stem(const std::string &path) {
+std::string file_name(const std::string &path) {
     size_t slash = path.find_last_of('/');
-    std::string name = slash == std::string::npos ? path : path.substr(slash + 1);
+    return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+std::string stem(const std::string &path) {
+    std::string name = file_name(path);
     size_t dot = name.rfind('.');
     return dot == std::string::npos ? name : name.substr(0, dot);
 }
+
+uint64_t file_size(const char *path) {
+    std::ifstream in(path, std::ios::binary | std::ios::ate);
+    if (!in) throw std::runtime_error(std::string("cannot open ") + path);
+    return uint64_t(in.tellg());
+}
+
+std::array<size_t, 3> table_shape(const GpbModel *model) {
+    std::array<size_t, 3> shape{};
+    check(gpb_model_table_shape(model, shape.data()), "gpb_model_table_shape");
+    return shape;
+}
+
+// How far `approx` is from `exact` over the pairs, all channels pooled (a = exact, ã = approx):
+// rms = sqrt(Σ(ã − a)² / Σa²), max = max |ã − a| / max(|a|, 1e-3 · mean |a|).
+struct Errors {
+    double rms = 0, max = 0;
+};
+
+Errors relative_errors(const GpbMaterial *approx, const GpbMaterial *exact, const Pairs &pairs) {
+    const size_t n = pairs.wi.size();
+    std::vector<float> a(3 * n), d(3 * n);
+    double sum_d2 = 0, sum_a2 = 0, sum_abs = 0;
+    for (size_t k = 0; k < n; ++k) {
+        float want[3], got[3];
+        gpb_material_eval(exact, pairs.wo[k].data(), pairs.wi[k].data(), want);
+        gpb_material_eval(approx, pairs.wo[k].data(), pairs.wi[k].data(), got);
+        for (int c = 0; c < 3; ++c) {
+            const double diff = double(got[c]) - double(want[c]);
+            a[3 * k + c] = want[c];
+            d[3 * k + c] = float(diff);
+            sum_d2 += diff * diff;
+            sum_a2 += double(want[c]) * want[c];
+            sum_abs += std::fabs(double(want[c]));
+        }
+    }
+    auto ratio = [](double num, double den) { return den > 0 ? num / den : num > 0 ? HUGE_VAL : 0.0; };
+    const double floor = 1e-3 * sum_abs / double(3 * n);
+    Errors e;
+    e.rms = std::sqrt(ratio(sum_d2, sum_a2));
+    for (size_t j = 0; j < 3 * n; ++j)
+        e.max = std::max(e.max, ratio(std::fabs(double(d[j])), std::max(std::fabs(double(a[j])), floor)));
+    return e;
+}
+
+// An extra model, its default material at the measured point and what is reported of it.
+struct Other {
+    std::string name;
+    uint64_t bytes = 0;
+    Model model;
+    Material none;
+    std::vector<double> bake_times;
+    Errors interior, training;
+    double bound_rms[2] = {0, 0}, bound_max[2] = {0, 0};  // interior, training
+};
 
 }  // namespace
 
 int main(int argc, char **argv) {
     if (argc < 3) {
-        std::fprintf(stderr, "usage: %s MODEL.gpb MATERIAL.binary [PAIRS] [ROUNDS]\n", argv[0]);
+        std::fprintf(stderr, "usage: %s MODEL.gpb MATERIAL.binary [PAIRS] [ROUNDS] [OTHER_MODEL.gpb ...]\n",
+                     argv[0]);
         return 2;
     }
     try {
@@ -246,8 +313,9 @@ int main(int argc, char **argv) {
         float sink = 0;
 
         // Agreement at the training point: the model against the client's own lookup.
+        Material exact;
         if (index >= 0) {
-            Material exact = make_material(model.get(), latent, GPB_BAKE_NONE);
+            exact = make_material(model.get(), latent, GPB_BAKE_NONE);
             size_t compared = 0, differing = 0;
             double worst = 0;
             for (size_t k = 0; k < n_pairs; ++k) {
@@ -278,6 +346,32 @@ int main(int argc, char **argv) {
         check(gpb_material_sample(full.get(), pairs.wo[0].data(), u, wi, &pdf, weight), "gpb_material_sample");
         const double sampler_full = seconds_since(t_sampler);
 
+        // The other models: their default materials at the same points, against the main one's.
+        std::vector<Other> others(size_t(std::max(argc - 5, 0)));
+        for (size_t o = 0; o < others.size(); ++o) {
+            const char *path = argv[5 + o];
+            Other &x = others[o];
+            x.name = file_name(path);
+            x.bytes = file_size(path);
+            x.model = open_model(path);
+            if (gpb_model_latent_dim(x.model.get()) != dim)
+                throw std::runtime_error(std::string(path) + ": another latent dimension than " + argv[1]);
+            if (table_shape(x.model.get()) != table_shape(model.get()))
+                throw std::runtime_error(std::string(path) + ": another table shape than " + argv[1]);
+            x.none = make_material(x.model.get(), between, GPB_BAKE_NONE);
+            x.interior = relative_errors(x.none.get(), none.get(), pairs);
+            x.bound_rms[0] = gpb_material_error_bound_rms(x.none.get());
+            x.bound_max[0] = gpb_material_error_bound_max(x.none.get());
+            if (index >= 0) {
+                Material at_training = make_material(x.model.get(), latent, GPB_BAKE_NONE);
+                x.training = relative_errors(at_training.get(), exact.get(), pairs);
+                x.bound_rms[1] = gpb_material_error_bound_rms(at_training.get());
+                x.bound_max[1] = gpb_material_error_bound_max(at_training.get());
+            }
+            // As for the main model: the first full bake maps the model's pages in.
+            make_material(x.model.get(), between, GPB_BAKE_FULL);
+        }
+
         std::vector<std::array<float, 2>> us(n_pairs);
         {
             std::mt19937 rng(2);
@@ -286,8 +380,8 @@ int main(int argc, char **argv) {
         }
         std::vector<Vec3> batch(64), batch_wi(64), batch_weight(64);
         std::vector<float> batch_pdf(64);
-        using Measure = std::pair<const char *, std::function<void(size_t)>>;
-        const std::vector<Measure> measures = {
+        using Measure = std::pair<std::string, std::function<void(size_t)>>;
+        std::vector<Measure> measures = {
             {"client MERL nearest (fp32 interleaved)",
              [&](size_t k) {
                  float rgb[3];
@@ -350,6 +444,22 @@ int main(int argc, char **argv) {
                  sink += batch_pdf[0];
              }},
         };
+        const size_t main_measures = measures.size();
+        for (const Other &x : others) {
+            const GpbMaterial *m = x.none.get();
+            measures.push_back({x.name + ": eval, GPB_BAKE_NONE", [&, m](size_t k) {
+                                    float rgb[3];
+                                    gpb_material_eval(m, pairs.wo[k].data(), pairs.wi[k].data(), rgb);
+                                    sink += rgb[0];
+                                }});
+            measures.push_back({x.name + ": eval_batch of 64, GPB_BAKE_NONE", [&, m](size_t k) {
+                                    if (k % 64 != 0) return;
+                                    const size_t n = std::min<size_t>(64, n_pairs - k);
+                                    gpb_material_eval_batch(m, n, pairs.wo[k].data(), pairs.wi[k].data(),
+                                                            batch[0].data());
+                                    sink += batch[0][0];
+                                }});
+        }
         std::vector<std::vector<double>> times(measures.size());
         for (int r = 0; r < rounds; ++r) {
             for (size_t m = 0; m < measures.size(); ++m) {
@@ -358,8 +468,17 @@ int main(int argc, char **argv) {
                 times[m].push_back(seconds_since(start) / n_pairs * 1e9);
             }
         }
-        std::vector<double> ns;
-        for (auto &t : times) ns.push_back(median(t));
+        std::vector<double> ns, ratios;
+        for (size_t m = 0; m < measures.size(); ++m) {
+            ns.push_back(median(times[m]));
+            if (m < main_measures) {
+                ratios.push_back(ns[m] / ns[0]);
+            } else {
+                std::vector<double> per_round;
+                for (int r = 0; r < rounds; ++r) per_round.push_back(times[m][r] / times[0][r]);
+                ratios.push_back(median(per_round));
+            }
+        }
 
         // First frame: a 256² sphere with a lazy material, and with a full bake before it.
         // Each round also measures the bandwidth, so that the bake's ratio to it compares times
@@ -377,6 +496,11 @@ int main(int argc, char **argv) {
             bake_times.push_back(seconds_since(start));
             sphere_image(baked.get(), sink);
             full_times.push_back(seconds_since(start));
+            for (Other &x : others) {
+                auto t = Clock::now();
+                make_material(x.model.get(), between, GPB_BAKE_FULL);
+                x.bake_times.push_back(seconds_since(t));
+            }
         }
         const double bake_full = median(bake_times);
         const double bandwidth = median(bandwidths);
@@ -385,9 +509,11 @@ int main(int argc, char **argv) {
 
         std::printf("%zu materials, d = %zu, table %dx%dx%d, %zu random pairs, median of %d rounds\n", count, dim,
                     table.n_th, table.n_td, table.n_pd, n_pairs, rounds);
-        std::printf("%-42s %10s %10s\n", "measure", "ns", "x MERL");
+        int width = 42;
+        for (const Measure &m : measures) width = std::max(width, int(m.first.size()));
+        std::printf("%-*s %10s %10s\n", width, "measure", "ns", "x MERL");
         for (size_t m = 0; m < measures.size(); ++m)
-            std::printf("%-42s %10.1f %10.2f\n", measures[m].first, ns[m], ns[m] / ns[0]);
+            std::printf("%-*s %10.1f %10.2f\n", width, measures[m].first.c_str(), ns[m], ratios[m]);
         std::printf("memory limit of an unbaked lookup (one random %u-float block, no geometry): %.1f ns; "
                     "eval, GPB_BAKE_NONE = %.2f x that, %.2f x (that + the client's lookup)\n",
                     unsigned(3 * count), block_ns, ns[1] / block_ns, ns[1] / (block_ns + ns[0]));
@@ -405,6 +531,27 @@ int main(int argc, char **argv) {
         std::printf("first 256^2 sphere: lazy %.1f ms, full bake + render %.1f ms: lazy = %.0f %%\n",
                     median(lazy_times) * 1e3, median(full_times) * 1e3,
                     100.0 * median(lazy_times) / median(full_times));
+        if (!others.empty()) {
+            const std::string main_name = file_name(argv[1]);
+            std::printf("other models: x MERL in their rows above = the median over rounds of each round's ratio\n");
+            std::printf("errors of their default material (a~) against %s's (a) over the same pairs, channels "
+                        "pooled:\n  rel rms = sqrt(sum (a~ - a)^2 / sum a^2), rel max = max |a~ - a| / max(|a|, "
+                        "1e-3 mean |a|)\n  interior = the point measured above, training = %s's latent point; "
+                        "bound rms/max = the library's gpb_material_error_bound_rms/_max (data space)\n",
+                        main_name.c_str(), file_name(argv[2]).c_str());
+            std::printf("%-30s %12s %10s %-9s %10s %10s %10s %10s\n", "model", "bytes", "bake ms", "point",
+                        "rel rms", "rel max", "bound rms", "bound max");
+            std::printf("%-30s %12llu %10.2f %s\n", main_name.c_str(),
+                        static_cast<unsigned long long>(file_size(argv[1])), bake_full * 1e3, "(main)");
+            for (const Other &x : others) {
+                for (int p = 0; p < (index >= 0 ? 2 : 1); ++p) {
+                    const Errors &e = p == 0 ? x.interior : x.training;
+                    std::printf("%-30s %12llu %10.2f %-9s %10.2e %10.2e %10.2e %10.2e\n", x.name.c_str(),
+                                static_cast<unsigned long long>(x.bytes), median(x.bake_times) * 1e3,
+                                p == 0 ? "interior" : "training", e.rms, e.max, x.bound_rms[p], x.bound_max[p]);
+                }
+            }
+        }
         if (sink == 12345.678f) std::printf("(sink)\n");
         return 0;
     } catch (const std::exception &e) {

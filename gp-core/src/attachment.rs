@@ -259,16 +259,17 @@ impl<const M: usize> Material<'_, M> {
     }
 
     /// Bound on |ã − a| at any value of attachment `a` from the rows this material dropped:
-    /// Σ_dropped |wᵢ| · max over k of |aᵢ − ā| ≤ [`dropped_mass`](Self::dropped_mass) × the
-    /// largest deviation of any material (what is returned; 0 when nothing was dropped).
+    /// Σ_dropped |wᵢ| · max over k of |aᵢ − ā| ≤ the dropped rows' Σ |wᵢ| × the largest deviation
+    /// of any material (what is returned; 0 when no row was dropped). Attachments read the
+    /// rows' weights whether lookups read the rows or a basis.
     pub fn attachment_error_bound(&self, a: usize) -> f64 {
         let model = self.model();
-        if self.dropped_mass() == 0.0 {
+        if self.rows_dropped_mass() == 0.0 {
             return 0.0;
         }
         let largest = (0..model.material_count())
             .map(|i| model.attachment_deviation_max(a, i))
             .fold(0.0, f64::max);
-        self.dropped_mass() * largest
+        self.rows_dropped_mass() * largest
     }
 }

@@ -139,6 +139,11 @@ pub enum Error {
         /// Attachments in the model.
         count: u32,
     },
+    /// The material options ask for the model's exact rows ([`MaterialOptions::use_rows`]) and
+    /// the model stores only its basis.
+    ///
+    /// [`MaterialOptions::use_rows`]: crate::MaterialOptions::use_rows
+    NoRows,
 }
 
 impl fmt::Display for Error {
@@ -225,6 +230,10 @@ impl fmt::Display for Error {
             Error::NoSuchAttachment { index, count } => write!(
                 f,
                 "attachment {index} does not exist (the model has {count})"
+            ),
+            Error::NoRows => f.write_str(
+                "the model stores a basis and not its rows; make the material from the basis \
+                 (use_rows off) or write the model with its rows kept",
             ),
         }
     }

@@ -32,9 +32,18 @@
 //! (f32; per attachment the N rows aᵢ then the mean ā, each K long, row-major) and, per
 //! attachment and material, max |aᵢ − ā| (f64) for truncation bounds.
 //!
+//! Basis (version 5): the centred rows factored, `Zc = U S Vᵀ` (N × values, in the data space),
+//! and the first K components stored as vectors `B_k = S_k V_k = Zcᵀ U_k` (`basis`, laid out as
+//! the rows are, with `basis_scales` as their `row_scales`), so that a material reads
+//! `m(x) = T⁻¹(μ + Σ_{k<K} c_k B_k)` with `c_k = U_kᵀ w(x)`: K × 3 values a bin instead of N × 3.
+//! `basis_projection` holds Uᵀ whole (N × N, row k = U_k), `singular_values` every S_k and
+//! `component_max` every max |B_k|, so that a material bounds what the components it does not
+//! read would add. The exact rows are then optional: `rows` is empty in a model written without
+//! them.
+//!
 //! Version 2 added the data space (`space`, `space_scales`); version 3 stores the log space as
 //! `ln(1 + ρ/ε)` instead of `ln(ρ + ε)` (the same interpolant, exact in f32 where ρ ≪ ε);
-//! version 4 added attachments. Other versions are refused with
+//! version 4 added attachments, version 5 the basis. Other versions are refused with
 //! [`crate::Error::UnsupportedVersion`].
 
 use serde::{Deserialize, Serialize};
@@ -45,7 +54,7 @@ use crate::table::TableShape;
 /// File magic.
 pub const MAGIC: [u8; 8] = *b"GPBMODEL";
 /// The format version this crate reads and writes.
-pub const FORMAT_VERSION: u32 = 4;
+pub const FORMAT_VERSION: u32 = 5;
 /// Bytes before the header.
 pub const PREAMBLE_BYTES: usize = 32;
 /// Alignment of every array.
@@ -225,7 +234,7 @@ pub struct Header {
     pub valid: ArrayRef,
     /// Mean material (F32/F16, bins × 3).
     pub mean: ArrayRef,
-    /// Data rows (F32/F16, N × bins × 3).
+    /// Data rows (F32/F16, N × bins × 3); empty in a basis model written without its rows.
     pub rows: ArrayRef,
     /// ‖Zc_i‖₂ over all valid values, per material (F64, N): bounds a truncation's RMS error.
     pub deviation_norms: ArrayRef,
@@ -250,6 +259,21 @@ pub struct Header {
     pub attachment_values: ArrayRef,
     /// max |aᵢ − ā| per attachment and material (F64, A × N).
     pub attachment_deviation_max: ArrayRef,
+    /// Basis vectors stored, K (format version 5; 0: the model has no basis, and its rows).
+    pub basis_len: u32,
+    /// Basis vectors `B_k = Zcᵀ U_k` (F32/F16, K × bins × 3, in `layout` with K in place of N).
+    pub basis: ArrayRef,
+    /// Power-of-two factor each stored basis vector is multiplied by on reading (F64, K), as
+    /// `row_scales` for the rows.
+    pub basis_scales: ArrayRef,
+    /// Uᵀ (F64, N × N, row-major): row k holds component k's weight on each material, so that
+    /// `c_k = Σᵢ Uᵀ[k][i] wᵢ`. Empty without a basis.
+    pub basis_projection: ArrayRef,
+    /// The singular values S_k of Zc, decreasing (F64, N). Empty without a basis.
+    pub singular_values: ArrayRef,
+    /// max |B_k| over the valid values, for every component k < N, stored or not (F64, N).
+    /// Empty without a basis.
+    pub component_max: ArrayRef,
 }
 
 /// FNV-1a, 64-bit: a small, fully specified hash for corruption checks (not for security).

@@ -25,7 +25,7 @@
 //! ```
 //! use gp_core::host::format::{align_up, FORMAT_VERSION, MAGIC};
 //! assert_eq!(&MAGIC, b"GPBMODEL");
-//! assert_eq!(FORMAT_VERSION, 4);
+//! assert_eq!(FORMAT_VERSION, 5);
 //! assert_eq!(align_up(65), 128);
 //! ```
 //!
@@ -60,3 +60,9 @@ pub use crate::kernel::{kriging_weights, nugget_bump, predictive_variance};
 pub use crate::model::rows::ModelExt;
 pub use crate::space::DataSpaceExt;
 pub use crate::table::trilinear_blend;
+
+/// Whether this build decodes f16 blocks with the F16C instructions (x86-64 built with the
+/// `f16c` target feature: `RUSTFLAGS="-C target-feature=+f16c"` or `-C target-cpu=native`)
+/// rather than the portable decoder; both give the same bits. Reports print it beside their
+/// f16 timings.
+pub const HARDWARE_F16_DECODE: bool = crate::dense::HARDWARE_F16;

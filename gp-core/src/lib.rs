@@ -67,7 +67,8 @@
 //! # let _ = (rgb, baked); Ok(()) }
 //! ```
 #![no_std]
-// One audited exception, `dense::prefetch` (a cache hint); everything else is safe code.
+// Audited exceptions, all in `dense`: the prefetch hint and the F16C half-float decode;
+// everything else is safe code.
 #![deny(unsafe_code)]
 
 #[cfg(feature = "std")]

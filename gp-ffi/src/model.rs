@@ -167,6 +167,28 @@ pub unsafe extern "C" fn gpb_model_latent_dim(model: *const GpbModel) -> usize {
     unsafe { query(model, 0, |m| m.latent_dim()) }
 }
 
+/// Basis vectors the model stores, K (0 for NULL or a model without a basis, whose materials
+/// read its N rows). A material of a basis model reads K × 3 values a bin instead of N × 3.
+///
+/// # Safety
+/// `model` is NULL or a live model.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_model_basis_len(model: *const GpbModel) -> usize {
+    // SAFETY: NULL or live, by the contract.
+    unsafe { query(model, 0, |m| m.basis_len()) }
+}
+
+/// Whether the model stores its exact rows (false for NULL, and for a basis model written
+/// without them: `use_rows` then fails).
+///
+/// # Safety
+/// `model` is NULL or a live model.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_model_has_rows(model: *const GpbModel) -> bool {
+    // SAFETY: NULL or live, by the contract.
+    unsafe { query(model, false, |m| m.has_rows()) }
+}
+
 /// Number of materials in the model (0 for NULL).
 ///
 /// # Safety

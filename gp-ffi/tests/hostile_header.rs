@@ -91,7 +91,7 @@ fn field_mutations(h: &Header, file_len: u64) -> Vec<Mutation> {
     let n = h.materials as u64;
     let bins = h.table.theta_h as u64 * h.table.theta_d as u64 * h.table.phi_d as u64;
     let mut out: Vec<Mutation> = Vec::new();
-    let arrays: [Field<ArrayRef>; 17] = [
+    let arrays: [Field<ArrayRef>; 22] = [
         ("names", |h| &mut h.names),
         ("name_offsets", |h| &mut h.name_offsets),
         ("latent", |h| &mut h.latent),
@@ -109,6 +109,11 @@ fn field_mutations(h: &Header, file_len: u64) -> Vec<Mutation> {
         ("attachment_deviation_max", |h| {
             &mut h.attachment_deviation_max
         }),
+        ("basis", |h| &mut h.basis),
+        ("basis_scales", |h| &mut h.basis_scales),
+        ("basis_projection", |h| &mut h.basis_projection),
+        ("singular_values", |h| &mut h.singular_values),
+        ("component_max", |h| &mut h.component_max),
         // The mean and the rows swapped with others' places: overlapping arrays.
         ("rows", |h| &mut h.rows),
         ("mean", |h| &mut h.mean),
@@ -141,8 +146,9 @@ fn field_mutations(h: &Header, file_len: u64) -> Vec<Mutation> {
             }
         }
     }
-    let u32_fields: [Field<u32>; 7] = [
+    let u32_fields: [Field<u32>; 8] = [
         ("attachments", |h| &mut h.attachments),
+        ("basis_len", |h| &mut h.basis_len),
         ("latent_dim", |h| &mut h.latent_dim),
         ("materials", |h| &mut h.materials),
         ("table.theta_h", |h| &mut h.table.theta_h),
@@ -342,7 +348,8 @@ fn kind(e: &gp_core::Error) -> String {
 #[test]
 fn resigned_hostile_headers_are_rejected_by_name_or_stay_usable() {
     let dir = scratch("hostile-header");
-    // Two models: the paper's (linear) and the default (softplus, with per-value scales).
+    // Three models: the paper's (linear), the default (softplus, with per-value scales) and a
+    // basis model.
     let (paper, _) = small_model(&dir, 4, 2);
     let default = dir.join("default.gpb");
     let opts = FitOptions {
@@ -351,7 +358,14 @@ fn resigned_hostile_headers_are_rejected_by_name_or_stay_usable() {
         ..FitOptions::default()
     };
     fit_to_file(&[dir.join("db")], &default, &opts, &Progress::hidden()).unwrap();
-    for path in [paper, default] {
+    // And a basis model without its rows: the basis arrays present, the rows empty.
+    let basis = dir.join("basis.gpb");
+    let b = FitOptions {
+        basis: Some(2),
+        ..opts
+    };
+    fit_to_file(&[dir.join("db")], &basis, &b, &Progress::hidden()).unwrap();
+    for path in [paper, default, basis] {
         check_model(&std::fs::read(&path).unwrap());
     }
     std::fs::remove_dir_all(&dir).unwrap();

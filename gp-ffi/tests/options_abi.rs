@@ -1,6 +1,6 @@
 //! `GpbMaterialOptions` grows without breaking callers: a C program (tests/c/old_options.c)
-//! compiled against a header whose struct lacks its last two members (`clamp_negative` and
-//! `reserved`, 32 bytes, no padding) runs against this
+//! compiled against a header whose struct lacks its last members (`clamp_negative`, `use_rows`
+//! and `reserved`, 32 bytes, no padding) runs against this
 //! library, natively and under valgrind memcheck, which would report any read past its shorter
 //! struct. tests/c/api_test.c checks the other sizes (zero, too small, larger).
 
@@ -9,7 +9,7 @@ mod common;
 use common::*;
 use gpbrdf::material::GpbMaterialOptions;
 
-/// include/gpbrdf.h as it would read without the struct's last two members.
+/// include/gpbrdf.h as it would read without the struct's last three members.
 fn shorter_header() -> String {
     let header = std::fs::read_to_string(root().join("include/gpbrdf.h")).unwrap();
     let start = header
@@ -22,9 +22,10 @@ fn shorter_header() -> String {
     let dropped = &header[start..end];
     assert!(
         dropped.contains("bool clamp_negative;")
-            && dropped.contains("uint8_t reserved[7];")
-            && dropped.matches(';').count() == 2,
-        "the options' last two members are not clamp_negative and reserved: update this test"
+            && dropped.contains("bool use_rows;")
+            && dropped.contains("uint8_t reserved[6];")
+            && dropped.matches(';').count() == 3,
+        "the options' last members are not clamp_negative, use_rows and reserved: update this test"
     );
     format!("{}{}", &header[..start], &header[end..])
 }

@@ -125,7 +125,9 @@ impl Model {
     /// default every row, up to 256); `threshold`, rows whose |weight| is at or below it are
     /// dropped (finite, ≥ 0; default 1e-6); `interpolation`, "nearest" (default) or
     /// "trilinear"; `clamp_negative`, clamp negative values to 0 (default true); `bake`, "none"
-    /// (default), "full" or "lazy" (a baked table always clamps).
+    /// (default), "full" or "lazy" (a baked table always clamps); `use_rows`, read a basis
+    /// model's exact rows instead of its basis (default false; an error for a model written
+    /// without them).
     #[pyo3(signature = (
         latent=None,
         name=None,
@@ -134,6 +136,7 @@ impl Model {
         interpolation=None,
         clamp_negative=None,
         bake=None,
+        use_rows=None,
     ))]
     #[allow(clippy::too_many_arguments)]
     fn material(
@@ -145,6 +148,7 @@ impl Model {
         interpolation: Option<&str>,
         clamp_negative: Option<bool>,
         bake: Option<&str>,
+        use_rows: Option<bool>,
     ) -> PyResult<Material> {
         let options = Options {
             capacity,
@@ -152,6 +156,7 @@ impl Model {
             interpolation,
             clamp_negative,
             bake,
+            use_rows,
         }
         .to_c()?;
         self.with(|m| {

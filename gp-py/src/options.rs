@@ -21,6 +21,8 @@ pub struct Options<'a> {
     pub clamp_negative: Option<bool>,
     /// "none" (default), "full" or "lazy".
     pub bake: Option<&'a str>,
+    /// Read a basis model's exact rows instead of its basis (default false).
+    pub use_rows: Option<bool>,
 }
 
 impl Options<'_> {
@@ -35,6 +37,9 @@ impl Options<'_> {
         }
         if let Some(c) = self.clamp_negative {
             o.clamp_negative = c;
+        }
+        if let Some(r) = self.use_rows {
+            o.use_rows = r;
         }
         if let Some(name) = self.interpolation {
             o.interpolation = match name {

@@ -50,7 +50,8 @@ class Options(ctypes.Structure):
     _fields_ = [("struct_size", ctypes.c_size_t), ("capacity", ctypes.c_size_t),
                 ("threshold", ctypes.c_double),
                 ("interpolation", ctypes.c_uint32), ("bake", ctypes.c_uint32),
-                ("clamp_negative", ctypes.c_bool), ("reserved", ctypes.c_uint8 * 7)]
+                ("clamp_negative", ctypes.c_bool), ("use_rows", ctypes.c_bool),
+                ("reserved", ctypes.c_uint8 * 6)]
 
 
 BAKES = {"none": 0, "full": 1, "lazy": 2}

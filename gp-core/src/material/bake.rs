@@ -3,7 +3,6 @@
 use super::{finite_or_zero, BakedMaterial, Material, BAKE_BLOCK};
 use crate::brdf::TableBrdf;
 use crate::error::Error;
-use crate::model::rows::ModelExt;
 use crate::space::DataSpace;
 use crate::table::MerlTable;
 
@@ -25,7 +24,6 @@ impl<const M: usize> Material<'_, M> {
     /// [`LazyBake`](crate::lazy::LazyBake) both fill their tables with it.
     pub(crate) fn bake_block(&self, start: usize, acc: &mut [f64]) {
         let len = acc.len() / 3;
-        let n = self.model.material_count();
         let acc = &mut acc[..3 * len];
         acc.fill(0.0);
         if start
@@ -37,20 +35,26 @@ impl<const M: usize> Material<'_, M> {
         if !self.dense.is_empty() {
             // Bin-major blocks are contiguous: one sequential pass, the lookups' own sums.
             for (k, group) in acc.chunks_exact_mut(3).enumerate() {
-                self.model.prefetch_bin(start + k + BAKE_AHEAD);
+                self.model
+                    .prefetch_bin(self.vectors, start + k + BAKE_AHEAD);
                 if let Some(v) = self.dense_value(start + k) {
                     group.copy_from_slice(&v);
                 }
             }
         } else {
-            // Each kept row (and the mean) is read sequentially within the block.
+            // Each kept vector (and the mean) is read sequentially within the block.
             if self.mean_coefficient != 0.0 {
                 self.model
-                    .accumulate_block(n, self.mean_coefficient, start, acc);
+                    .accumulate_vector(self.vectors, None, self.mean_coefficient, start, acc);
             }
-            for r in &self.rows {
-                self.model
-                    .accumulate_block(r.index as usize, r.coefficient, start, acc);
+            for r in self.terms() {
+                self.model.accumulate_vector(
+                    self.vectors,
+                    Some(r.index as usize),
+                    r.coefficient,
+                    start,
+                    acc,
+                );
             }
         }
         let space = self.model.space();

@@ -38,8 +38,12 @@ impl<const M: usize> Material<'_, M> {
                     } else {
                         0.0
                     };
-                    for r in &self.rows {
-                        s += r.coefficient * self.model.row_value(r.index as usize, c, b) as f64;
+                    for r in self.terms() {
+                        s += r.coefficient
+                            * self
+                                .model
+                                .vector_value(self.vectors, r.index as usize, c, b)
+                                as f64;
                     }
                     *v = s;
                 }
@@ -59,7 +63,7 @@ impl<const M: usize> Material<'_, M> {
         if self.dense.is_empty() {
             return None;
         }
-        let block = self.model.bin_block(b)?;
+        let block = self.model.bin_block(self.vectors, b)?;
         // The mean first, so that its cache miss overlaps the block's.
         let mut mean = [0.0f64; 3];
         if self.mean_coefficient != 0.0 {
@@ -168,7 +172,7 @@ impl<const M: usize> Material<'_, M> {
                 .zip(wo.get(k))
                 .and_then(|(i_dir, o_dir)| shape.nearest_offset(*i_dir, *o_dir));
             if let Some(b) = b {
-                self.model.prefetch_bin(b);
+                self.model.prefetch_bin(self.vectors, b);
             }
             b
         };

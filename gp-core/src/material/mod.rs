@@ -5,6 +5,7 @@
 use heapless::Vec;
 
 use crate::brdf::TableBrdf;
+use crate::model::rows::Vectors;
 use crate::model::Model;
 
 mod bake;
@@ -88,47 +89,88 @@ pub struct WeightedRow {
 #[derive(Clone, Debug)]
 pub struct Material<'a, const M: usize> {
     model: Model<'a>,
+    /// The kept rows with their kriging weights: what attachments read, and lookups too unless
+    /// the material reads the model's basis.
     rows: Vec<WeightedRow, M>,
-    /// Per value of a bin's block, the row's coefficient (0 for dropped rows), for the dense
-    /// kernel; empty when lookups gather the kept rows instead.
+    /// What lookups read: the rows, or the basis vectors.
+    vectors: Vectors,
+    /// The kept basis components (index k, coefficient c_k); empty when lookups read the rows.
+    components: Vec<WeightedRow, M>,
+    /// Per value of a bin's block, the vector's coefficient (0 for dropped vectors), for the
+    /// dense kernel; empty when lookups gather the kept vectors instead.
     dense: Vec<[f32; 3], M>,
     mean_weight: f64,
     mean_coefficient: f64,
     dropped_mass: f64,
+    rows_dropped_mass: f64,
     error_bound_max: f64,
     error_bound_rms: f64,
     options: MaterialOptions,
 }
 
 impl<'a, const M: usize> Material<'a, M> {
-    /// The kept rows, by decreasing |wᵢ|.
+    /// The kept rows, by decreasing |wᵢ|: the training materials' kriging weights (which
+    /// attachments apply, whatever the lookups read).
     pub fn rows(&self) -> &[WeightedRow] {
         &self.rows
     }
 
+    /// The basis components lookups read, by decreasing |c_k| (`index` is k, `weight` is
+    /// c_k): empty unless the material reads the model's basis ([`Self::uses_basis`]).
+    pub fn components(&self) -> &[WeightedRow] {
+        &self.components
+    }
+
+    /// Whether lookups read the model's basis vectors (a model with a basis, unless
+    /// [`MaterialOptions::use_rows`]) rather than its rows.
+    pub fn uses_basis(&self) -> bool {
+        self.vectors == Vectors::Basis
+    }
+
+    /// Σ |wᵢ| over the dropped rows, whatever lookups read (the attachments' bound).
+    pub(crate) fn rows_dropped_mass(&self) -> f64 {
+        self.rows_dropped_mass
+    }
+
+    /// The terms lookups read: the kept rows, or the kept basis components.
+    pub(crate) fn terms(&self) -> &[WeightedRow] {
+        match self.vectors {
+            Vectors::Rows => &self.rows,
+            Vectors::Basis => &self.components,
+        }
+    }
+
     /// Whether lookups blend each bin's whole block with the dense kernel:
-    /// in a bin-major model with N ≤ `M`, when at least a quarter of the rows are kept.
-    /// Otherwise they gather the kept rows one by one.
+    /// in a bin-major model with N ≤ `M` (K ≤ `M` basis vectors), when at least a quarter of
+    /// them are kept. Otherwise they gather the kept vectors one by one.
     pub fn uses_dense_kernel(&self) -> bool {
         !self.dense.is_empty()
     }
 
-    /// Weight on the mean material: 1 − Σ kept wᵢ.
+    /// Weight on the mean material: 1 − Σ kept wᵢ (attachments; a basis material's lookups
+    /// give the mean weight 1, since the basis vectors are centred).
     pub fn mean_weight(&self) -> f64 {
         self.mean_weight
     }
 
-    /// Σ |wᵢ| over the dropped rows.
+    /// Σ |wᵢ| over the dropped rows; for a material reading a basis, Σ |c_k| over the
+    /// components it does not read (the K stored ones it dropped and the N − K not stored).
     pub fn dropped_mass(&self) -> f64 {
         self.dropped_mass
     }
 
-    /// Bound on |m̃ − m| at any valid value (sr⁻¹): Σ_dropped |wᵢ| · max |Zcᵢ|.
+    /// Bound on |m̃ − m| at any valid value, in the model's data space (sr⁻¹ in the linear
+    /// and the softplus space, whose map back shrinks differences): Σ_dropped |wᵢ| · max |Zcᵢ|
+    /// over dropped rows, or Σ |c_k| · max |B_k| over the components not read. The storage
+    /// precision's rounding of what is read comes on top.
     pub fn error_bound_max(&self) -> f64 {
         self.error_bound_max
     }
 
-    /// Bound on the RMS of m̃ − m over all valid values (sr⁻¹): Σ_dropped |wᵢ| ‖Zcᵢ‖₂ / √D.
+    /// Bound on the RMS of m̃ − m over all valid values, in the data space as
+    /// [`error_bound_max`](Self::error_bound_max): Σ_dropped |wᵢ| ‖Zcᵢ‖₂ / √D over dropped
+    /// rows; for a basis material the RMS itself, √(Σ c_k² S_k²) / √D over the components not
+    /// read (the components are orthogonal).
     pub fn error_bound_rms(&self) -> f64 {
         self.error_bound_rms
     }

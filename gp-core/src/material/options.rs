@@ -6,16 +6,20 @@ use crate::table::Interpolation;
 /// How a material is made and evaluated.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MaterialOptions {
-    /// Most rows to keep (clamped to the const capacity `M`). The default, `usize::MAX`, keeps
-    /// as many as `M` holds: exact whenever N ≤ M.
+    /// Most rows (or basis components) to keep (clamped to the const capacity `M`). The
+    /// default, `usize::MAX`, keeps as many as `M` holds: exact whenever N ≤ M (K ≤ M).
     pub capacity: usize,
-    /// Rows with |wᵢ| at or below this are dropped.
+    /// Rows with |wᵢ| (components with |c_k|) at or below this are dropped.
     pub threshold: f64,
     /// Lookup mode.
     pub interpolation: Interpolation,
     /// Clamp negative values (possible between materials) to 0; in trilinear mode each sample
     /// is clamped before blending, as in a baked table.
     pub clamp_negative: bool,
+    /// Read the model's exact rows even when it has a basis (an error, [`Error::NoRows`], when
+    /// it was written without them). Off by default: a basis model's materials read its K
+    /// basis vectors, a model without a basis its rows.
+    pub use_rows: bool,
 }
 
 impl Default for MaterialOptions {
@@ -25,6 +29,7 @@ impl Default for MaterialOptions {
             threshold: 1e-6,
             interpolation: Interpolation::Nearest,
             clamp_negative: true,
+            use_rows: false,
         }
     }
 }

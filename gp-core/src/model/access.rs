@@ -189,7 +189,7 @@ impl<'a> Model<'a> {
     }
 
     /// Material `i`'s stored value at channel `c`, bin `b` (physical = stored ×
-    /// [`row_scale`](Self::row_scale)(i)).
+    /// [`row_scale`](Self::row_scale)(i)); 0 in a model without rows.
     #[inline]
     pub fn row_value(&self, i: usize, c: usize, b: usize) -> f32 {
         let index = match self.header.layout {
@@ -197,5 +197,66 @@ impl<'a> Model<'a> {
             Layout::BinMajor => (b * self.material_count() + i) * 3 + c,
         };
         self.value(self.header.rows, index)
+    }
+
+    /// Whether the model stores its exact rows: every model but a basis model written without
+    /// them.
+    pub fn has_rows(&self) -> bool {
+        self.header.rows.len != 0
+    }
+
+    /// Basis vectors the model stores, K (0: no basis; then materials read the rows).
+    pub fn basis_len(&self) -> usize {
+        self.header.basis_len as usize
+    }
+
+    /// Basis vector `k`'s stored value at channel `c`, bin `b` (in the data space: stored ×
+    /// [`basis_scale`](Self::basis_scale)(k)).
+    #[inline]
+    pub fn basis_value(&self, k: usize, c: usize, b: usize) -> f32 {
+        let index = match self.header.layout {
+            Layout::RowMajor => (k * self.table_shape().bins() + b) * 3 + c,
+            Layout::BinMajor => (b * self.basis_len() + k) * 3 + c,
+        };
+        self.value(self.header.basis, index)
+    }
+
+    /// Factor basis vector `k`'s stored values are multiplied by (1 out of range).
+    pub fn basis_scale(&self, k: usize) -> f64 {
+        if k >= self.basis_len() {
+            return 1.0;
+        }
+        f64_at(self.bytes, self.header.basis_scales.offset as usize + 8 * k)
+    }
+
+    /// Component `k`'s weight on material `i`, `Uᵀ[k][i]` (0 out of range or without a
+    /// basis): `c_k = Σᵢ Uᵀ[k][i] wᵢ`.
+    pub fn basis_projection(&self, k: usize, i: usize) -> f64 {
+        let n = self.material_count();
+        if self.basis_len() == 0 || k >= n || i >= n {
+            return 0.0;
+        }
+        f64_at(
+            self.bytes,
+            self.header.basis_projection.offset as usize + 8 * (k * n + i),
+        )
+    }
+
+    /// Singular value S_k of the centred rows (0 out of range or without a basis).
+    pub fn singular_value(&self, k: usize) -> f64 {
+        self.per_component(self.header.singular_values, k)
+    }
+
+    /// max |B_k| over the valid values of component `k`, stored or not (0 out of range or
+    /// without a basis).
+    pub fn component_max(&self, k: usize) -> f64 {
+        self.per_component(self.header.component_max, k)
+    }
+
+    fn per_component(&self, a: ArrayRef, k: usize) -> f64 {
+        if self.basis_len() == 0 || k >= self.material_count() {
+            return 0.0;
+        }
+        f64_at(self.bytes, a.offset as usize + 8 * k)
     }
 }

@@ -1,22 +1,55 @@
-//! Block reads of the rows: a bake's sequential pass, the dense kernel's bin blocks and the
-//! prefetch of a lookup's cache lines.
+//! Block reads of the stored vectors (the rows or the basis): a bake's sequential pass, the
+//! dense kernel's bin blocks and the prefetch of a lookup's cache lines.
 
 use super::Model;
 use crate::dense::Block;
 use crate::format::{Header, Layout, Precision};
 
+/// Which stored vectors a material reads: the training rows, or the basis vectors.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Vectors {
+    /// The N rows Zᵢ, weighted by the kriging weights.
+    Rows,
+    /// The K basis vectors B_k, weighted by the coefficients c_k.
+    Basis,
+}
+
 impl<'a> Model<'a> {
-    /// Bin `b`'s stored values of every row, `[row · 3 + channel]` (physical = stored ×
-    /// [`row_scale`](Self::row_scale)(row)), for the dense kernel ([`crate::dense`]); `None` in
-    /// a row-major model or out of range.
+    /// How many vectors of the kind there are: N rows (0 when the model has none), K basis
+    /// vectors.
+    pub(crate) fn vector_count(&self, v: Vectors) -> usize {
+        match v {
+            Vectors::Rows if self.has_rows() => self.material_count(),
+            Vectors::Rows => 0,
+            Vectors::Basis => self.basis_len(),
+        }
+    }
+
+    /// Vector `i`'s stored value at channel `c`, bin `b`.
+    #[inline(always)]
+    pub(crate) fn vector_value(&self, v: Vectors, i: usize, c: usize, b: usize) -> f32 {
+        match v {
+            Vectors::Rows => self.row_value(i, c, b),
+            Vectors::Basis => self.basis_value(i, c, b),
+        }
+    }
+
+    /// Bin `b`'s stored values of every vector of the kind, `[vector · 3 + channel]` (scaled
+    /// as [`vector_scale`](Self::vector_scale) says), for the dense kernel ([`crate::dense`]);
+    /// `None` in a row-major model, without such vectors, or out of range.
     #[inline]
-    pub(crate) fn bin_block(&self, b: usize) -> Option<Block<'a>> {
-        if self.header.layout != Layout::BinMajor || b >= self.table_shape().bins() {
+    pub(crate) fn bin_block(&self, v: Vectors, b: usize) -> Option<Block<'a>> {
+        let count = self.vector_count(v);
+        if self.header.layout != Layout::BinMajor || count == 0 || b >= self.table_shape().bins() {
             return None;
         }
-        let values = 3 * self.material_count();
+        let array = match v {
+            Vectors::Rows => self.header.rows,
+            Vectors::Basis => self.header.basis,
+        };
+        let values = 3 * count;
         let size = self.header.precision.dtype().size();
-        let start = self.header.rows.offset as usize + b * values * size;
+        let start = array.offset as usize + b * values * size;
         let bytes = self.bytes.get(start..start + values * size)?;
         Some(match self.header.precision {
             Precision::F32 => Block::F32(bytes),
@@ -24,15 +57,15 @@ impl<'a> Model<'a> {
         })
     }
 
-    /// Asks for the cache lines a lookup of bin `b` reads (its block of rows in a bin-major
+    /// Asks for the cache lines a lookup of bin `b` reads (its block of vectors in a bin-major
     /// model, the mean's values, the space's scales and the valid mask's byte) without waiting
     /// for them ([`crate::dense::prefetch`]); out-of-range bins ask for nothing.
     #[inline]
-    pub(crate) fn prefetch_bin(&self, b: usize) {
+    pub(crate) fn prefetch_bin(&self, v: Vectors, b: usize) {
         if b >= self.table_shape().bins() {
             return;
         }
-        if let Some(Block::F32(bytes) | Block::F16(bytes)) = self.bin_block(b) {
+        if let Some(Block::F32(bytes) | Block::F16(bytes)) = self.bin_block(v, b) {
             crate::dense::prefetch(bytes);
         }
         let size = self.header.precision.dtype().size();
@@ -54,6 +87,34 @@ impl<'a> Model<'a> {
             }
         }
     }
+
+    /// Adds `coefficient` × vector `i`'s stored values (or the mean's, for `i = None`) for bins
+    /// `start..start + out.len() / 3` to `out`, channel-interleaved: a sequential read in a
+    /// row-major model. Out-of-range requests add nothing.
+    pub(crate) fn accumulate_vector(
+        &self,
+        v: Vectors,
+        i: Option<usize>,
+        coefficient: f64,
+        start: usize,
+        out: &mut [f64],
+    ) {
+        let len = out.len() / 3;
+        if i.is_some_and(|i| i >= self.vector_count(v))
+            || start.saturating_add(len) > self.table_shape().bins()
+        {
+            return;
+        }
+        for (k, group) in out.chunks_exact_mut(3).enumerate() {
+            for (c, x) in group.iter_mut().enumerate() {
+                let stored = match i {
+                    None => self.mean_value(c, start + k),
+                    Some(i) => self.vector_value(v, i, c, start + k),
+                };
+                *x += coefficient * stored as f64;
+            }
+        }
+    }
 }
 
 /// What writers, reports and the trainer read of a [`Model`]: its header, precision and layout,
@@ -71,7 +132,7 @@ pub trait ModelExt {
 
     /// Adds `coefficient` × row `i`'s stored values for bins `start..start + out.len() / 3` to
     /// `out` (channel-interleaved: `out[k · 3 + c]`): a sequential read. `i = N` adds the mean.
-    /// Out-of-range requests add nothing.
+    /// Out-of-range requests, and rows of a model without rows, add nothing.
     fn accumulate_block(&self, i: usize, coefficient: f64, start: usize, out: &mut [f64]);
 }
 
@@ -90,19 +151,10 @@ impl ModelExt for Model<'_> {
 
     fn accumulate_block(&self, i: usize, coefficient: f64, start: usize, out: &mut [f64]) {
         let n = self.material_count();
-        let len = out.len() / 3;
-        if i > n || start.saturating_add(len) > self.table_shape().bins() {
+        let row = if i == n { None } else { Some(i) };
+        if i > n {
             return;
         }
-        for (k, group) in out.chunks_exact_mut(3).enumerate() {
-            for (c, v) in group.iter_mut().enumerate() {
-                let x = if i == n {
-                    self.mean_value(c, start + k)
-                } else {
-                    self.row_value(i, c, start + k)
-                };
-                *v += coefficient * x as f64;
-            }
-        }
+        self.accumulate_vector(Vectors::Rows, row, coefficient, start, out);
     }
 }

@@ -52,7 +52,11 @@ impl Model<'_> {
         self.check_array("factor", h.factor, DType::F64, n * n)?;
         self.check_array("valid", h.valid, DType::U8, bins.div_ceil(8))?;
         self.check_array("mean", h.mean, precision, values)?;
-        self.check_array("rows", h.rows, precision, rows)?;
+        // A basis model may leave its rows out; any other model needs them.
+        if h.basis_len == 0 || h.rows.len != 0 {
+            self.check_array("rows", h.rows, precision, rows)?;
+        }
+        self.check_basis(n, values, precision)?;
         self.check_array("deviation_norms", h.deviation_norms, DType::F64, n)?;
         self.check_array("deviation_max", h.deviation_max, DType::F64, n)?;
         self.check_array("row_scales", h.row_scales, DType::F64, n + 1)?;
@@ -125,6 +129,57 @@ impl Model<'_> {
             return Err(Error::InvalidHeader {
                 field: "valid_bins",
             });
+        }
+        Ok(())
+    }
+
+    /// The basis arrays: all empty without a basis; with one, K ≤ N vectors and N-long
+    /// projections, singular values and maxima, every number finite (scales > 0, the rest ≥ 0
+    /// where they are magnitudes).
+    fn check_basis(&self, n: u64, values: u64, precision: DType) -> Result<(), Error> {
+        let h = &self.header;
+        let k = h.basis_len as u64;
+        if k > n {
+            return Err(Error::InvalidHeader { field: "basis_len" });
+        }
+        let arrays = [
+            ("basis", h.basis, precision, k * values),
+            ("basis_scales", h.basis_scales, DType::F64, k),
+            ("basis_projection", h.basis_projection, DType::F64, n * n),
+            ("singular_values", h.singular_values, DType::F64, n),
+            ("component_max", h.component_max, DType::F64, n),
+        ];
+        if k == 0 {
+            // Empty arrays: their offsets are not used (and not validated).
+            for (array, a, _, _) in arrays {
+                if a.len != 0 {
+                    return Err(Error::BadArray { array });
+                }
+            }
+            return Ok(());
+        }
+        // k · values ≤ N · values, which the caller checked does not overflow; N² ≤ 2³².
+        for (array, a, dtype, len) in arrays {
+            self.check_array(array, a, dtype, len)?;
+        }
+        for (array, a) in [
+            ("basis_scales", h.basis_scales),
+            ("basis_projection", h.basis_projection),
+            ("singular_values", h.singular_values),
+            ("component_max", h.component_max),
+        ] {
+            for i in 0..a.len {
+                let v = f64_at(self.bytes, (a.offset + 8 * i) as usize);
+                let ok = v.is_finite()
+                    && match array {
+                        "basis_scales" => v > 0.0,
+                        "basis_projection" => true,
+                        _ => v >= 0.0,
+                    };
+                if !ok {
+                    return Err(Error::InvalidValue { array, index: i });
+                }
+            }
         }
         Ok(())
     }

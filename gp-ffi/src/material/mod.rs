@@ -265,8 +265,21 @@ pub unsafe extern "C" fn gpb_material_row_count(material: *const GpbMaterial) ->
     unsafe { ffi_query(material, 0, |m| m.material.rows().len()) }
 }
 
-/// Bound on the error the dropped rows cause at any bin, in sr⁻¹ (0 for NULL, or for a
-/// material that kept every row it needs).
+/// Basis components the material's lookups read (0 for NULL, and for a material that reads
+/// the model's rows).
+///
+/// # Safety
+/// `material` is NULL or live.
+#[no_mangle]
+pub unsafe extern "C" fn gpb_material_component_count(material: *const GpbMaterial) -> usize {
+    // SAFETY: NULL or live by the contract.
+    unsafe { ffi_query(material, 0, |m| m.material.components().len()) }
+}
+
+/// Bound on the error the dropped rows (or, for a material reading a basis, the components it
+/// does not read) cause at any bin, in the model's data space: sr⁻¹ in the linear and the
+/// softplus space, whose map back shrinks differences (0 for NULL, or for a material that
+/// kept every row it needs).
 ///
 /// # Safety
 /// `material` is NULL or live.
@@ -276,9 +289,9 @@ pub unsafe extern "C" fn gpb_material_error_bound_max(material: *const GpbMateri
     unsafe { ffi_query(material, 0.0, |m| m.material.error_bound_max()) }
 }
 
-/// Bound on the root-mean-square error the dropped rows cause over all bins with data, in
-/// sr⁻¹ (0 for NULL, or for a material that kept every row it needs); at most
-/// `gpb_material_error_bound_max`.
+/// Bound on the root-mean-square error the dropped rows (or components) cause over all bins
+/// with data, in the data space as `gpb_material_error_bound_max` (0 for NULL, or for a
+/// material that kept every row it needs); for a basis material the RMS itself.
 ///
 /// # Safety
 /// `material` is NULL or live.

@@ -63,8 +63,12 @@ pub struct GpbMaterialOptions {
     pub bake: u32,
     /// Clamp negative values to 0 in unbaked lookups (a baked table always clamps).
     pub clamp_negative: bool,
+    /// Read a basis model's exact rows instead of its basis (GPB_INVALID_ARGUMENT when the
+    /// model was written without them). Zero, the default: a basis model's materials read its
+    /// basis, any other model's its rows.
+    pub use_rows: bool,
     /// Zero: the bytes a later field will take (they keep the struct free of padding).
-    pub reserved: [u8; 7],
+    pub reserved: [u8; 6],
 }
 
 /// This library's `sizeof(GpbMaterialOptions)`.
@@ -87,7 +91,8 @@ fn defaults() -> GpbMaterialOptions {
         },
         bake: GPB_BAKE_NONE,
         clamp_negative: o.clamp_negative,
-        reserved: [0; 7],
+        use_rows: o.use_rows,
+        reserved: [0; 6],
     }
 }
 
@@ -204,14 +209,15 @@ macro_rules! field {
 }
 
 /// Every field, in order.
-const FIELDS: [Field; 7] = [
+const FIELDS: [Field; 8] = [
     field!(struct_size: usize),
     field!(capacity: usize),
     field!(threshold: f64),
     field!(interpolation: u32),
     field!(bake: u32),
     field!(clamp_negative: bool),
-    field!(reserved: [u8; 7]),
+    field!(use_rows: bool),
+    field!(reserved: [u8; 6]),
 ];
 
 /// The caller's options at `opts` (NULL: the defaults) under the struct_size rule, each field
@@ -305,6 +311,7 @@ fn checked(call: &str, o: &GpbMaterialOptions) -> Result<MaterialOptions, GpbSta
         threshold: o.threshold,
         interpolation,
         clamp_negative: o.clamp_negative,
+        use_rows: o.use_rows,
     })
 }
 

@@ -144,7 +144,7 @@ static void options_struct_size(GpbModel *model, size_t dim) {
     m = NULL;
     /* Reserved bytes are a later field's: non-zero ones are refused. */
     o = gpb_material_options_default();
-    o.reserved[6] = 1;
+    o.reserved[5] = 1;
     CHECK(gpb_material_new(model, latent, dim, &o, &m) == GPB_INVALID_ARGUMENT && m == NULL, "reserved byte set");
     CHECK(strstr(gpb_last_error_message(), "reserved") != NULL, "names reserved: %s", gpb_last_error_message());
     CHECK(sizeof o == offsetof(GpbMaterialOptions, reserved) + sizeof o.reserved, "no padding at the end");

@@ -1,5 +1,5 @@
-/* A caller compiled against an older, shorter GpbMaterialOptions (without its last two members,
- * `clamp_negative` and `reserved`): tests/options_abi.rs writes that header and builds this
+/* A caller compiled against an older, shorter GpbMaterialOptions (without its last members,
+ * `clamp_negative`, `use_rows` and `reserved`): tests/options_abi.rs writes that header and builds this
  * program against it.
  *   old_options MODEL
  * Its options must work with the newer library, which takes the default for the missing field
@@ -62,7 +62,7 @@ int main(int argc, char **argv) {
     m = NULL;
     free(exact);
 
-    /* Where a newer struct has `clamp_negative` and `reserved`, bytes of 0xff: were they read,
+    /* Where a newer struct has `clamp_negative`, `use_rows` and `reserved`, bytes of 0xff: were they read,
      * the reserved bytes would be refused. */
     unsigned char *wide = malloc(sizeof o + 16);
     memcpy(wide, &o, sizeof o);

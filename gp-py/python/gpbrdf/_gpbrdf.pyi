@@ -55,14 +55,16 @@ class Model:
         interpolation: Optional[str] = None,
         clamp_negative: Optional[bool] = None,
         bake: Optional[str] = None,
+        use_rows: Optional[bool] = None,
     ) -> "Material":
         """The material at ``latent`` or at training material ``name`` (exactly one). Options,
         None for the library's default: ``capacity`` most rows kept (1 to 256; default every
         row, up to 256); ``threshold`` drops rows with |weight| at or below it (finite, ≥ 0;
         default 1e-6); ``interpolation`` "nearest" (default) or "trilinear";
         ``clamp_negative`` (default True); ``bake`` "none" (default), "full" or "lazy" (a baked
-        table always clamps). ValueError for a wrong latent dimension, NaN, an unknown name or
-        an option out of range."""
+        table always clamps); ``use_rows`` reads a basis model's exact rows instead of its basis
+        (default False; ValueError for a model written without them). ValueError for a wrong
+        latent dimension, NaN, an unknown name or an option out of range."""
     def project(self, table: _Array, evals: int = 400) -> _Projection:
         """Places a measured table in the manifold with gp-train's own projection (what
         ``gp-train project`` runs). ``table`` is laid out as ``read_merl`` returns it: (3, θh,

@@ -53,6 +53,15 @@ pub struct Args {
     /// points, new ones at their projections.
     #[arg(long)]
     pub init: Option<PathBuf>,
+    /// Store a truncated basis of K vectors of the centred rows (1 to N; N − 1 is exact):
+    /// lookups read K × 3 values a bin instead of N × 3, within the error bound each material
+    /// reports. Without it the model holds its exact rows only.
+    #[arg(long, value_name = "K")]
+    pub basis: Option<usize>,
+    /// With --basis, keep the exact rows in the model too (materials read them with
+    /// `use_rows`; projections and leave-one-out need them).
+    #[arg(long)]
+    pub keep_rows: bool,
 }
 
 /// Runs `gp-train fit`.
@@ -68,6 +77,8 @@ pub fn run(a: Args, progress: &Progress, out: &mut dyn Write) -> Result<()> {
         layout: a.layout.into(),
         low_memory: a.low_memory,
         space: a.space.space(),
+        basis: a.basis,
+        keep_rows: a.keep_rows,
     };
     match &a.init {
         Some(init) => with_model(init, true, |model| {

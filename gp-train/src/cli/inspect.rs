@@ -76,6 +76,11 @@ fn as_json(model: &gp_core::Model<'_>, verify: bool) -> serde_json::Value {
         "precision": format!("{:?}", h.precision),
         "layout": format!("{:?}", h.layout),
         "valid_bins": h.valid_bins,
+        "basis_len": model.basis_len(),
+        "has_rows": model.has_rows(),
+        "singular_values": (0..if model.basis_len() > 0 { model.material_count() } else { 0 })
+            .map(|k| model.singular_value(k))
+            .collect::<Vec<_>>(),
         "file_size": bytes.len(),
         "payload_verified": verify,
         "table": {
@@ -94,6 +99,26 @@ fn as_json(model: &gp_core::Model<'_>, verify: bool) -> serde_json::Value {
     })
 }
 
+/// "basis of K vectors …" for a basis model, else nothing.
+fn basis_line(model: &gp_core::Model<'_>) -> String {
+    let k = model.basis_len();
+    if k == 0 {
+        return String::new();
+    }
+    let n = model.material_count();
+    let total: f64 = (0..n).map(|j| model.singular_value(j).powi(2)).sum();
+    let kept: f64 = (0..k).map(|j| model.singular_value(j).powi(2)).sum();
+    format!(
+        "basis of {k} of {n} components ({:.6} of the centred rows' energy), {}\n",
+        if total > 0.0 { kept / total } else { 1.0 },
+        if model.has_rows() {
+            "rows kept"
+        } else {
+            "no rows"
+        }
+    )
+}
+
 /// The header and materials as text.
 fn print_text(
     path: &Path,
@@ -109,7 +134,7 @@ fn print_text(
             "{}\nformat version {}, {} bytes{}\nlatent dim {}, {} materials, table {}x{}x{}x{}, {} valid bins\n\
              precision {:?}, layout {:?}, kernel {:?}, nugget {:e}, jitter {:e}, space {:?}\n\
              log-likelihood {:.9e} (PCA start {:.9e}), optimizer {:?}, {} evaluations, placement {:?}, seed {}\n\
-             cond(K) {:.3e}\nmaterials:\n",
+             cond(K) {:.3e}\n{}materials:\n",
             path.display(),
             gp_core::host::format::FORMAT_VERSION,
             bytes.len(),
@@ -134,6 +159,7 @@ fn print_text(
             h.fit.placement_weight,
             h.fit.seed,
             h.fit.cond_k,
+            basis_line(model),
         ),
     )?;
     for i in 0..model.material_count() {

@@ -6,6 +6,7 @@
 //! [`placement`] runs that search for one Gram pass, and [`fit_to_file`] hands the result to
 //! [`crate::model_file`].
 
+pub mod basis;
 pub mod gram;
 pub mod latent_search;
 pub mod likelihood;
@@ -111,13 +112,17 @@ pub fn write_fitted(
     opts: &FitOptions,
     attachments: &[Attachment],
 ) -> Result<u64> {
-    write_model(
-        out,
-        &contents(set, pass, placement, attachments),
-        &rows(set, pass),
-        opts.precision,
-        opts.layout,
-    )
+    let mut contents = contents(set, pass, placement, attachments);
+    let rows = rows(set, pass);
+    let basis = match opts.basis {
+        Some(k) => Some(basis::factor_basis(&contents, &rows, k, opts.precision)?),
+        None => None,
+    };
+    if basis.is_some() {
+        contents.basis = basis.as_ref();
+        contents.keep_rows = opts.keep_rows;
+    }
+    write_model(out, &contents, &rows, opts.precision, opts.layout)
 }
 
 /// What the model of a finished placement holds besides its rows.
@@ -143,6 +148,8 @@ pub fn contents<'a>(
         space: pass.space,
         space_scales: &pass.space_scales,
         attachments,
+        basis: None,
+        keep_rows: true,
     }
 }
 

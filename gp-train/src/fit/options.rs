@@ -28,6 +28,11 @@ pub struct FitOptions {
     pub low_memory: bool,
     /// The data space the values are interpolated in.
     pub space: DataSpace,
+    /// Store a truncated basis of this many vectors ([`crate::fit::basis`]); None: exact rows
+    /// only, the default.
+    pub basis: Option<usize>,
+    /// With a basis, keep the exact rows too.
+    pub keep_rows: bool,
 }
 
 impl Default for FitOptions {
@@ -47,6 +52,8 @@ impl Default for FitOptions {
             layout: Layout::BinMajor,
             low_memory: false,
             space: DEFAULT_SPACE,
+            basis: None,
+            keep_rows: false,
         }
     }
 }
@@ -89,6 +96,16 @@ impl FitOptions {
         if self.space != DataSpace::Linear && self.placement == PlacementWeight::Log {
             return Err(Error::InvalidArgument(
                 "--placement-weight log maps linear values; use it with --space linear".into(),
+            ));
+        }
+        if self.basis == Some(0) {
+            return Err(Error::InvalidArgument(
+                "--basis must be at least 1 (N − 1 vectors are exact)".into(),
+            ));
+        }
+        if self.keep_rows && self.basis.is_none() {
+            return Err(Error::InvalidArgument(
+                "--keep-rows applies to a basis model: give --basis K too".into(),
             ));
         }
         if self.max_evals == 0 {

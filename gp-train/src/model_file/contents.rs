@@ -4,8 +4,9 @@
 use std::borrow::Cow;
 use std::ops::Range;
 
-use gp_core::host::format::FitReport;
+use gp_core::host::format::{FitReport, Layout};
 use gp_core::host::DataSpaceExt;
+use gp_core::host::ModelExt;
 use gp_core::{DataSpace, Model, TableShape};
 
 use crate::error::{Error, Result};
@@ -45,6 +46,55 @@ pub struct ModelContents<'a> {
     pub space_scales: &'a [f32],
     /// Per-material vectors stored with the model ([`gp_core::Material::attachment`]).
     pub attachments: &'a [Attachment],
+    /// A truncated basis of the centred rows, stored besides (or instead of) the rows.
+    pub basis: Option<&'a Basis>,
+    /// Whether the rows are written (a basis model may leave them out; any other keeps them).
+    pub keep_rows: bool,
+}
+
+/// A truncated basis of a model's centred rows in its data space, `Zc = U S Vᵀ`: the first K
+/// vectors `B_k = Zcᵀ U_k` and what bounds the rest (format version 5).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Basis {
+    /// Uᵀ, N × N row-major: row k is component k's weight on each material.
+    pub projection: Vec<f64>,
+    /// The singular values S_k, decreasing (N).
+    pub singular_values: Vec<f64>,
+    /// max |B_k| over the valid values, every component (N).
+    pub component_max: Vec<f64>,
+    /// The stored vectors B_0 … B_{K−1}, each channel-planar (3 · bins), 0 at invalid bins.
+    pub vectors: Vec<Vec<f32>>,
+}
+
+impl Basis {
+    /// The basis `model` stores (None without one), its vectors in the data space.
+    pub fn of_model(model: &Model<'_>) -> Option<Self> {
+        let (n, k, bins) = (
+            model.material_count(),
+            model.basis_len(),
+            model.table_shape().bins(),
+        );
+        if k == 0 {
+            return None;
+        }
+        Some(Basis {
+            projection: (0..n * n)
+                .map(|ki| model.basis_projection(ki / n, ki % n))
+                .collect(),
+            singular_values: (0..n).map(|j| model.singular_value(j)).collect(),
+            component_max: (0..n).map(|j| model.component_max(j)).collect(),
+            vectors: (0..k)
+                .map(|j| {
+                    (0..3 * bins)
+                        .map(|cb| {
+                            (model.basis_value(j, cb / bins, cb % bins) as f64
+                                * model.basis_scale(j)) as f32
+                        })
+                        .collect()
+                })
+                .collect(),
+        })
+    }
 }
 
 /// A per-material vector stored with a model: N rows of `len` values, interpolated with each
@@ -146,6 +196,25 @@ impl ModelContents<'_> {
                     "model contents: {what} holds {got} values, not {want}"
                 )));
             }
+        }
+        if let Some(basis) = self.basis {
+            let k = basis.vectors.len();
+            if k == 0
+                || k > n
+                || basis.projection.len() != n * n
+                || basis.singular_values.len() != n
+                || basis.component_max.len() != n
+                || basis.vectors.iter().any(|v| v.len() != 3 * bins)
+            {
+                return Err(Error::Internal(format!(
+                    "model contents: a basis of {k} vectors for {n} materials of {bins} bins \
+                     has arrays of other lengths"
+                )));
+            }
+        } else if !self.keep_rows {
+            return Err(Error::Internal(
+                "model contents: a model without a basis must keep its rows".into(),
+            ));
         }
         if self.attachments.len() > gp_core::host::format::MAX_ATTACHMENTS as usize {
             return Err(Error::InvalidArgument(format!(
@@ -273,6 +342,19 @@ impl RowSource<'_> {
                         .collect()
                 })
                 .collect(),
+            RowSource::Model(model) if model.layout() == Layout::BinMajor => {
+                // Bin by bin: each bin's block of rows is read once, sequentially.
+                let n = contents.names.len();
+                let mut out = vec![vec![0.0f32; 3 * len]; n];
+                for k in 0..len {
+                    for (i, row) in out.iter_mut().enumerate() {
+                        for c in 0..3 {
+                            row[c * len + k] = physical(model, i, c, range.start + k);
+                        }
+                    }
+                }
+                out
+            }
             RowSource::Model(model) => (0..contents.names.len())
                 .map(|i| {
                     (0..3 * len)

@@ -1,6 +1,7 @@
-//! A model written again in another precision and/or layout (`gp-train convert`, and the f16
-//! twin `gp-train bench` measures): its latent points, factor and fit report are copied, and its
-//! rows are its stored values in physical units, so converting an f32 model to f16 rounds once.
+//! A model written again in another precision and/or layout, or with a basis (`gp-train
+//! convert`, and the f16 twin `gp-train bench` measures): its latent points, factor and fit
+//! report are copied, and its rows (and basis) are its stored values in physical units, so
+//! converting an f32 model to f16 rounds once.
 
 use gp_core::host::ModelExt;
 use std::path::Path;
@@ -8,8 +9,9 @@ use std::path::Path;
 use gp_core::host::format::{Layout, Precision};
 use gp_core::Model;
 
+use crate::error::Error;
 use crate::error::Result;
-use crate::model_file::contents::{physical, Attachment, ModelContents, RowSource};
+use crate::model_file::contents::{physical, Attachment, Basis, ModelContents, RowSource};
 use crate::model_file::writer::{model_bytes, write_model};
 
 /// What a model holds, as owned arrays that [`ModelContents`] borrows.
@@ -24,6 +26,8 @@ struct Owned {
     value_max: Vec<f64>,
     space_scales: Vec<f32>,
     attachments: Vec<Attachment>,
+    basis: Option<Basis>,
+    keep_rows: bool,
 }
 
 fn owned(model: &Model<'_>) -> Owned {
@@ -32,11 +36,17 @@ fn owned(model: &Model<'_>) -> Owned {
         model.table_shape().bins(),
         model.latent_dim(),
     );
-    let abs_max = |i: usize| {
-        (0..3 * bins).fold(0.0f64, |m, cb| {
-            m.max((physical(model, i, cb / bins, cb % bins) as f64).abs())
-        })
+    // max |Z_i| per row and the mean's, in the order the layout stores the values.
+    let mut value_max = vec![0.0f64; n + 1];
+    let mut see = |i: usize, b: usize| {
+        for c in 0..3 {
+            value_max[i] = value_max[i].max((physical(model, i, c, b) as f64).abs());
+        }
     };
+    match model.layout() {
+        Layout::BinMajor => (0..bins).for_each(|b| (0..=n).for_each(|i| see(i, b))),
+        Layout::RowMajor => (0..=n).for_each(|i| (0..bins).for_each(|b| see(i, b))),
+    }
     Owned {
         names: (0..n)
             .map(|i| model.material_name(i).unwrap_or("").to_string())
@@ -51,7 +61,7 @@ fn owned(model: &Model<'_>) -> Owned {
             .collect(),
         deviation_norms: (0..n).map(|i| model.deviation_norm(i)).collect(),
         deviation_max: (0..n).map(|i| model.deviation_max(i)).collect(),
-        value_max: (0..=n).map(abs_max).collect(),
+        value_max,
         space_scales: if model.space().has_scales() {
             (0..3 * bins)
                 .map(|bc| model.space_scale(bc % 3, bc / 3) as f32)
@@ -62,6 +72,8 @@ fn owned(model: &Model<'_>) -> Owned {
         attachments: (0..model.attachment_count())
             .map(|a| Attachment::of_model(model, a))
             .collect(),
+        basis: Basis::of_model(model),
+        keep_rows: model.has_rows(),
     }
 }
 
@@ -82,7 +94,15 @@ fn contents<'a>(model: &Model<'_>, o: &'a Owned) -> ModelContents<'a> {
         space: model.space(),
         space_scales: &o.space_scales,
         attachments: &o.attachments,
+        basis: o.basis.as_ref(),
+        keep_rows: o.keep_rows,
     }
+}
+
+/// Runs `use_it` on the description of what `model` holds (for a basis factored from its rows).
+pub fn with_contents<T>(model: &Model<'_>, use_it: impl FnOnce(&ModelContents<'_>) -> T) -> T {
+    let o = owned(model);
+    use_it(&contents(model, &o))
 }
 
 /// Writes `model` to `path` in `precision` and `layout`; returns the file's size.
@@ -95,6 +115,52 @@ pub fn write_converted(
     let o = owned(model);
     write_model(
         path,
+        &contents(model, &o),
+        &RowSource::Model(model),
+        precision,
+        layout,
+    )
+}
+
+/// Writes `model` to `path` with `basis` in place of any basis it had, with its rows or
+/// without (`keep_rows`; a model that has none cannot keep them); returns the file's size.
+pub fn write_with_basis(
+    path: &Path,
+    model: &Model<'_>,
+    precision: Precision,
+    layout: Layout,
+    basis: Basis,
+    keep_rows: bool,
+) -> Result<u64> {
+    if keep_rows && !model.has_rows() {
+        return Err(Error::InvalidArgument(
+            "the model stores no rows to keep (it is a basis model written without them)".into(),
+        ));
+    }
+    let mut o = owned(model);
+    o.basis = Some(basis);
+    o.keep_rows = keep_rows;
+    write_model(
+        path,
+        &contents(model, &o),
+        &RowSource::Model(model),
+        precision,
+        layout,
+    )
+}
+
+/// The bytes [`write_with_basis`] would write, in memory (`bench`'s basis twins).
+pub fn bytes_with_basis(
+    model: &Model<'_>,
+    precision: Precision,
+    layout: Layout,
+    basis: Basis,
+    keep_rows: bool,
+) -> Result<Vec<u8>> {
+    let mut o = owned(model);
+    o.basis = Some(basis);
+    o.keep_rows = keep_rows && model.has_rows();
+    model_bytes(
         &contents(model, &o),
         &RowSource::Model(model),
         precision,

@@ -150,7 +150,10 @@ fn layout_arrays(
     header.factor = next(n * n, DType::F64);
     header.valid = next(bins.div_ceil(8), DType::U8);
     header.mean = next(3 * bins, precision.dtype());
-    header.rows = next(3 * bins * n, precision.dtype());
+    header.rows = next(
+        if contents.keep_rows { 3 * bins * n } else { 0 },
+        precision.dtype(),
+    );
     header.deviation_norms = next(n, DType::F64);
     header.deviation_max = next(n, DType::F64);
     header.row_scales = next(n + 1, DType::F64);
@@ -161,6 +164,16 @@ fn layout_arrays(
     header.attachment_lens = next(a.len() as u64, DType::U32);
     header.attachment_values = next(a.iter().map(|x| (n + 1) * x.len as u64).sum(), DType::F32);
     header.attachment_deviation_max = next(a.len() as u64 * n, DType::F64);
+    let (k, full) = match contents.basis {
+        Some(b) => (b.vectors.len() as u64, n),
+        None => (0, 0),
+    };
+    header.basis_len = k as u32;
+    header.basis = next(3 * bins * k, precision.dtype());
+    header.basis_scales = next(k, DType::F64);
+    header.basis_projection = next(full * full, DType::F64);
+    header.singular_values = next(full, DType::F64);
+    header.component_max = next(full, DType::F64);
 }
 
 /// Writes the model to `path` atomically; returns its size in bytes.
@@ -297,6 +310,12 @@ fn empty_header(contents: &ModelContents, precision: Precision, layout: Layout) 
         attachment_lens: empty,
         attachment_values: empty,
         attachment_deviation_max: empty,
+        basis_len: 0,
+        basis: empty,
+        basis_scales: empty,
+        basis_projection: empty,
+        singular_values: empty,
+        component_max: empty,
     }
 }
 
@@ -362,15 +381,32 @@ fn write_arrays<W: Write>(
         &mut buf,
     )?;
     w.put_bytes(&header.mean, &buf)?;
-    w.pad_to(header.rows.offset)?;
-    write_rows(w, contents, rows, &scales, precision, layout)?;
+    if contents.keep_rows {
+        w.pad_to(header.rows.offset)?;
+        write_rows(w, n, contents, rows, &scales, precision, layout)?;
+    }
     w.put_array(&header.deviation_norms, contents.deviation_norms)?;
     w.put_array(&header.deviation_max, contents.deviation_max)?;
     w.put_array(&header.row_scales, &scales)?;
     if !contents.space_scales.is_empty() {
         w.put_array(&header.space_scales, contents.space_scales)?;
     }
-    write_attachments(w, header, contents.attachments)
+    write_attachments(w, header, contents.attachments)?;
+    if let Some(basis) = contents.basis {
+        let k = basis.vectors.len();
+        let basis_scales: Vec<f64> = basis.component_max[..k]
+            .iter()
+            .map(|m| row_scale(*m, precision))
+            .collect();
+        w.pad_to(header.basis.offset)?;
+        let vectors = RowSource::Memory(&basis.vectors);
+        write_rows(w, k, contents, &vectors, &basis_scales, precision, layout)?;
+        w.put_array(&header.basis_scales, &basis_scales)?;
+        w.put_array(&header.basis_projection, &basis.projection)?;
+        w.put_array(&header.singular_values, &basis.singular_values)?;
+        w.put_array(&header.component_max, &basis.component_max)?;
+    }
+    Ok(())
 }
 
 /// The attachment arrays, when there are any.
@@ -407,9 +443,11 @@ fn write_attachments<W: Write>(
     Ok(())
 }
 
-/// Rows in the chosen layout, from the row source (in memory, the inputs again, or a model).
+/// `n` rows (or basis vectors) in the chosen layout, from the row source (in memory, the inputs
+/// again, or a model).
 fn write_rows<W: Write>(
     w: &mut Hashing<W>,
+    n: usize,
     contents: &ModelContents,
     rows: &RowSource<'_>,
     scales: &[f64],
@@ -417,7 +455,6 @@ fn write_rows<W: Write>(
     layout: Layout,
 ) -> io::Result<()> {
     let bins = contents.shape.bins();
-    let n = contents.names.len();
     let mut buf = Vec::new();
     match layout {
         Layout::RowMajor => {

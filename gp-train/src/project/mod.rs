@@ -91,6 +91,13 @@ pub fn project(
     evals: usize,
     progress: &Progress,
 ) -> Result<Vec<ProjectedInput>> {
+    if !model.has_rows() {
+        return Err(Error::InvalidArgument(
+            "projection reads the model's exact rows, and this basis model was written without \
+             them (fit or convert with --keep-rows)"
+                .into(),
+        ));
+    }
     let shape = model.table_shape();
     if inputs.shape != shape {
         return Err(Error::format(

@@ -113,6 +113,7 @@ const MEASURING: MaterialOptions = MaterialOptions {
     threshold: 0.0,
     interpolation: Interpolation::Trilinear,
     clamp_negative: false,
+    use_rows: false,
 };
 
 /// Measures the model's material at `x`: every valid bin's unclamped value, and the directional

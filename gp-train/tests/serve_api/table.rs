@@ -399,3 +399,53 @@ fn measure_table_error() {
         );
     }
 }
+
+/// The explorer serves a basis model like any other: with N − 1 vectors and no rows, the table
+/// at a training point is that input table, looked up, to f32 rounding of the sums.
+#[test]
+fn a_basis_model_serves_its_inputs_at_training_points() {
+    let dir = common::tempdir("serve-api-basis");
+    let (exact, tables) = common::server::small_model(&dir, 2, "softplus");
+    let model = dir.join("basis.gpb");
+    common::ok(&[
+        "--quiet",
+        "convert",
+        exact.to_str().unwrap(),
+        "--out",
+        model.to_str().unwrap(),
+        "--basis",
+        "7",
+    ]);
+    let server = common::server::Server::start(&model, &[]);
+    let summary = ok(get(server.addr, "/api/model")).json();
+    let points = latents(&summary);
+    let names = names(&summary);
+    for i in [0, 5] {
+        let input = input_table(&tables, &names[i]);
+        let table: MerlTable<'_> = input.table();
+        let served = ok(get(
+            server.addr,
+            &format!(
+                "/api/table?latent={}&resolution=8x6x10&encoding=f32",
+                text(&points[i])
+            ),
+        ));
+        let (shape, values) = decode(&served);
+        let wants: Vec<[f64; 3]> = (0..shape.bins())
+            .map(|b| table.trilinear(&shape.bin_angles(shape.bin_at(b))))
+            .collect();
+        // The basis sums round against the brightest material's values at a bin, not this one's.
+        let peak = wants.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (b, want) in wants.iter().enumerate() {
+            for c in 0..3 {
+                let got = values[3 * b + c];
+                assert!(
+                    (got - want[c]).abs() <= 1e-4 * want[c].abs() + 1e-6 * peak,
+                    "{} bin {b} channel {c}: {got} vs {}",
+                    names[i],
+                    want[c]
+                );
+            }
+        }
+    }
+}

@@ -1,17 +1,17 @@
 //! `gp-train bench` and `gp-train convert`, checked against independent truth: the reference
 //! reproduces the training files at training points, full-N materials match it to f32
-//! rounding, f16 errors sit at f16 rounding, and converted models are the bytes a direct fit
-//! writes.
+//! rounding, f16 errors sit at f16 rounding, basis twins are exact at K = N − 1 and lose
+//! accuracy monotonically as K falls, and converted models are the bytes a direct fit writes.
 
 use gp_core::host::format::{Layout, Precision};
 use gp_core::{Interpolation, Model};
-use gp_train::cli::bench::bench;
+use gp_train::cli::bench::{bench, parse_basis};
 use gp_train::cli::convert::convert;
 use gp_train::cli::output::ReportOutputs;
 use gp_train::fit::{fit_to_file, FitOptions};
 use gp_train::io::merl::MerlFile;
 use gp_train::progress::Progress;
-use gp_train::report::bench::{reference, BenchOptions};
+use gp_train::report::bench::{reference, BenchOptions, SettingResult};
 use gp_train::report::probes::direction_pairs;
 use gp_train::report::statistics::cosine_weighted_error;
 use gpbrdf_tests::{fitted, latent_of};
@@ -74,6 +74,7 @@ fn bench_reports_every_setting_with_errors_where_precision_puts_them() {
         latents: 3,
         rounds: 3,
         seed: 5,
+        basis: Some(Vec::new()),
     };
     let outputs = ReportOutputs {
         json: Some(json.clone()),
@@ -82,7 +83,7 @@ fn bench_reports_every_setting_with_errors_where_precision_puts_them() {
     let mut text = Vec::new();
     let r = bench(
         &dir.join("m.gpb"),
-        options,
+        options.clone(),
         &outputs,
         &Progress::hidden(),
         &mut text,
@@ -135,7 +136,7 @@ fn bench_reports_every_setting_with_errors_where_precision_puts_them() {
     // Bad options are errors, not panics.
     let bad = BenchOptions {
         pairs: 0,
-        ..options
+        ..options.clone()
     };
     let e = bench(
         &dir.join("m.gpb"),
@@ -147,7 +148,180 @@ fn bench_reports_every_setting_with_errors_where_precision_puts_them() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("pairs"), "{e}");
+    // So is a basis size outside 1..=N.
+    let bad = BenchOptions {
+        basis: Some(vec![2, 7]),
+        ..options
+    };
+    let e = bench(
+        &dir.join("m.gpb"),
+        bad,
+        &outputs,
+        &Progress::hidden(),
+        &mut Vec::new(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("--basis 7"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn basis_twins_are_exact_at_n_minus_one_and_lose_accuracy_as_k_falls() {
+    let opts = FitOptions {
+        max_evals: 300,
+        ..FitOptions::paper()
+    };
+    let (dir, _, _) = fitted("bench-basis", 12, "16x16x32", opts);
+    let (json, png) = (dir.join("bench.json"), dir.join("bench.png"));
+    let ks = [2, 4, 8, 11];
+    let options = BenchOptions {
+        pairs: 300,
+        latents: 3,
+        rounds: 1,
+        seed: 5,
+        basis: Some(vec![11, 2, 8, 4, 4]),
+    };
+    let outputs = ReportOutputs {
+        json: Some(json.clone()),
+        png: Some(png.clone()),
+    };
+    let mut text = Vec::new();
+    let r = bench(
+        &dir.join("m.gpb"),
+        options,
+        &outputs,
+        &Progress::hidden(),
+        &mut text,
+    )
+    .unwrap();
+    assert_eq!(r.basis_sizes, ks, "sorted, without repeats");
+    assert!(r.basis_factor_s.unwrap() >= 0.0);
+    assert_eq!(r.training_materials.len(), 3);
+    // Every row setting (N = 12 leaves M = 4 and 8: 2 precisions × 2 modes × 4) and, per K
+    // and precision, nearest, trilinear and baked nearest.
+    assert_eq!(r.settings.len(), 16 + ks.len() * 2 * 3);
+    let find = |k: usize, p: Precision, i: Interpolation, baked: bool| -> &SettingResult {
+        r.settings
+            .iter()
+            .find(|s| {
+                s.setting.basis == Some(k)
+                    && s.setting.precision == p
+                    && s.setting.interpolation == i
+                    && s.setting.capacity.is_none() == baked
+            })
+            .unwrap_or_else(|| panic!("no basis setting {k} {p:?} {i:?} {baked}"))
+    };
+    let modes = [
+        (Interpolation::Nearest, false),
+        (Interpolation::Trilinear, false),
+        (Interpolation::Nearest, true),
+    ];
+    for (i, baked) in modes {
+        // K = N − 1 spans the centred rows: the twin is the model, to f32 rounding, measured
+        // against the bench's own f64 reference.
+        let exact = find(11, Precision::F32, i, baked);
+        assert!(
+            exact.error_max <= 1e-5 && exact.training_error_max <= 1e-5,
+            "{exact:?}"
+        );
+        assert!(exact.rows_mean == 11.0, "{exact:?}");
+        // f16 basis vectors: f16 rounding.
+        let half = find(11, Precision::F16, i, baked);
+        assert!(half.error_mean < 1e-2, "{half:?}");
+        // Two vectors of eleven: truncation shows.
+        let small = find(2, Precision::F32, i, baked);
+        assert!(small.error_mean > exact.error_mean, "{small:?}");
+        assert!(small.training_error_mean > exact.training_error_mean);
+        for w in ks.windows(2) {
+            let (a, b) = (
+                find(w[0], Precision::F32, i, baked),
+                find(w[1], Precision::F32, i, baked),
+            );
+            // More vectors, no larger error; the reported bound (the data-space RMS of the
+            // components left out, the same function of K at the same points) never grows.
+            assert!(b.error_mean <= a.error_mean + 1e-6, "{a:?}\n{b:?}");
+            assert!(b.training_error_mean <= a.training_error_mean + 1e-6);
+            assert!(b.bound_rms_mean <= a.bound_rms_mean * (1.0 + 1e-9) + 1e-12);
+            assert!(b.training_bound_rms_mean <= a.training_bound_rms_mean * (1.0 + 1e-9) + 1e-12);
+        }
+        assert!(small.bound_rms_mean > 0.0 && small.training_bound_rms_mean > 0.0);
+        assert!(
+            exact.bound_rms_mean <= 1e-3 * small.bound_rms_mean,
+            "{exact:?}"
+        );
+        assert_eq!(exact.bake_ms.is_some(), baked);
+    }
+    // Sizes: a twin of K < N / 2 vectors and no rows is smaller than the exact model; f16
+    // halves the vectors.
+    let exact_bytes = r.model_bytes;
+    let rows = r
+        .settings
+        .iter()
+        .find(|s| s.setting.basis.is_none() && s.setting.precision == Precision::F32)
+        .unwrap();
+    assert_eq!(rows.model_bytes, exact_bytes);
+    for k in [2, 4] {
+        let (f32_twin, f16_twin) = (
+            find(k, Precision::F32, Interpolation::Nearest, false).model_bytes,
+            find(k, Precision::F16, Interpolation::Nearest, false).model_bytes,
+        );
+        assert!(
+            f32_twin < exact_bytes,
+            "K = {k}: {f32_twin} vs {exact_bytes}"
+        );
+        assert!(f16_twin < f32_twin);
+    }
+    // Row settings at training points: the kriging weights pick the material's own row.
+    let all_rows = r
+        .settings
+        .iter()
+        .find(|s| s.label == "f32 M=N(12) nearest")
+        .unwrap();
+    assert!(all_rows.training_error_max < 1e-6, "{all_rows:?}");
+    let printed = String::from_utf8(text).unwrap();
+    for label in ["f32 basis K=2 nearest", "f16 basis K=11 baked nearest"] {
+        assert!(printed.contains(label), "{label} not in\n{printed}");
+    }
+    assert!(printed.contains("factored once at K = 11"));
+    let j: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    for field in [
+        "training_materials",
+        "training_latents",
+        "basis_sizes",
+        "basis_factor_s",
+    ] {
+        assert!(!j[field].is_null(), "{field}");
+    }
+    assert!(j["model_bytes"].as_u64().unwrap() > 0);
+    let settings = j["settings"].as_array().unwrap();
+    assert_eq!(settings.len(), r.settings.len());
+    for s in settings {
+        for field in [
+            "training_error_mean",
+            "training_error_max",
+            "bound_rms_mean",
+            "training_bound_rms_mean",
+            "model_bytes",
+        ] {
+            assert!(s[field].is_number(), "{field} in {s}");
+        }
+        assert!(s.get("bake_ms").is_some() && s["setting"].get("basis").is_some());
+    }
+    assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn basis_sizes_parse_as_the_cli_takes_them() {
+    assert_eq!(parse_basis(None).unwrap(), None);
+    assert_eq!(parse_basis(Some("none")).unwrap(), Some(vec![]));
+    assert_eq!(parse_basis(Some("")).unwrap(), Some(vec![]));
+    assert_eq!(
+        parse_basis(Some("8, 16,99")).unwrap(),
+        Some(vec![8, 16, 99])
+    );
+    assert!(parse_basis(Some("8,x")).is_err());
 }
 
 #[test]
@@ -159,8 +333,9 @@ fn converted_models_are_the_bytes_a_direct_fit_writes() {
     convert(
         &m,
         &dir.join("same.gpb"),
-        Precision::F32,
+        Some(Precision::F32),
         Layout::BinMajor,
+        None,
         &mut sink,
     )
     .unwrap();
@@ -169,16 +344,18 @@ fn converted_models_are_the_bytes_a_direct_fit_writes() {
     convert(
         &m,
         &dir.join("rows.gpb"),
-        Precision::F32,
+        Some(Precision::F32),
         Layout::RowMajor,
+        None,
         &mut sink,
     )
     .unwrap();
     convert(
         &dir.join("rows.gpb"),
         &dir.join("back.gpb"),
-        Precision::F32,
+        Some(Precision::F32),
         Layout::BinMajor,
+        None,
         &mut sink,
     )
     .unwrap();
@@ -187,8 +364,9 @@ fn converted_models_are_the_bytes_a_direct_fit_writes() {
     convert(
         &m,
         &dir.join("half.gpb"),
-        Precision::F16,
+        Some(Precision::F16),
         Layout::BinMajor,
+        None,
         &mut sink,
     )
     .unwrap();

@@ -3,6 +3,7 @@
 //! `cargo test -p gpbrdf-tests --test end_to_end <module>::`.
 
 mod attachments;
+mod basis;
 mod bench_report;
 mod evaluate_report;
 mod fit_model;

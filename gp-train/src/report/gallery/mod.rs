@@ -130,6 +130,7 @@ const LOOKUP: MaterialOptions = MaterialOptions {
     threshold: 1e-6,
     interpolation: Interpolation::Trilinear,
     clamp_negative: true,
+    use_rows: false,
 };
 
 /// The gallery's view: [`crate::report::evaluate::view`]'s studio lights and samples at `size`
