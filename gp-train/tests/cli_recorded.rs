@@ -19,14 +19,10 @@ fn fingerprint(path: &std::path::Path) -> String {
 }
 
 /// What `synth`, `fit` (every precision, layout, placement, data space and `--low-memory`),
-/// `convert`, `bake` and `gram` write, as fingerprints. They were recorded by the commit before
-/// the stage-folder refactor (issue 10), and the `.gpb` ones again when format version 2 added
-/// the data space to the header (the baked tables, which read those models, kept theirs), and
-/// when version 3 changed the log space's stored form (every `.gpb`: the version field), with
-/// the bin-major bakes that keep most rows, which the dense kernel now sums in f32; and every
-/// `.gpb` again when version 4 added attachments and `fit` began attaching each material's
-/// albedo (the bakes, synth tables and Gram matrix, which read the same values, kept theirs). A
-/// change to any byte of any output fails here; when a change is meant to alter the files, the
+/// `convert` (also to a basis model), `bake` and `gram` write, as fingerprints. The `.gpb` ones
+/// were recorded again with each format version (the version field is in every file); the
+/// baked tables, synth tables and Gram matrix, which read the same values, kept theirs. A change
+/// to any byte of any output fails here; when a change is meant to alter the files, the
 /// fingerprints are updated in the same commit and the commit says why.
 #[test]
 fn outputs_are_byte_identical_to_the_recorded_ones() {
@@ -185,6 +181,14 @@ fn outputs_are_byte_identical_to_the_recorded_ones() {
         "--out",
         &p("baked-f16.binary"),
     ]);
+    run(&[
+        "convert",
+        &p("s.gpb"),
+        "--out",
+        &p("s-basis.gpb"),
+        "--basis",
+        "3",
+    ]);
     run(&["--quiet", "gram", d, "--out", &p("gram.npy")]);
     let mut files: Vec<PathBuf> = std::fs::read_dir(&db)
         .unwrap()
@@ -209,6 +213,7 @@ fn outputs_are_byte_identical_to_the_recorded_ones() {
             "s-bin.gpb",
             "p.gpb",
             "baked-softplus.binary",
+            "s-basis.gpb",
         ]
         .map(|n| dir.join(n)),
     );
@@ -239,19 +244,20 @@ synth-002-matte-beckmann.binary b5df50d89e785349
 synth-003-coated-gold-ggx.binary 6d21f882d4e8974e
 synth-004-fabric-ggx.binary cec28be89d9548fe
 synth-005-retro-beckmann.binary 48c1d48a876d47a1
-a.gpb 95f3c33a599d1407
-a-low.gpb 95f3c33a599d1407
-b.gpb db9ecc8fea97e12a
-c.gpb a95c15e900e1ff4f
-a-f16-row.gpb 6dffb9673edd2daa
-b-f32-bin.gpb 312f03d2ca7b6494
+a.gpb 94678a346bede4ae
+a-low.gpb 94678a346bede4ae
+b.gpb bbf6f57dec61b12e
+c.gpb 6bc9e43097bbadec
+a-f16-row.gpb 42d5bd4449e0df93
+b-f32-bin.gpb 402f7541e0e3721b
 baked.binary 6cc4facf9d5bdd67
 baked-f16.binary b32086395df1a639
 gram.npy 80ffb722f99bd3dd
-d.gpb f93a9753f46ab6b5
-s.gpb 6738a30eed766147
-s-low-bin.gpb 6738a30eed766147
-s-bin.gpb 09cc433bed05e810
-p.gpb 7bdb1993110d98f3
+d.gpb 466b867c9ade9d78
+s.gpb 2d193e9f74dab836
+s-low-bin.gpb 2d193e9f74dab836
+s-bin.gpb 8e1d2c98294a6d3a
+p.gpb a16cd114c61e229d
 baked-softplus.binary 78d6e1c3fbb9a3d3
+s-basis.gpb 3b0da9e29eced8f7
 ";

@@ -112,14 +112,7 @@ pub fn write_converted(
     precision: Precision,
     layout: Layout,
 ) -> Result<u64> {
-    let o = owned(model);
-    write_model(
-        path,
-        &contents(model, &o),
-        &RowSource::Model(model),
-        precision,
-        layout,
-    )
+    write_owned(path, model, &owned(model), precision, layout)
 }
 
 /// Writes `model` to `path` with `basis` in place of any basis it had, with its rows or
@@ -132,21 +125,8 @@ pub fn write_with_basis(
     basis: Basis,
     keep_rows: bool,
 ) -> Result<u64> {
-    if keep_rows && !model.has_rows() {
-        return Err(Error::InvalidArgument(
-            "the model stores no rows to keep (it is a basis model written without them)".into(),
-        ));
-    }
-    let mut o = owned(model);
-    o.basis = Some(basis);
-    o.keep_rows = keep_rows;
-    write_model(
-        path,
-        &contents(model, &o),
-        &RowSource::Model(model),
-        precision,
-        layout,
-    )
+    let o = owned_with_basis(model, basis, keep_rows)?;
+    write_owned(path, model, &o, precision, layout)
 }
 
 /// The bytes [`write_with_basis`] would write, in memory (`bench`'s basis twins).
@@ -157,11 +137,39 @@ pub fn bytes_with_basis(
     basis: Basis,
     keep_rows: bool,
 ) -> Result<Vec<u8>> {
-    let mut o = owned(model);
-    o.basis = Some(basis);
-    o.keep_rows = keep_rows && model.has_rows();
+    let o = owned_with_basis(model, basis, keep_rows)?;
     model_bytes(
         &contents(model, &o),
+        &RowSource::Model(model),
+        precision,
+        layout,
+    )
+}
+
+/// What `model` holds, with `basis` in place of its own and its rows kept or not.
+fn owned_with_basis(model: &Model<'_>, basis: Basis, keep_rows: bool) -> Result<Owned> {
+    if keep_rows && !model.has_rows() {
+        return Err(Error::InvalidArgument(
+            "the model stores no rows to keep (it is a basis model written without them)".into(),
+        ));
+    }
+    let mut o = owned(model);
+    o.basis = Some(basis);
+    o.keep_rows = keep_rows;
+    Ok(o)
+}
+
+/// Writes what `o` holds of `model` to `path`, rows and basis from `model`'s own values.
+fn write_owned(
+    path: &Path,
+    model: &Model<'_>,
+    o: &Owned,
+    precision: Precision,
+    layout: Layout,
+) -> Result<u64> {
+    write_model(
+        path,
+        &contents(model, o),
         &RowSource::Model(model),
         precision,
         layout,
@@ -184,11 +192,5 @@ pub fn converted_bytes(model: &Model<'_>, precision: Precision, layout: Layout) 
 pub fn write_attached(path: &Path, model: &Model<'_>, extra: Attachment) -> Result<u64> {
     let mut o = owned(model);
     o.attachments.push(extra);
-    write_model(
-        path,
-        &contents(model, &o),
-        &RowSource::Model(model),
-        model.precision(),
-        model.layout(),
-    )
+    write_owned(path, model, &o, model.precision(), model.layout())
 }
