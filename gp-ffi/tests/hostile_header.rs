@@ -365,16 +365,40 @@ fn resigned_hostile_headers_are_rejected_by_name_or_stay_usable() {
         ..opts
     };
     fit_to_file(&[dir.join("db")], &basis, &b, &Progress::hidden()).unwrap();
-    for path in [paper, default, basis] {
-        check_model(&std::fs::read(&path).unwrap());
+    // The basis arrays are empty in the first two models (their offsets unused): they are
+    // mutated in the basis model, with the fields a basis model reads differently.
+    let basis_array = |field: &str| {
+        [
+            "basis.",
+            "basis_scales",
+            "basis_projection",
+            "singular_values",
+            "component_max",
+        ]
+        .iter()
+        .any(|f| field.starts_with(f))
+    };
+    for path in [paper, default] {
+        check_model(&std::fs::read(&path).unwrap(), |f| !basis_array(f), 2000);
     }
+    let basis_fields = |field: &str| {
+        basis_array(field)
+            || ["basis_len", "rows", "materials", "fit.jitter"]
+                .iter()
+                .any(|f| field.starts_with(f))
+    };
+    check_model(&std::fs::read(&basis).unwrap(), basis_fields, 0);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-fn check_model(good: &[u8]) {
+/// Every mutation of a field `fields` accepts, then `random_count` random header mutations.
+fn check_model(good: &[u8], fields: impl Fn(&str) -> bool, random_count: usize) {
     let good = good.to_vec();
     let header = *Model::from_bytes(&good).unwrap().header();
-    let mutations = field_mutations(&header, good.len() as u64);
+    let mutations: Vec<Mutation> = field_mutations(&header, good.len() as u64)
+        .into_iter()
+        .filter(|(field, _)| fields(field))
+        .collect();
     let mut reasons: BTreeMap<String, usize> = BTreeMap::new();
     let (mut rejected, mut opened) = (0usize, 0usize);
     for (field, h) in &mutations {
@@ -405,7 +429,7 @@ fn check_model(good: &[u8]) {
     let header_len = u32::from_le_bytes(good[12..16].try_into().unwrap()) as usize;
     let original = good[PREAMBLE_BYTES..PREAMBLE_BYTES + header_len].to_vec();
     let mut random = 0usize;
-    for _ in 0..2000 {
+    for _ in 0..random_count {
         let mut encoded = original.clone();
         for _ in 0..1 + state % 3 {
             state ^= state << 13;
